@@ -1,1 +1,15 @@
-//! silo
+//! `silo`: soft-disk molecular dynamics of clogging in a 2D silo.
+//!
+//! Layers, each knowing only the one below:
+//! - [`engine`]: grains, contacts, neighbour lists, integration;
+//! - [`silo`]: geometry, fill, outlet, reinjection, arches;
+//! - [`protocol`]: the clogging series of one silo as a state machine;
+//! - [`series`] and [`stats`]: replicas, records, statistics, result files;
+//! - [`config`]: every parameter, validated.
+
+pub mod config;
+pub mod engine;
+pub mod protocol;
+pub mod series;
+pub mod silo;
+pub mod stats;

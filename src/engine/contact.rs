@@ -1,0 +1,236 @@
+//! The contact law of MODEL.md §2: a linear spring–dashpot along the normal and
+//! a Cundall–Strack spring with a Coulomb cap along the tangent.
+//!
+//! Conventions (one pair `i`, `j`; `j` may be a fixed grain):
+//! - `n = (r_i - r_j) / |r_i - r_j|` points from `j` to `i`; the overlap is
+//!   `xi = d - |r_i - r_j|` (positive in contact);
+//! - `t = (-n_y, n_x)` is `n` turned a quarter turn anticlockwise;
+//! - `v_n = (v_i - v_j) . n`, positive when the grains separate;
+//! - `v_t = (v_i - v_j) . t - R (omega_i + omega_j)`: the velocity of `i`'s
+//!   surface relative to `j`'s at the contact point (each surface point moves
+//!   with `v + omega x r`, the contact sits at `-R n` from `i` and `+R n` from `j`);
+//! - `F_n = k_n xi - gamma_n v_n` (no clamp unless asked: LAMMPS' default);
+//! - the spring elongation integrates `zeta += v_t dt` and the trial force is
+//!   `F_t = -k_t zeta - gamma_t v_t`;
+//! - Coulomb: when `|F_t| > mu |F_n|` (full `F_n`, dashpot included) the pair
+//!   slides, `F_t = mu |F_n| sign(F_t trial)` and the spring alone carries it:
+//!   `zeta = -F_t / k_t`;
+//! - grain `i` receives `F_n n + F_t t`, grain `j` the opposite; both receive
+//!   the torque `-R F_t` (the tangential force acts at their surfaces, on
+//!   opposite sides of each centre).
+
+use serde::{Deserialize, Serialize};
+
+/// Radius of every grain: the grain diameter is the unit of length.
+pub const RADIUS: f64 = 0.5;
+/// Moment of inertia of a uniform disk of unit mass and diameter: `m d^2 / 8`.
+pub const INERTIA: f64 = 0.125;
+
+/// How the dashpot coefficients are read (MODEL.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Damping {
+    /// `gamma` multiplies the relative velocity directly (the study's reading).
+    Direct,
+    /// `gamma` multiplies the reduced mass times the relative velocity
+    /// (LAMMPS' `gran/hooke/history` reading).
+    ReducedMass,
+}
+
+/// What the tangential spring holds while the pair slides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlidingSpring {
+    /// MODEL.md: the spring alone carries the Coulomb limit, `k_t |zeta| = mu |F_n|`.
+    Limit,
+    /// LAMMPS: spring plus dashpot sit on the limit (can load the spring backwards).
+    SpringPlusDashpot,
+}
+
+/// Material constants of the contact law, in units of m, g, d.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactLaw {
+    /// Normal stiffness `k_n` (m g / d).
+    pub kn: f64,
+    /// Tangential stiffness `k_t` (m g / d); MODEL.md: `2/7 k_n`.
+    pub kt: f64,
+    /// Normal damping `gamma_n` (m sqrt(g/d)).
+    pub gamma_n: f64,
+    /// Tangential damping `gamma_t` (m sqrt(g/d)).
+    pub gamma_t: f64,
+    /// Friction coefficient `mu` of grain–grain and grain–base contacts.
+    pub mu: f64,
+    /// Reading of the damping coefficients.
+    pub damping: Damping,
+    /// What the tangential spring holds while sliding.
+    pub sliding_spring: SlidingSpring,
+    /// Clamp the normal force to non-negative values (no attraction while the
+    /// dashpot pulls during separation). Off by default, as in LAMMPS.
+    pub clamp_normal: bool,
+}
+
+impl Default for ContactLaw {
+    fn default() -> Self {
+        Self {
+            kn: 1e5,
+            kt: 2.0 / 7.0 * 1e5,
+            gamma_n: 300.0,
+            gamma_t: 200.0,
+            mu: 0.5,
+            damping: Damping::Direct,
+            sliding_spring: SlidingSpring::Limit,
+            clamp_normal: false,
+        }
+    }
+}
+
+/// Reduced mass of a pair of mobile unit-mass grains.
+const GRAIN_GRAIN_REDUCED_MASS: f64 = 0.5;
+/// Reduced mass of a mobile grain against a fixed grain or a wall (infinitely heavy).
+const GRAIN_FIXED_REDUCED_MASS: f64 = 1.0;
+
+impl ContactLaw {
+    /// Coefficients for a pair of mobile grains.
+    pub fn grain_grain(&self) -> PairLaw {
+        self.pair(GRAIN_GRAIN_REDUCED_MASS)
+    }
+
+    /// Coefficients for a mobile grain against a fixed grain or a wall.
+    pub fn grain_fixed(&self) -> PairLaw {
+        self.pair(GRAIN_FIXED_REDUCED_MASS)
+    }
+
+    fn pair(&self, reduced_mass: f64) -> PairLaw {
+        let factor = match self.damping {
+            Damping::Direct => 1.0,
+            Damping::ReducedMass => reduced_mass,
+        };
+        PairLaw {
+            kn: self.kn,
+            kt: self.kt,
+            inv_kt: 1.0 / self.kt,
+            gn: self.gamma_n * factor,
+            gt: self.gamma_t * factor,
+            mu: self.mu,
+            spring_plus_dashpot: self.sliding_spring == SlidingSpring::SpringPlusDashpot,
+            clamp_normal: self.clamp_normal,
+            reduced_mass,
+        }
+    }
+
+    /// Analytic head-on collision of a linear spring–dashpot (no clamp):
+    /// `(restitution, contact time)` for the given reduced mass, or `None`
+    /// when the contact is over-damped.
+    pub fn head_on(&self, reduced_mass: f64) -> Option<(f64, f64)> {
+        let pl = self.pair(reduced_mass);
+        let w0sq = pl.kn / reduced_mass;
+        let beta = pl.gn / (2.0 * reduced_mass);
+        let wsq = w0sq - beta * beta;
+        if wsq <= 0.0 {
+            return None;
+        }
+        let tc = std::f64::consts::PI / wsq.sqrt();
+        Some(((-beta * tc).exp(), tc))
+    }
+
+    /// Grain–grain contact time `t_c`, the shortest of the model: it bounds
+    /// the time step (MODEL.md §4).
+    pub fn contact_time(&self) -> Option<f64> {
+        self.head_on(GRAIN_GRAIN_REDUCED_MASS).map(|(_, tc)| tc)
+    }
+}
+
+/// Contact coefficients for one kind of pair, damping already scaled.
+#[derive(Clone, Copy, Debug)]
+pub struct PairLaw {
+    pub kn: f64,
+    pub kt: f64,
+    pub inv_kt: f64,
+    pub gn: f64,
+    pub gt: f64,
+    pub mu: f64,
+    pub spring_plus_dashpot: bool,
+    pub clamp_normal: bool,
+    pub reduced_mass: f64,
+}
+
+/// Normal and tangential force of one contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    /// Along `n` (positive: repulsion).
+    pub normal: f64,
+    /// Along `t`.
+    pub tangential: f64,
+}
+
+impl PairLaw {
+    /// Force of a contact with overlap `xi > 0`, normal and tangential relative
+    /// velocities `vn`, `vt`; advances the spring elongation `zeta` by one step
+    /// `dt` and applies the Coulomb limit to it.
+    #[inline(always)]
+    pub fn force(&self, xi: f64, vn: f64, vt: f64, zeta: &mut f64, dt: f64) -> ContactForce {
+        let mut fnorm = self.kn * xi - self.gn * vn;
+        if self.clamp_normal {
+            fnorm = fnorm.max(0.0);
+        }
+        let z = *zeta + vt * dt;
+        let trial = -self.kt * z - self.gt * vt;
+        let limit = self.mu * fnorm.abs();
+        let sliding = trial.abs() > limit;
+        let ft = if sliding { limit.copysign(trial) } else { trial };
+        *zeta = if sliding {
+            if self.spring_plus_dashpot {
+                -(ft + self.gt * vt) * self.inv_kt
+            } else {
+                -ft * self.inv_kt
+            }
+        } else {
+            z
+        };
+        ContactForce {
+            normal: fnorm,
+            tangential: ft,
+        }
+    }
+}
+
+/// Elastic energy stored in a contact: normal and tangential springs.
+pub fn spring_energy(law: &PairLaw, xi: f64, zeta: f64) -> f64 {
+    let normal = if xi > 0.0 { 0.5 * law.kn * xi * xi } else { 0.0 };
+    normal + 0.5 * law.kt * zeta * zeta
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn analytic_values_match_model() {
+        let law = ContactLaw::default();
+        let (e, tc) = law.head_on(0.5).unwrap();
+        assert!((e - 0.058).abs() < 0.001, "e = {e}");
+        assert!((tc - 9.47e-3).abs() < 0.01e-3, "tc = {tc}");
+        let (e, tc) = law.head_on(1.0).unwrap();
+        assert!((e - 0.184).abs() < 0.001, "e = {e}");
+        assert!((tc - 1.13e-2).abs() < 0.01e-2, "tc = {tc}");
+        let rm = ContactLaw {
+            damping: Damping::ReducedMass,
+            ..ContactLaw::default()
+        };
+        let (e, tc) = rm.head_on(0.5).unwrap();
+        assert!((e - 0.33).abs() < 0.005, "e = {e}");
+        assert!((tc - 7.46e-3).abs() < 0.01e-3, "tc = {tc}");
+    }
+
+    #[test]
+    fn sliding_spring_alone_carries_the_limit() {
+        let law = ContactLaw::default().grain_fixed();
+        let mut zeta = 0.0;
+        // Strong tangential velocity: the trial force exceeds mu F_n.
+        let f = law.force(1e-3, 0.0, 5.0, &mut zeta, 1e-4);
+        assert!((f.tangential.abs() - law.mu * f.normal).abs() < 1e-9);
+        assert!((law.kt * zeta.abs() - law.mu * f.normal).abs() < 1e-9);
+        assert!(f.tangential < 0.0, "friction opposes the slip");
+    }
+}

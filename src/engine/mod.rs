@@ -1,0 +1,416 @@
+//! The engine: soft disks that translate and rotate, their contacts, the
+//! neighbour search and the integrator. It knows nothing of silos: it sees
+//! mobile grains, fixed grains, two smooth vertical walls and gravity.
+//!
+//! # One step
+//! [`step`] is one pure function over explicit state, in named phases:
+//! 1. **kick + drift** — `v += dt/2 a(t)`, `x += dt v` (velocity Verlet);
+//! 2. **neighbours** — rebuild the Verlet list if some grain has moved more
+//!    than half the skin since the last build, or if asked to;
+//! 3. **contacts** — forces and torques at the new positions (the dashpots
+//!    see the half-step velocities, as in LAMMPS' `nve/sphere`);
+//! 4. **kick** — `v += dt/2 a(t + dt)`, the kinetic energy, the displacement
+//!    check, and each grain handed to the caller's [`Observer`].
+//!
+//! Velocity Verlet is second order and time reversible for conservative
+//! forces; angles and angular velocities follow the same scheme with the
+//! torque. Between steps the state holds positions, full-step velocities and
+//! the forces of the current positions.
+
+pub mod contact;
+pub mod neighbours;
+
+use contact::{ContactLaw, PairLaw, INERTIA, RADIUS};
+use neighbours::{GridScratch, NeighbourList, Pair};
+use serde::{Deserialize, Serialize};
+
+/// Everything the step needs that does not change during it.
+#[derive(Clone, Debug)]
+pub struct Params {
+    pub dt: f64,
+    /// Gravity along `-y`, in units of `g` (the study's `Gamma`).
+    pub gravity: f64,
+    /// Verlet skin, in grain diameters.
+    pub skin: f64,
+    pub grain_grain: PairLaw,
+    pub grain_fixed: PairLaw,
+}
+
+impl Params {
+    pub fn new(law: &ContactLaw, dt: f64, gravity: f64, skin: f64) -> Self {
+        Self {
+            dt,
+            gravity,
+            skin,
+            grain_grain: law.grain_grain(),
+            grain_fixed: law.grain_fixed(),
+        }
+    }
+}
+
+/// Two smooth, frictionless vertical walls.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Walls {
+    pub left: f64,
+    pub right: f64,
+}
+
+/// The whole dynamical state: grains, fixed grains, contact histories, clock.
+#[derive(Clone, Debug)]
+pub struct World {
+    pub pos: Vec<[f64; 2]>,
+    pub vel: Vec<[f64; 2]>,
+    pub angle: Vec<f64>,
+    pub omega: Vec<f64>,
+    /// Contact forces of the current positions (gravity not included).
+    pub force: Vec<[f64; 2]>,
+    pub torque: Vec<f64>,
+    /// Centres of the fixed grains (diameter 1, infinitely heavy).
+    pub fixed: Vec<[f64; 2]>,
+    pub walls: Walls,
+    pub neighbours: NeighbourList,
+    /// Steps taken; the time is `steps * dt`.
+    pub steps: u64,
+    /// Set when grains were moved or fixed grains changed outside a step.
+    pub rebuild_requested: bool,
+    forces_valid: bool,
+}
+
+/// Scratch buffers of the step; no state that matters for the trajectory.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    pub grid: GridScratch,
+}
+
+/// What the caller sees of each grain at the end of a step.
+pub trait Observer {
+    /// Grain `i` at the end of the step; `touching` is true when some contact
+    /// or wall pushes on it.
+    fn grain(&mut self, i: usize, pos: [f64; 2], vel: [f64; 2], omega: f64, touching: bool);
+}
+
+/// An observer that looks at nothing.
+impl Observer for () {
+    #[inline(always)]
+    fn grain(&mut self, _: usize, _: [f64; 2], _: [f64; 2], _: f64, _: bool) {}
+}
+
+/// Totals of one step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepReport {
+    /// Translational kinetic energy of all mobile grains (m g d).
+    pub kinetic_energy: f64,
+}
+
+impl World {
+    pub fn new(fixed: Vec<[f64; 2]>, walls: Walls) -> Self {
+        Self {
+            pos: vec![],
+            vel: vec![],
+            angle: vec![],
+            omega: vec![],
+            force: vec![],
+            torque: vec![],
+            fixed,
+            walls,
+            neighbours: NeighbourList::default(),
+            steps: 0,
+            rebuild_requested: true,
+            forces_valid: false,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Add a mobile grain at rest; returns its index.
+    pub fn add_grain(&mut self, pos: [f64; 2], vel: [f64; 2]) -> usize {
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.angle.push(0.0);
+        self.omega.push(0.0);
+        self.force.push([0.0; 2]);
+        self.torque.push(0.0);
+        self.rebuild_requested = true;
+        self.forces_valid = false;
+        self.pos.len() - 1
+    }
+
+    /// Move grain `g` to `pos` at rest, forgetting its contacts (a relocation).
+    pub fn relocate(&mut self, g: usize, pos: [f64; 2]) {
+        self.pos[g] = pos;
+        self.vel[g] = [0.0; 2];
+        self.omega[g] = 0.0;
+        self.force[g] = [0.0; 2];
+        self.torque[g] = 0.0;
+        self.neighbours.forget(g);
+        self.rebuild_requested = true;
+    }
+
+    /// Replace the fixed grains (e.g. remove the plug of an outlet).
+    pub fn set_fixed(&mut self, fixed: Vec<[f64; 2]>) {
+        self.fixed = fixed;
+        // Indices into the fixed grains change: histories against them go.
+        // The forces of the present stay as they are until the next evaluation.
+        self.neighbours.anchored.clear();
+        self.rebuild_requested = true;
+    }
+
+    pub fn time(&self, dt: f64) -> f64 {
+        self.steps as f64 * dt
+    }
+
+    /// Total translational kinetic energy of the mobile grains.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.vel.iter().map(|v| 0.5 * (v[0] * v[0] + v[1] * v[1])).sum()
+    }
+
+    /// Total rotational kinetic energy of the mobile grains.
+    pub fn rotational_energy(&self) -> f64 {
+        self.omega.iter().map(|w| 0.5 * INERTIA * w * w).sum()
+    }
+
+    /// Contacts with positive overlap, as `(i, j)` mobile pairs and
+    /// `(i, fixed)` pairs. Valid between steps (the list covers all contacts).
+    pub fn contacts(&self) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+        let touching = |a: [f64; 2], b: [f64; 2]| {
+            let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+            dx * dx + dy * dy < 4.0 * RADIUS * RADIUS
+        };
+        let mobile = self
+            .neighbours
+            .pairs
+            .iter()
+            .filter(|p| touching(self.pos[p.i as usize], self.pos[p.j as usize]))
+            .map(|p| (p.i as usize, p.j as usize))
+            .collect();
+        let fixed = self
+            .neighbours
+            .anchored
+            .iter()
+            .filter(|p| touching(self.pos[p.i as usize], self.fixed[p.j as usize]))
+            .map(|p| (p.i as usize, p.j as usize))
+            .collect();
+        (mobile, fixed)
+    }
+
+    fn rebuild(&mut self, p: &Params, s: &mut Scratch) {
+        self.neighbours.rebuild(&self.pos, &self.fixed, p.skin, &mut s.grid);
+        self.rebuild_requested = false;
+    }
+}
+
+/// Advance the world by one time step `p.dt`. See the module docs for the phases.
+pub fn step<O: Observer>(p: &Params, w: &mut World, s: &mut Scratch, obs: &mut O) -> StepReport {
+    if !w.forces_valid {
+        // First step: the forces of the initial positions, histories untouched.
+        w.rebuild(p, s);
+        contact_forces(p, w, 0.0);
+        w.forces_valid = true;
+    }
+    kick_drift(p, w);
+    if w.rebuild_requested {
+        w.rebuild(p, s);
+    }
+    contact_forces(p, w, p.dt);
+    let report = kick_observe(p, w, obs);
+    w.steps += 1;
+    report
+}
+
+/// Phase 1: half kick with the forces of the present, then drift.
+fn kick_drift(p: &Params, w: &mut World) {
+    let h = 0.5 * p.dt;
+    let hg = h * p.gravity;
+    let hi = h / INERTIA;
+    for k in 0..w.pos.len() {
+        let f = w.force[k];
+        let v = &mut w.vel[k];
+        v[0] += h * f[0];
+        v[1] += h * f[1] - hg;
+        w.omega[k] += hi * w.torque[k];
+        w.pos[k][0] += p.dt * v[0];
+        w.pos[k][1] += p.dt * v[1];
+        w.angle[k] += p.dt * w.omega[k];
+    }
+}
+
+/// Phase 3: contact forces and torques at the new positions; the spring
+/// histories advance by `dt_history` (0 when only priming the forces).
+fn contact_forces(p: &Params, w: &mut World, dt_history: f64) {
+    for f in w.force.iter_mut() {
+        *f = [0.0; 2];
+    }
+    for t in w.torque.iter_mut() {
+        *t = 0.0;
+    }
+    let World {
+        pos,
+        vel,
+        omega,
+        force,
+        torque,
+        fixed,
+        walls,
+        neighbours,
+        ..
+    } = w;
+    mobile_pairs(&p.grain_grain, dt_history, &mut neighbours.pairs, pos, vel, omega, force, torque);
+    fixed_pairs(&p.grain_fixed, dt_history, &mut neighbours.anchored, pos, vel, omega, fixed, force, torque);
+    wall_forces(&p.grain_fixed, *walls, pos, vel, force);
+}
+
+/// Unit normal, overlap and relative velocities of a pair; `None` when apart.
+#[inline(always)]
+fn kinematics(d: [f64; 2], dv: [f64; 2], omega_sum: f64) -> Option<([f64; 2], f64, f64, f64)> {
+    let r2 = d[0] * d[0] + d[1] * d[1];
+    if r2 >= 4.0 * RADIUS * RADIUS {
+        return None;
+    }
+    let r = r2.sqrt();
+    let inv = 1.0 / r;
+    let n = [d[0] * inv, d[1] * inv];
+    let vn = dv[0] * n[0] + dv[1] * n[1];
+    let vt = -dv[0] * n[1] + dv[1] * n[0] - RADIUS * omega_sum;
+    Some((n, 2.0 * RADIUS - r, vn, vt))
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn mobile_pairs(
+    law: &PairLaw,
+    dt: f64,
+    pairs: &mut [Pair],
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    omega: &[f64],
+    force: &mut [[f64; 2]],
+    torque: &mut [f64],
+) {
+    for pair in pairs.iter_mut() {
+        let (i, j) = (pair.i as usize, pair.j as usize);
+        let (pi, pj) = (pos[i], pos[j]);
+        let d = [pi[0] - pj[0], pi[1] - pj[1]];
+        let (vi, vj) = (vel[i], vel[j]);
+        let Some((n, xi, vn, vt)) = kinematics(d, [vi[0] - vj[0], vi[1] - vj[1]], omega[i] + omega[j]) else {
+            pair.zeta = 0.0;
+            continue;
+        };
+        let f = law.force(xi, vn, vt, &mut pair.zeta, dt);
+        let fx = f.normal * n[0] - f.tangential * n[1];
+        let fy = f.normal * n[1] + f.tangential * n[0];
+        let tq = -RADIUS * f.tangential;
+        force[i][0] += fx;
+        force[i][1] += fy;
+        force[j][0] -= fx;
+        force[j][1] -= fy;
+        torque[i] += tq;
+        torque[j] += tq;
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn fixed_pairs(
+    law: &PairLaw,
+    dt: f64,
+    pairs: &mut [Pair],
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    omega: &[f64],
+    fixed: &[[f64; 2]],
+    force: &mut [[f64; 2]],
+    torque: &mut [f64],
+) {
+    for pair in pairs.iter_mut() {
+        let (i, k) = (pair.i as usize, pair.j as usize);
+        let (pi, pk) = (pos[i], fixed[k]);
+        let Some((n, xi, vn, vt)) = kinematics([pi[0] - pk[0], pi[1] - pk[1]], vel[i], omega[i]) else {
+            pair.zeta = 0.0;
+            continue;
+        };
+        let f = law.force(xi, vn, vt, &mut pair.zeta, dt);
+        force[i][0] += f.normal * n[0] - f.tangential * n[1];
+        force[i][1] += f.normal * n[1] + f.tangential * n[0];
+        torque[i] += -RADIUS * f.tangential;
+    }
+}
+
+/// Smooth walls: normal spring–dashpot only, no history (MODEL.md §3).
+#[inline(never)]
+fn wall_forces(law: &PairLaw, walls: Walls, pos: &[[f64; 2]], vel: &[[f64; 2]], force: &mut [[f64; 2]]) {
+    let (lo, hi) = (walls.left + RADIUS, walls.right - RADIUS);
+    for k in 0..pos.len() {
+        let x = pos[k][0];
+        if x < lo {
+            // n = +x; v_n = v_x.
+            let mut f = law.kn * (lo - x) - law.gn * vel[k][0];
+            if law.clamp_normal {
+                f = f.max(0.0);
+            }
+            force[k][0] += f;
+        } else if x > hi {
+            // n = -x; v_n = -v_x.
+            let mut f = law.kn * (x - hi) + law.gn * vel[k][0];
+            if law.clamp_normal {
+                f = f.max(0.0);
+            }
+            force[k][0] -= f;
+        }
+    }
+}
+
+/// Phase 4: second half kick, energy, displacement check, observation.
+fn kick_observe<O: Observer>(p: &Params, w: &mut World, obs: &mut O) -> StepReport {
+    let h = 0.5 * p.dt;
+    let hg = h * p.gravity;
+    let hi = h / INERTIA;
+    let limit = 0.25 * p.skin * p.skin;
+    let mut ke = 0.0;
+    let mut moved = false;
+    let reference = &w.neighbours.reference;
+    for k in 0..w.pos.len() {
+        let f = w.force[k];
+        let v = &mut w.vel[k];
+        v[0] += h * f[0];
+        v[1] += h * f[1] - hg;
+        w.omega[k] += hi * w.torque[k];
+        let vk = *v;
+        ke += vk[0] * vk[0] + vk[1] * vk[1];
+        let pk = w.pos[k];
+        let (dx, dy) = (pk[0] - reference[k][0], pk[1] - reference[k][1]);
+        moved |= dx * dx + dy * dy > limit;
+        let touching = f[0] != 0.0 || f[1] != 0.0;
+        obs.grain(k, pk, vk, w.omega[k], touching);
+    }
+    w.rebuild_requested |= moved;
+    StepReport {
+        kinetic_energy: 0.5 * ke,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_free_grain_falls_as_a_parabola() {
+        let law = ContactLaw::default();
+        let p = Params::new(&law, 1e-3, 2.0, 0.2);
+        let mut w = World::new(vec![], Walls { left: -100.0, right: 100.0 });
+        w.add_grain([0.0, 0.0], [1.0, 0.0]);
+        let mut s = Scratch::default();
+        for _ in 0..1000 {
+            step(&p, &mut w, &mut s, &mut ());
+        }
+        // Velocity Verlet is exact for a constant force.
+        assert!((w.pos[0][1] + 0.5 * 2.0 * 1.0).abs() < 1e-12, "y = {}", w.pos[0][1]);
+        assert!((w.pos[0][0] - 1.0).abs() < 1e-12);
+        assert!((w.vel[0][1] + 2.0).abs() < 1e-12);
+    }
+}

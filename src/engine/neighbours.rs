@@ -1,0 +1,247 @@
+//! Verlet neighbour lists built from a cell grid.
+//!
+//! The list holds every pair closer than `d + skin` when it was built. It stays
+//! valid until some grain has moved more than `skin / 2` from where it was then
+//! (two grains approaching each other can then close at most `skin`). Each
+//! entry carries the pair's tangential spring elongation, so the contact
+//! history lives with the pair, in list order, and no map is looked up in the
+//! step. Pairs are sorted by `(i, j)`: a rebuild carries the histories over
+//! with one merge of the old and new lists, and the order of the force sums —
+//! hence every bit of the trajectory — depends only on the positions.
+
+use super::contact::RADIUS;
+
+/// One candidate pair and its contact history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Pair {
+    /// Mobile grain.
+    pub i: u32,
+    /// Mobile grain (`j > i`), or fixed grain, by list.
+    pub j: u32,
+    /// Elongation of the tangential spring (0 when not in contact).
+    pub zeta: f64,
+}
+
+/// Candidate pairs: mobile–mobile and mobile–fixed, with their histories.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    /// Mobile–mobile pairs, `i < j`, sorted.
+    pub pairs: Vec<Pair>,
+    /// Mobile–fixed pairs (`j` indexes the fixed grains), sorted.
+    pub anchored: Vec<Pair>,
+    /// Mobile positions when the list was built.
+    pub reference: Vec<[f64; 2]>,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+/// Buffers reused by every rebuild, so a rebuild allocates nothing once warm.
+#[derive(Clone, Debug, Default)]
+pub struct GridScratch {
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    fixed_start: Vec<u32>,
+    fixed_items: Vec<u32>,
+    cell_of: Vec<u32>,
+    candidates: Vec<u32>,
+    new_pairs: Vec<Pair>,
+    new_anchored: Vec<Pair>,
+}
+
+/// Geometry of the cell grid of one build.
+struct Grid {
+    x0: f64,
+    y0: f64,
+    inv: f64,
+    nx: usize,
+    ny: usize,
+}
+
+impl Grid {
+    fn cover(points: impl Iterator<Item = [f64; 2]>, cell: f64) -> Grid {
+        let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for p in points {
+            xmin = xmin.min(p[0]);
+            ymin = ymin.min(p[1]);
+            xmax = xmax.max(p[0]);
+            ymax = ymax.max(p[1]);
+        }
+        if xmin > xmax {
+            (xmin, ymin, xmax, ymax) = (0.0, 0.0, 0.0, 0.0);
+        }
+        let nx = ((xmax - xmin) / cell).floor() as usize + 1;
+        let ny = ((ymax - ymin) / cell).floor() as usize + 1;
+        Grid {
+            x0: xmin,
+            y0: ymin,
+            inv: 1.0 / cell,
+            nx,
+            ny,
+        }
+    }
+
+    #[inline]
+    fn coords(&self, p: [f64; 2]) -> (usize, usize) {
+        let cx = (((p[0] - self.x0) * self.inv) as usize).min(self.nx - 1);
+        let cy = (((p[1] - self.y0) * self.inv) as usize).min(self.ny - 1);
+        (cx, cy)
+    }
+}
+
+/// Counting sort of points into cells: `start[c]..start[c+1]` indexes `items`.
+fn bin(grid: &Grid, points: &[[f64; 2]], cell_of: &mut Vec<u32>, start: &mut Vec<u32>, items: &mut Vec<u32>) {
+    let ncell = grid.nx * grid.ny;
+    start.clear();
+    start.resize(ncell + 1, 0);
+    cell_of.clear();
+    for p in points {
+        let (cx, cy) = grid.coords(*p);
+        let c = cy * grid.nx + cx;
+        cell_of.push(c as u32);
+        start[c + 1] += 1;
+    }
+    for c in 0..ncell {
+        start[c + 1] += start[c];
+    }
+    items.clear();
+    items.resize(points.len(), 0);
+    // Stable: within a cell, grains stay in index order.
+    let mut fill = start[..ncell].to_vec();
+    for (k, &c) in cell_of.iter().enumerate() {
+        let slot = &mut fill[c as usize];
+        items[*slot as usize] = k as u32;
+        *slot += 1;
+    }
+}
+
+impl NeighbourList {
+    /// Rebuild from the current positions, keeping the history of every pair
+    /// present in both the old and the new list.
+    pub fn rebuild(&mut self, mobile: &[[f64; 2]], fixed: &[[f64; 2]], skin: f64, s: &mut GridScratch) {
+        let reach = 2.0 * RADIUS + skin;
+        let reach2 = reach * reach;
+        let grid = Grid::cover(mobile.iter().chain(fixed.iter()).copied(), reach);
+        let GridScratch {
+            cell_start,
+            cell_items,
+            fixed_start,
+            fixed_items,
+            cell_of,
+            candidates,
+            new_pairs,
+            new_anchored,
+        } = s;
+        bin(&grid, fixed, cell_of, fixed_start, fixed_items);
+        bin(&grid, mobile, cell_of, cell_start, cell_items);
+        new_pairs.clear();
+        new_anchored.clear();
+
+        for (i, &pi) in mobile.iter().enumerate() {
+            let (cx, cy) = grid.coords(pi);
+            let xs = cx.saturating_sub(1)..=(cx + 1).min(grid.nx - 1);
+            let ys = cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1);
+            for (start, items, out, only_above) in [
+                (&*cell_start, &*cell_items, &mut *new_pairs, true),
+                (&*fixed_start, &*fixed_items, &mut *new_anchored, false),
+            ] {
+                let others: &[[f64; 2]] = if only_above { mobile } else { fixed };
+                candidates.clear();
+                for y in ys.clone() {
+                    for x in xs.clone() {
+                        let c = y * grid.nx + x;
+                        for &j in &items[start[c] as usize..start[c + 1] as usize] {
+                            if only_above && j as usize <= i {
+                                continue;
+                            }
+                            let pj = others[j as usize];
+                            let (dx, dy) = (pi[0] - pj[0], pi[1] - pj[1]);
+                            if dx * dx + dy * dy < reach2 {
+                                candidates.push(j);
+                            }
+                        }
+                    }
+                }
+                candidates.sort_unstable();
+                out.extend(candidates.iter().map(|&j| Pair {
+                    i: i as u32,
+                    j,
+                    zeta: 0.0,
+                }));
+            }
+        }
+        carry_history(&self.pairs, new_pairs);
+        carry_history(&self.anchored, new_anchored);
+        std::mem::swap(&mut self.pairs, new_pairs);
+        std::mem::swap(&mut self.anchored, new_anchored);
+        self.reference.clear();
+        self.reference.extend_from_slice(mobile);
+        self.builds += 1;
+    }
+
+    /// Forget every contact history of mobile grain `g` (it was relocated or
+    /// removed, MODEL.md §4.8).
+    pub fn forget(&mut self, g: usize) {
+        let g = g as u32;
+        for p in self.pairs.iter_mut().filter(|p| p.i == g || p.j == g) {
+            p.zeta = 0.0;
+        }
+        // In `anchored`, `j` indexes fixed grains: only `i` can be `g`.
+        for p in self.anchored.iter_mut().filter(|p| p.i == g) {
+            p.zeta = 0.0;
+        }
+    }
+}
+
+/// Copy `zeta` from `old` into the matching entries of `new` (both sorted).
+fn carry_history(old: &[Pair], new: &mut [Pair]) {
+    let mut k = 0;
+    for p in new.iter_mut() {
+        while k < old.len() && (old[k].i, old[k].j) < (p.i, p.j) {
+            k += 1;
+        }
+        if k < old.len() && (old[k].i, old[k].j) == (p.i, p.j) {
+            p.zeta = old[k].zeta;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(points: &[[f64; 2]], reach: f64) -> Vec<(u32, u32)> {
+        let mut v = vec![];
+        for i in 0..points.len() {
+            for j in i + 1..points.len() {
+                let (dx, dy) = (points[i][0] - points[j][0], points[i][1] - points[j][1]);
+                if dx * dx + dy * dy < reach * reach {
+                    v.push((i as u32, j as u32));
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn finds_exactly_the_pairs_within_reach_and_keeps_history() {
+        // A scattered deterministic cloud.
+        let pts: Vec<[f64; 2]> = (0..300)
+            .map(|k| {
+                let a = k as f64 * 0.618_033_988_75;
+                [(a.fract()) * 12.0, ((a * 7.31).fract()) * 9.0 - 1.0]
+            })
+            .collect();
+        let mut list = NeighbourList::default();
+        let mut s = GridScratch::default();
+        list.rebuild(&pts, &[], 0.3, &mut s);
+        let got: Vec<(u32, u32)> = list.pairs.iter().map(|p| (p.i, p.j)).collect();
+        assert_eq!(got, brute(&pts, 1.3));
+        for (k, p) in list.pairs.iter_mut().enumerate() {
+            p.zeta = k as f64 + 1.0;
+        }
+        let before = list.pairs.clone();
+        list.rebuild(&pts, &[], 0.3, &mut s);
+        assert_eq!(list.pairs, before, "a rebuild at the same positions keeps every history");
+    }
+}

@@ -1,0 +1,355 @@
+//! The clogging protocol of one silo (MODEL.md §4) as an explicit state
+//! machine:
+//!
+//! ```text
+//! Settling --(KE <= E_rest for the window)--> open the outlet --> Flowing
+//! Flowing  --(KE <= E_rest for the window)--> record the avalanche,
+//!             break the arch, and Flowing again (or Finished)
+//! ```
+//!
+//! Each step of [`Replica::advance`] is one time step of the silo; passages,
+//! relocations and the energy sums of the avalanche in progress are updated
+//! as they happen.
+
+use crate::config::Config;
+use crate::engine::Params;
+use crate::silo::{arch, Geometry, Silo, SiloError};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Laboratory units: `d = 1 mm`, `g = 9.81 m/s^2`.
+pub mod lab {
+    /// `tau = sqrt(d/g)` in seconds.
+    pub const TAU_S: f64 = 0.010_096_375_546_923_96;
+    /// `(d/tau)^2 = g d` in mm^2/s^2 (kinetic energy per unit mass).
+    pub const ENERGY_MM2_S2: f64 = 9810.0;
+}
+
+/// One avalanche, as written to `avalanches.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Avalanche {
+    /// Replica (independent silo) it belongs to.
+    pub replica: u32,
+    /// Index within its replica, from 0.
+    pub index: u32,
+    /// Grains that passed the outlet since the flow was started.
+    pub size: u64,
+    /// The first avalanche after opening (left out of the statistics by default).
+    pub transient: bool,
+    /// Whether the blocking arch broken after it was found (false: the three
+    /// grains nearest the outlet were removed instead).
+    pub arch_found: bool,
+    /// When the flow was started (outlet opened or arch broken), tau.
+    pub start_tau: f64,
+    pub first_passage_tau: Option<f64>,
+    pub last_passage_tau: Option<f64>,
+    /// `T`: from the first to the last passage.
+    pub duration_tau: f64,
+    pub duration_s: f64,
+    /// When the clog was detected (end of the quiet window), tau.
+    pub clog_tau: f64,
+    /// `(s - 1) / T`; empty for `s <= 1`.
+    pub flow_rate_per_tau: Option<f64>,
+    pub flow_rate_per_s: Option<f64>,
+    /// Mean translational kinetic energy of the grains inside the silo while
+    /// it flowed (first to last passage), m g d; empty when `T = 0`.
+    pub kinetic_energy: Option<f64>,
+    pub kinetic_energy_mm2_s2: Option<f64>,
+    /// The same for the rotational energy.
+    pub rotational_energy: Option<f64>,
+    pub rotational_energy_mm2_s2: Option<f64>,
+    /// The same for the pile alone (relocated grains still falling excluded).
+    pub pile_energy: Option<f64>,
+    pub pile_energy_mm2_s2: Option<f64>,
+    /// Grains in the blocking arch found at the clog (0 if none).
+    pub arch_grains: u32,
+    /// Grains removed to restart the flow.
+    pub removed_grains: u32,
+}
+
+/// Where the protocol of one silo stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Phase {
+    /// Grains falling onto the closed outlet; `quiet` steps at or below `E_rest` so far.
+    Settling { quiet: u64 },
+    /// The outlet is open and an avalanche is in progress (or the silo is
+    /// quiet and about to be declared clogged).
+    Flowing(Flow),
+    /// The replica holds all its avalanches.
+    Finished,
+}
+
+/// The avalanche in progress.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Flow {
+    pub start_step: u64,
+    pub passages: u64,
+    pub first_step: Option<u64>,
+    pub last_step: u64,
+    /// Consecutive steps at or below `E_rest`.
+    pub quiet: u64,
+    /// Energy sums since the start, and their values at the first and last passage.
+    running: [f64; 3],
+    at_first: [f64; 3],
+    at_last: [f64; 3],
+}
+
+/// Failures of the protocol.
+#[derive(Debug, thiserror::Error)]
+pub enum ProtocolError {
+    #[error(transparent)]
+    Silo(#[from] SiloError),
+    #[error("the fill did not settle within settle_max_tau = {max_tau} tau (kinetic energy {ke:.3e} > E_rest = {e_rest:.3e} m g d); raise protocol.settle_max_tau")]
+    NotSettled { max_tau: f64, ke: f64, e_rest: f64 },
+    #[error("replica {replica}: {run} avalanches of size 0 in a row (at t = {time:.1} tau): removing arch grains does not restart the flow, so the unclogging is broken")]
+    ZeroRun { replica: u32, run: u32, time: f64 },
+}
+
+/// What happened in a step that the caller may want to know.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// The fill settled and the outlet was opened.
+    Opened { kinetic_energy: f64 },
+    /// An avalanche ended in a clog and was recorded.
+    Avalanche(Box<Avalanche>),
+    /// The replica has all its avalanches.
+    Finished,
+}
+
+/// One silo running the protocol until it holds its share of avalanches.
+pub struct Replica {
+    pub index: u32,
+    pub silo: Silo,
+    pub rng: ChaCha8Rng,
+    pub phase: Phase,
+    /// Avalanches this replica must record (not counting its transient).
+    pub target: u64,
+    pub records: Vec<Avalanche>,
+    e_rest: f64,
+    window: u64,
+    settle_max_steps: u64,
+    max_zero_run: u32,
+    zero_run: u32,
+    include_transient: bool,
+    /// Kinetic energy measured when the outlet was opened.
+    pub opening_energy: Option<f64>,
+    pub total_passages: u64,
+}
+
+/// The seed of replica `k`: SplitMix64 of the series seed and the index, so
+/// that replicas are independent and a series is the same on any machine.
+pub fn replica_seed(seed: u64, k: u32) -> u64 {
+    let mut z = seed ^ (u64::from(k) + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl Replica {
+    /// Build the silo of `cfg` and fill it (the grains start falling at the
+    /// first step). `target` is this replica's share of the avalanches.
+    pub fn new(cfg: &Config, index: u32, target: u64) -> Result<Self, ProtocolError> {
+        let geometry = Geometry {
+            width: cfg.silo.width,
+            outlet: cfg.silo.outlet,
+            base_spacing: cfg.silo.base_spacing,
+        };
+        let dt = cfg.dt();
+        let params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin);
+        let mut silo = Silo::new(geometry, params, cfg.silo.reinjection_gap, cfg.silo.relocate_below);
+        let mut rng = ChaCha8Rng::seed_from_u64(replica_seed(cfg.seed, index));
+        silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng)?;
+        Ok(Self {
+            index,
+            silo,
+            rng,
+            phase: Phase::Settling { quiet: 0 },
+            target,
+            records: vec![],
+            e_rest: cfg.rest_energy(),
+            window: cfg.protocol.clog_window,
+            settle_max_steps: (cfg.settle_max_tau() / dt).ceil() as u64,
+            max_zero_run: cfg.protocol.max_zero_run,
+            zero_run: 0,
+            include_transient: cfg.protocol.include_transient,
+            opening_energy: None,
+            total_passages: 0,
+        })
+    }
+
+    pub fn e_rest(&self) -> f64 {
+        self.e_rest
+    }
+
+    /// Avalanches recorded that count towards the target.
+    pub fn counted(&self) -> u64 {
+        self.records
+            .iter()
+            .filter(|a| self.include_transient || !a.transient)
+            .count() as u64
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.phase == Phase::Finished
+    }
+
+    /// Run to the end, calling `on_step` every `every` steps (for progress).
+    pub fn run(&mut self, every: u64, mut on_step: impl FnMut(&Replica, Option<&Event>)) -> Result<(), ProtocolError> {
+        while !self.is_finished() {
+            let event = self.advance()?;
+            if event.is_some() || self.silo.world.steps % every == 0 {
+                on_step(self, event.as_ref());
+            }
+        }
+        Ok(())
+    }
+
+    /// One time step of the protocol.
+    pub fn advance(&mut self) -> Result<Option<Event>, ProtocolError> {
+        let step = self.silo.step(&mut self.rng)?;
+        let steps = self.silo.world.steps;
+        let quiet_now = step.kinetic_energy <= self.e_rest;
+        match &mut self.phase {
+            Phase::Settling { quiet } => {
+                *quiet = if quiet_now { *quiet + 1 } else { 0 };
+                if *quiet >= self.window {
+                    self.silo.open_outlet();
+                    self.opening_energy = Some(step.kinetic_energy);
+                    self.phase = Phase::Flowing(Flow {
+                        start_step: steps,
+                        ..Flow::default()
+                    });
+                    return Ok(Some(Event::Opened {
+                        kinetic_energy: step.kinetic_energy,
+                    }));
+                }
+                if steps >= self.settle_max_steps {
+                    return Err(ProtocolError::NotSettled {
+                        max_tau: self.settle_max_steps as f64 * self.silo.params.dt,
+                        ke: step.kinetic_energy,
+                        e_rest: self.e_rest,
+                    });
+                }
+                Ok(None)
+            }
+            Phase::Flowing(flow) => {
+                let e = step.energies;
+                for (acc, v) in flow.running.iter_mut().zip([e.inside, e.rotational, e.pile]) {
+                    *acc += v;
+                }
+                if step.passages > 0 {
+                    if flow.first_step.is_none() {
+                        flow.first_step = Some(steps);
+                        flow.at_first = flow.running;
+                    }
+                    flow.passages += u64::from(step.passages);
+                    self.total_passages += u64::from(step.passages);
+                    flow.last_step = steps;
+                    flow.at_last = flow.running;
+                    flow.quiet = 0;
+                }
+                flow.quiet = if quiet_now { flow.quiet + 1 } else { 0 };
+                if flow.quiet < self.window {
+                    return Ok(None);
+                }
+                let flow = std::mem::take(flow);
+                self.clogged(flow).map(Some)
+            }
+            Phase::Finished => Ok(Some(Event::Finished)),
+        }
+    }
+
+    /// The silo is clogged: record the avalanche, break the arch, go on.
+    fn clogged(&mut self, flow: Flow) -> Result<Event, ProtocolError> {
+        let dt = self.silo.params.dt;
+        let steps = self.silo.world.steps;
+        let arch = self.silo.blocking_arch();
+        let removed = match &arch {
+            Some(a) => arch::keystone_and_neighbours(a, &self.silo.world.pos),
+            None => self.silo.nearest_outlet(3),
+        };
+        let record = self.record(&flow, arch.as_ref().map(|a| a.len()), removed.len(), dt, steps);
+        for &g in &removed {
+            self.silo.relocate_on_top(g, &mut self.rng);
+        }
+
+        self.zero_run = if record.size == 0 { self.zero_run + 1 } else { 0 };
+        if self.zero_run >= self.max_zero_run {
+            return Err(ProtocolError::ZeroRun {
+                replica: self.index,
+                run: self.zero_run,
+                time: steps as f64 * dt,
+            });
+        }
+        self.records.push(record.clone());
+        self.phase = if self.counted() >= self.target {
+            Phase::Finished
+        } else {
+            Phase::Flowing(Flow {
+                start_step: steps,
+                ..Flow::default()
+            })
+        };
+        Ok(Event::Avalanche(Box::new(record)))
+    }
+
+    fn record(&self, flow: &Flow, arch_len: Option<usize>, removed: usize, dt: f64, steps: u64) -> Avalanche {
+        let size = flow.passages;
+        let (first, last) = match flow.first_step {
+            Some(f) => (Some(f as f64 * dt), Some(flow.last_step as f64 * dt)),
+            None => (None, None),
+        };
+        let span_steps = flow.first_step.map_or(0, |f| flow.last_step - f);
+        let duration = span_steps as f64 * dt;
+        let rate = (size >= 2 && duration > 0.0).then(|| (size - 1) as f64 / duration);
+        let mean = |k: usize| (span_steps > 0).then(|| (flow.at_last[k] - flow.at_first[k]) / span_steps as f64);
+        let lab = |v: Option<f64>| v.map(|e| e * lab::ENERGY_MM2_S2);
+        let (ke, rot, pile) = (mean(0), mean(1), mean(2));
+        Avalanche {
+            replica: self.index,
+            index: self.records.len() as u32,
+            size,
+            transient: self.records.is_empty(),
+            arch_found: arch_len.is_some(),
+            start_tau: flow.start_step as f64 * dt,
+            first_passage_tau: first,
+            last_passage_tau: last,
+            duration_tau: duration,
+            duration_s: duration * lab::TAU_S,
+            clog_tau: steps as f64 * dt,
+            flow_rate_per_tau: rate,
+            flow_rate_per_s: rate.map(|q| q / lab::TAU_S),
+            kinetic_energy: ke,
+            kinetic_energy_mm2_s2: lab(ke),
+            rotational_energy: rot,
+            rotational_energy_mm2_s2: lab(rot),
+            pile_energy: pile,
+            pile_energy_mm2_s2: lab(pile),
+            arch_grains: arch_len.unwrap_or(0) as u32,
+            removed_grains: removed as u32,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lab_units() {
+        assert!((lab::TAU_S - (1e-3f64 / 9.81).sqrt()).abs() < 1e-15);
+        assert!((lab::ENERGY_MM2_S2 - 9.81 * 1e3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn replica_seeds_differ() {
+        let s: Vec<u64> = (0..8).map(|k| replica_seed(1, k)).collect();
+        for i in 0..8 {
+            for j in i + 1..8 {
+                assert_ne!(s[i], s[j]);
+            }
+        }
+        assert_ne!(replica_seed(1, 0), replica_seed(2, 0));
+    }
+}

@@ -1,0 +1,332 @@
+//! A clogging series: `replicas` independent silos run in parallel, their
+//! avalanches pooled in replica order, the statistics, and the result files.
+//!
+//! Replica `k` records `share(k)` avalanches with its own seed derived from
+//! the series seed, so a series is byte-identical for any number of threads.
+
+use crate::config::Config;
+use crate::protocol::{Avalanche, Event, ProtocolError, Replica};
+use crate::stats::SeriesStats;
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+pub const CONFIG_FILE: &str = "config.toml";
+pub const AVALANCHES_FILE: &str = "avalanches.csv";
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// The version of `silo` and the commit it was built from.
+pub fn provenance() -> (&'static str, &'static str) {
+    (env!("CARGO_PKG_VERSION"), env!("SILO_GIT_COMMIT"))
+}
+
+/// How to run a series (what does not change its results).
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Write into a non-empty output directory.
+    pub overwrite: bool,
+    /// Draw a progress bar on a terminal.
+    pub progress: bool,
+    /// Worker threads (0: one per replica, up to the cores).
+    pub threads: usize,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    pub silo_version: String,
+    pub git_commit: String,
+    pub outlet: f64,
+    pub gravity: f64,
+    pub grains: u32,
+    pub width: f64,
+    pub seed: u64,
+    pub replicas: u32,
+    pub dt: f64,
+    /// `E_rest` (m g d).
+    pub e_rest: f64,
+    /// Kinetic energy measured when each replica's outlet opened (m g d).
+    pub opening_kinetic_energy: Vec<f64>,
+    pub clog_window_steps: u64,
+    pub clog_window_tau: f64,
+    pub transients_excluded: bool,
+    #[serde(flatten)]
+    pub stats: SeriesStats,
+    /// Every avalanche recorded, transients included.
+    pub avalanches_recorded: u64,
+    pub grains_passed: u64,
+    pub simulated_tau: f64,
+    pub grain_steps: u64,
+    pub wall_seconds: f64,
+    pub grain_steps_per_second: f64,
+}
+
+/// What a finished series gives back.
+pub struct SeriesResult {
+    pub records: Vec<Avalanche>,
+    pub summary: Summary,
+}
+
+/// Avalanches of replica `k` out of `n` for `total`: as even as possible,
+/// the first replicas taking the remainder.
+pub fn share(total: u64, replicas: u32, k: u32) -> u64 {
+    let r = u64::from(replicas);
+    total / r + u64::from(u64::from(k) < total % r)
+}
+
+/// Check that `dir` can take results: absent or empty, unless overwriting.
+pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<()> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            bail!("output {} exists and is not a directory", dir.display());
+        }
+        let non_empty = std::fs::read_dir(dir)
+            .with_context(|| format!("cannot read output directory {}", dir.display()))?
+            .next()
+            .is_some();
+        if non_empty && !overwrite {
+            bail!(
+                "output directory {} is not empty: refusing to overwrite results (pass --overwrite, or choose another --out)",
+                dir.display()
+            );
+        }
+    } else {
+        let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !parent.is_dir() {
+            bail!("cannot create output directory {}: parent {} does not exist", dir.display(), parent.display());
+        }
+        std::fs::create_dir(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// Write `bytes` to `path` atomically: a temporary file, fsync, rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The avalanche table as CSV text (header and one row per avalanche).
+pub fn avalanches_csv(records: &[Avalanche]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(vec![]);
+    if records.is_empty() {
+        w.write_record(AVALANCHE_COLUMNS)?;
+    }
+    for r in records {
+        w.serialize(r)?;
+    }
+    Ok(w.into_inner()?)
+}
+
+/// Columns of `avalanches.csv`, in order.
+pub const AVALANCHE_COLUMNS: [&str; 21] = [
+    "replica",
+    "index",
+    "size",
+    "transient",
+    "arch_found",
+    "start_tau",
+    "first_passage_tau",
+    "last_passage_tau",
+    "duration_tau",
+    "duration_s",
+    "clog_tau",
+    "flow_rate_per_tau",
+    "flow_rate_per_s",
+    "kinetic_energy",
+    "kinetic_energy_mm2_s2",
+    "rotational_energy",
+    "rotational_energy_mm2_s2",
+    "pile_energy",
+    "pile_energy_mm2_s2",
+    "arch_grains",
+    "removed_grains",
+];
+
+/// Run the series of `cfg` into `out` (already prepared).
+pub fn run_series(cfg: &Config, out: &Path, opts: &RunOptions) -> Result<SeriesResult> {
+    let cfg = cfg.resolved();
+    write_atomic(&out.join(CONFIG_FILE), cfg.to_toml().as_bytes())?;
+    let started = Instant::now();
+
+    let bar = if opts.progress {
+        ProgressBar::with_draw_target(Some(cfg.avalanches), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} avalanches  {msg}  ({per_sec}, ETA {eta})",
+        )
+        .expect("valid template"),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
+    let passed = AtomicU64::new(0);
+    let sim_steps = AtomicU64::new(0);
+    let dt = cfg.dt();
+    let report_every = 10_000;
+
+    let threads = if opts.threads == 0 {
+        (cfg.replicas as usize).min(std::thread::available_parallelism().map_or(1, |n| n.get()))
+    } else {
+        opts.threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")?;
+    let replicas: Vec<Result<Replica, ProtocolError>> = pool.install(|| {
+        (0..cfg.replicas)
+            .into_par_iter()
+            .map(|k| {
+                let mut replica = Replica::new(&cfg, k, share(cfg.avalanches, cfg.replicas, k))?;
+                let (mut last_steps, mut last_passed) = (0, 0);
+                replica.run(report_every, |r, event| {
+                    let steps = r.silo.world.steps;
+                    sim_steps.fetch_add(steps - last_steps, Ordering::Relaxed);
+                    passed.fetch_add(r.total_passages - last_passed, Ordering::Relaxed);
+                    (last_steps, last_passed) = (steps, r.total_passages);
+                    if let Some(Event::Avalanche(a)) = event {
+                        if !a.transient || cfg.protocol.include_transient {
+                            bar.inc(1);
+                        }
+                    }
+                    bar.set_message(format!(
+                        "{} grains passed, {:.0} tau simulated",
+                        passed.load(Ordering::Relaxed),
+                        sim_steps.load(Ordering::Relaxed) as f64 * dt / f64::from(cfg.replicas)
+                    ));
+                })?;
+                Ok(replica)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let replicas = replicas.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let wall = started.elapsed().as_secs_f64();
+
+    let records: Vec<Avalanche> = replicas.iter().flat_map(|r| r.records.iter().cloned()).collect();
+    let stats = SeriesStats::of(&records, cfg.protocol.include_transient);
+    let steps: u64 = replicas.iter().map(|r| r.silo.world.steps).sum();
+    let grain_steps = steps * u64::from(cfg.silo.grains);
+    let (version, commit) = provenance();
+    let summary = Summary {
+        silo_version: version.into(),
+        git_commit: commit.into(),
+        outlet: cfg.silo.outlet,
+        gravity: cfg.protocol.gravity,
+        grains: cfg.silo.grains,
+        width: cfg.silo.width,
+        seed: cfg.seed,
+        replicas: cfg.replicas,
+        dt,
+        e_rest: cfg.rest_energy(),
+        opening_kinetic_energy: replicas.iter().map(|r| r.opening_energy.unwrap_or(f64::NAN)).collect(),
+        clog_window_steps: cfg.protocol.clog_window,
+        clog_window_tau: cfg.protocol.clog_window as f64 * dt,
+        transients_excluded: !cfg.protocol.include_transient,
+        stats,
+        avalanches_recorded: records.len() as u64,
+        grains_passed: replicas.iter().map(|r| r.total_passages).sum(),
+        simulated_tau: replicas.iter().map(|r| r.silo.time()).sum(),
+        grain_steps,
+        wall_seconds: wall,
+        grain_steps_per_second: grain_steps as f64 / wall,
+    };
+    write_atomic(&out.join(AVALANCHES_FILE), &avalanches_csv(&records)?)?;
+    write_atomic(
+        &out.join(SUMMARY_FILE),
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )?;
+    Ok(SeriesResult { records, summary })
+}
+
+/// A default output directory under `./runs/` that does not exist yet.
+pub fn fresh_run_dir(cfg: &Config) -> PathBuf {
+    let base = format!(
+        "runs/D{}_G{}_seed{}",
+        cfg.silo.outlet, cfg.protocol.gravity, cfg.seed
+    );
+    let mut dir = PathBuf::from(&base);
+    let mut k = 2;
+    while dir.exists() {
+        dir = PathBuf::from(format!("{base}_{k}"));
+        k += 1;
+    }
+    dir
+}
+
+/// A readable table of a summary for the terminal.
+pub fn summary_table(s: &Summary) -> String {
+    let opt = |v: Option<f64>, unit: &str| v.map_or("—".to_string(), |v| format!("{v:.4} {unit}"));
+    let exp = s.stats.exponential.as_ref();
+    let rows = [
+        ("outlet D", format!("{} d", s.outlet)),
+        ("gravity Gamma", format!("{} g", s.gravity)),
+        ("grains N", s.grains.to_string()),
+        ("time step", format!("{:.3e} tau", s.dt)),
+        ("E_rest", format!("{:.3e} m g d", s.e_rest)),
+        (
+            "avalanches",
+            format!(
+                "{} in statistics ({} recorded, {} of size 0, {} arches not found)",
+                s.stats.avalanches, s.avalanches_recorded, s.stats.zero_avalanches, s.stats.arches_not_found
+            ),
+        ),
+        ("mean size <s>", format!("{:.3} ± {:.3} grains", s.stats.mean_size, s.stats.mean_size_sem)),
+        ("flow rate Q", opt(s.stats.flow_rate_per_s, "grains/s")),
+        ("kinetic energy E_k", opt(s.stats.kinetic_energy_mm2_s2, "mm²/s²")),
+        (
+            "exponential law",
+            exp.map_or("—".into(), |e| {
+                format!(
+                    "p = {:.4}, chi2/dof = {}, p-value = {}",
+                    e.p,
+                    match (e.chi2, e.dof) {
+                        (Some(c), Some(d)) => format!("{c:.2}/{d}"),
+                        _ => "too few bins".into(),
+                    },
+                    e.p_value.map_or("—".into(), |p| format!("{p:.3}"))
+                )
+            }),
+        ),
+        ("simulated", format!("{:.1} tau ({} grains passed)", s.simulated_tau, s.grains_passed)),
+        (
+            "cost",
+            format!(
+                "{:.3e} grain-steps in {:.1} s ({:.3e} grain-steps/s)",
+                s.grain_steps as f64, s.wall_seconds, s.grain_steps_per_second
+            ),
+        ),
+    ];
+    rows.iter().map(|(k, v)| format!("  {k:<20} {v}\n")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_add_up() {
+        for total in [1, 7, 100] {
+            for r in 1..=7u32.min(total as u32) {
+                let sum: u64 = (0..r).map(|k| share(total, r, k)).sum();
+                assert_eq!(sum, total);
+            }
+        }
+    }
+}

@@ -1,0 +1,370 @@
+//! The silo of MODEL.md §3 on top of the engine: the walls, the rough base of
+//! fixed grains with its outlet and plug, the random fill, passages through
+//! the outlet, relocation of passed grains onto the pile, and the blocking
+//! arch.
+
+pub mod arch;
+
+use crate::engine::contact::{INERTIA, RADIUS};
+use crate::engine::{self, Observer, Params, Scratch, World};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// Geometry of the container.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geometry {
+    /// Width `W` (walls at `x = 0` and `x = W`).
+    pub width: f64,
+    /// Free width `D` of the outlet between the rim grains' surfaces.
+    pub outlet: f64,
+    /// Spacing of the base grains' centres.
+    pub base_spacing: f64,
+}
+
+impl Geometry {
+    pub fn centre(&self) -> f64 {
+        0.5 * self.width
+    }
+
+    /// Centres (x) of the two rim grains that flank the outlet.
+    pub fn rims(&self) -> (f64, f64) {
+        let half = 0.5 * (self.outlet + 2.0 * RADIUS);
+        (self.centre() - half, self.centre() + half)
+    }
+
+    /// The base: rim grains at `W/2 +- (D + 1)/2`, continued outward at the
+    /// base spacing up to the walls.
+    pub fn base(&self) -> Vec<[f64; 2]> {
+        let (l, r) = self.rims();
+        let eps = 1e-9;
+        let mut left: Vec<[f64; 2]> = (0..)
+            .map(|k| l - k as f64 * self.base_spacing)
+            .take_while(|&x| x >= -eps)
+            .map(|x| [x, 0.0])
+            .collect();
+        left.reverse();
+        let right = (0..)
+            .map(|k| r + k as f64 * self.base_spacing)
+            .take_while(|&x| x <= self.width + eps)
+            .map(|x| [x, 0.0]);
+        left.into_iter().chain(right).collect()
+    }
+
+    /// Fixed grains that close the outlet during the fill, evenly spaced
+    /// between the rims at no more than the base spacing.
+    pub fn plug(&self) -> Vec<[f64; 2]> {
+        let (l, r) = self.rims();
+        let m = ((r - l) / self.base_spacing - 1e-9).ceil() as usize;
+        let step = (r - l) / m as f64;
+        (1..m).map(|k| [l + k as f64 * step, 0.0]).collect()
+    }
+
+    /// Whether `x` lies in the outlet span (between the rim grains' centres).
+    #[inline]
+    pub fn in_outlet(&self, x: f64) -> bool {
+        let (l, r) = self.rims();
+        x > l && x < r
+    }
+}
+
+/// Per-grain bookkeeping of the silo, filled in by the engine's observer
+/// hook so that it costs no extra pass over the grains.
+#[derive(Clone, Debug, Default)]
+pub struct Tracker {
+    /// The grain's passage has been counted (cleared when it is relocated).
+    pub passed: Vec<bool>,
+    /// Relocated and still falling: not yet part of the pile.
+    pub in_flight: Vec<bool>,
+    /// Grains below the relocation height, to relocate after this step.
+    pub to_relocate: Vec<usize>,
+    outlet: (f64, f64),
+    relocate_below: f64,
+    sums: StepEnergies,
+    passages: u32,
+}
+
+/// Energies of the grains inside the silo (centre above `y = 0`), one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepEnergies {
+    /// Translational kinetic energy of the grains inside the silo.
+    pub inside: f64,
+    /// Rotational kinetic energy of the grains inside the silo.
+    pub rotational: f64,
+    /// Translational kinetic energy of the pile alone (relocated grains still falling excluded).
+    pub pile: f64,
+}
+
+impl Observer for Tracker {
+    #[inline(always)]
+    fn grain(&mut self, i: usize, pos: [f64; 2], vel: [f64; 2], omega: f64, touching: bool) {
+        let inside = (pos[1] > 0.0) as u8 as f64;
+        let e = 0.5 * (vel[0] * vel[0] + vel[1] * vel[1]);
+        self.in_flight[i] &= !touching;
+        let pile = inside * (!self.in_flight[i]) as u8 as f64;
+        self.sums.inside += inside * e;
+        self.sums.rotational += inside * 0.5 * INERTIA * omega * omega;
+        self.sums.pile += pile * e;
+        if pos[1] < 0.0 && !self.passed[i] && pos[0] > self.outlet.0 && pos[0] < self.outlet.1 {
+            self.passed[i] = true;
+            self.passages += 1;
+        }
+        if pos[1] < self.relocate_below {
+            self.to_relocate.push(i);
+        }
+    }
+}
+
+/// What one step of the silo did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SiloStep {
+    /// Translational kinetic energy of all mobile grains (the clog criterion).
+    pub kinetic_energy: f64,
+    pub energies: StepEnergies,
+    /// Grains that passed the outlet during this step.
+    pub passages: u32,
+}
+
+/// Why the silo could not do what it was asked.
+#[derive(Debug, thiserror::Error)]
+pub enum SiloError {
+    #[error("grains cannot fit: placed {placed} of {wanted} grains without overlap in the fill region (x in [{x0}, {x1}], y in [{y0:.2}, {y1:.2}])")]
+    CannotFit {
+        placed: usize,
+        wanted: usize,
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+    },
+    #[error("grain {grain} left the silo at step {step}: position ({x}, {y}) is not below the outlet")]
+    Escaped { grain: usize, step: u64, x: f64, y: f64 },
+}
+
+/// A silo with its grains: the geometry, the engine state and the bookkeeping.
+pub struct Silo {
+    pub geometry: Geometry,
+    pub params: Params,
+    pub world: World,
+    pub scratch: Scratch,
+    pub tracker: Tracker,
+    pub reinjection_gap: f64,
+    pub open: bool,
+}
+
+impl Silo {
+    /// An empty silo with its outlet closed by the plug.
+    pub fn new(geometry: Geometry, params: Params, reinjection_gap: f64, relocate_below: f64) -> Self {
+        let mut fixed = geometry.base();
+        fixed.extend(geometry.plug());
+        let world = World::new(
+            fixed,
+            engine::Walls {
+                left: 0.0,
+                right: geometry.width,
+            },
+        );
+        let (l, r) = geometry.rims();
+        Self {
+            geometry,
+            params,
+            world,
+            scratch: Scratch::default(),
+            tracker: Tracker {
+                outlet: (l, r),
+                relocate_below,
+                ..Tracker::default()
+            },
+            reinjection_gap,
+            open: false,
+        }
+    }
+
+    /// Place `n` grains at random, without overlap, at rest, in a region above
+    /// the base whose area fraction is `packing` (MODEL.md §4.1).
+    pub fn fill(&mut self, n: usize, packing: f64, rng: &mut ChaCha8Rng) -> Result<(), SiloError> {
+        let (x0, x1) = (RADIUS, self.geometry.width - RADIUS);
+        let y0 = 2.0 * RADIUS + 0.05;
+        let area = n as f64 * std::f64::consts::FRAC_PI_4;
+        let y1 = y0 + area / (packing * (x1 - x0));
+        // A grid of unit cells: a new disk can only overlap disks in the 3x3 block.
+        let nx = (x1 - x0).ceil() as usize + 1;
+        let ny = (y1 - y0).ceil() as usize + 1;
+        let mut cells: Vec<Vec<usize>> = vec![vec![]; nx * ny];
+        let mut placed: Vec<[f64; 2]> = Vec::with_capacity(n);
+        let max_tries = 10_000 * n.max(1);
+        let mut tries = 0;
+        while placed.len() < n {
+            tries += 1;
+            if tries > max_tries || x1 < x0 {
+                return Err(SiloError::CannotFit {
+                    placed: placed.len(),
+                    wanted: n,
+                    x0,
+                    x1,
+                    y0,
+                    y1,
+                });
+            }
+            let p = [rng.gen_range(x0..=x1), rng.gen_range(y0..=y1)];
+            let (cx, cy) = (((p[0] - x0) as usize).min(nx - 1), ((p[1] - y0) as usize).min(ny - 1));
+            let clear = (cy.saturating_sub(1)..=(cy + 1).min(ny - 1)).all(|y| {
+                (cx.saturating_sub(1)..=(cx + 1).min(nx - 1)).all(|x| {
+                    cells[y * nx + x].iter().all(|&k| {
+                        let q = placed[k];
+                        (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) >= 1.0
+                    })
+                })
+            });
+            if clear {
+                cells[cy * nx + cx].push(placed.len());
+                placed.push(p);
+            }
+        }
+        for p in placed {
+            self.world.add_grain(p, [0.0; 2]);
+        }
+        self.tracker.passed = vec![false; n];
+        self.tracker.in_flight = vec![false; n];
+        Ok(())
+    }
+
+    /// Open the outlet: remove the plug.
+    pub fn open_outlet(&mut self) {
+        self.world.set_fixed(self.geometry.base());
+        self.open = true;
+    }
+
+    pub fn time(&self) -> f64 {
+        self.world.time(self.params.dt)
+    }
+
+    /// One time step, then relocation of the grains that have cleared the base.
+    pub fn step(&mut self, rng: &mut ChaCha8Rng) -> Result<SiloStep, SiloError> {
+        self.tracker.sums = StepEnergies::default();
+        self.tracker.passages = 0;
+        self.tracker.to_relocate.clear();
+        let report = engine::step(&self.params, &mut self.world, &mut self.scratch, &mut self.tracker);
+        let out = SiloStep {
+            kinetic_energy: report.kinetic_energy,
+            energies: self.tracker.sums,
+            passages: self.tracker.passages,
+        };
+        for k in 0..self.tracker.to_relocate.len() {
+            let g = self.tracker.to_relocate[k];
+            if !self.tracker.passed[g] {
+                let [x, y] = self.world.pos[g];
+                return Err(SiloError::Escaped {
+                    grain: g,
+                    step: self.world.steps,
+                    x,
+                    y,
+                });
+            }
+            self.relocate_on_top(g, rng);
+        }
+        Ok(out)
+    }
+
+    /// Height of the pile's surface over `[x - 1, x + 1]`: the top of the
+    /// highest grain there that is part of the pile (relocated grains still
+    /// falling and grains below the base do not count).
+    fn surface_at(&self, x: f64, skip: usize) -> f64 {
+        let mut h = RADIUS; // the base grains' top
+        for (k, p) in self.world.pos.iter().enumerate() {
+            if k != skip && !self.tracker.in_flight[k] && p[1] > 0.0 && (p[0] - x).abs() < 2.0 * RADIUS {
+                h = h.max(p[1] + RADIUS);
+            }
+        }
+        h
+    }
+
+    /// Relocate grain `g` at rest about one gap above the pile's surface, at a
+    /// random `x` where it overlaps nothing (MODEL.md §4.4).
+    pub fn relocate_on_top(&mut self, g: usize, rng: &mut ChaCha8Rng) {
+        let (x0, x1) = (RADIUS, self.geometry.width - RADIUS);
+        let mut lift = 0.0;
+        let target = loop {
+            let mut found = None;
+            for _ in 0..100 {
+                let x = rng.gen_range(x0..=x1);
+                let y = self.surface_at(x, g) + self.reinjection_gap + RADIUS + lift;
+                let free = self.world.pos.iter().enumerate().all(|(k, q)| {
+                    k == g || (q[0] - x).powi(2) + (q[1] - y).powi(2) >= 4.0 * RADIUS * RADIUS
+                });
+                if free {
+                    found = Some([x, y]);
+                    break;
+                }
+            }
+            match found {
+                Some(p) => break p,
+                None => lift += 2.0 * RADIUS,
+            }
+        };
+        self.world.relocate(g, target);
+        self.tracker.passed[g] = false;
+        self.tracker.in_flight[g] = true;
+    }
+
+    /// The blocking arch over the outlet, as indices of mobile grains from
+    /// the left foot to the right foot.
+    pub fn blocking_arch(&self) -> Option<Vec<usize>> {
+        let (mobile, fixed) = self.world.contacts();
+        arch::find_arch(&arch::ArchInput {
+            pos: &self.world.pos,
+            fixed: &self.world.fixed,
+            contacts: &mobile,
+            base_contacts: &fixed,
+            outlet_centre: self.geometry.centre(),
+        })
+    }
+
+    /// The `k` mobile grains nearest the outlet's centre (fallback when no arch is found).
+    pub fn nearest_outlet(&self, k: usize) -> Vec<usize> {
+        let c = [self.geometry.centre(), 0.0];
+        let mut idx: Vec<usize> = (0..self.world.len()).collect();
+        let d2 = |g: usize| {
+            let p = self.world.pos[g];
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)
+        };
+        idx.sort_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)));
+        idx.truncate(k);
+        idx
+    }
+
+    /// Number of mobile grains whose centre is above the base.
+    pub fn grains_inside(&self) -> usize {
+        self.world.pos.iter().filter(|p| p[1] > 0.0).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outlet_is_exactly_d_between_rim_surfaces() {
+        for d in [2.5, 3.0, 3.5, 4.0, 4.5, 5.0] {
+            let g = Geometry {
+                width: 18.0,
+                outlet: d,
+                base_spacing: 0.5,
+            };
+            let base = g.base();
+            let (l, r) = g.rims();
+            assert!(((r - RADIUS) - (l + RADIUS) - d).abs() < 1e-12);
+            // No base grain inside the gap, spacing 0.5 everywhere else.
+            assert!(base.iter().all(|p| p[0] <= l + 1e-12 || p[0] >= r - 1e-12));
+            for w in base.windows(2) {
+                let gap = w[1][0] - w[0][0];
+                assert!((gap - 0.5).abs() < 1e-9 || (gap - (d + 1.0)).abs() < 1e-9, "gap {gap}");
+            }
+            assert!(base[0][0] >= 0.0 && base[0][0] < 0.5 + 1e-9);
+            // The plug closes the gap at no more than the base spacing.
+            let mut all = base.clone();
+            all.extend(g.plug());
+            all.sort_by(|a, b| a[0].total_cmp(&b[0]));
+            assert!(all.windows(2).all(|w| w[1][0] - w[0][0] <= 0.5 + 1e-9));
+        }
+    }
+}
