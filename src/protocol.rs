@@ -247,7 +247,6 @@ impl Replica {
                     self.total_passages += u64::from(step.passages);
                     flow.last_step = steps;
                     flow.at_last = flow.running;
-                    flow.quiet = 0;
                 }
                 flow.quiet = if quiet_now { flow.quiet + 1 } else { 0 };
                 if flow.quiet < self.window {

@@ -13,8 +13,9 @@
 //! - the spring elongation integrates `zeta += v_t dt` and the trial force is
 //!   `F_t = -k_t zeta - gamma_t v_t`;
 //! - Coulomb: when `|F_t| > mu |F_n|` (full `F_n`, dashpot included) the pair
-//!   slides, `F_t = mu |F_n| sign(F_t trial)` and the spring alone carries it:
-//!   `zeta = -F_t / k_t`;
+//!   slides, `F_t = mu |F_n| sign(F_t trial)`; a spring stretched beyond the
+//!   limit is truncated to it, `zeta = -F_t / k_t`, so that the spring alone
+//!   carries the limit (see [`SlidingSpring`] for the variants);
 //! - grain `i` receives `F_n n + F_t t`, grain `j` the opposite; both receive
 //!   the torque `-R F_t` (the tangential force acts at their surfaces, on
 //!   opposite sides of each centre).
@@ -37,11 +38,20 @@ pub enum Damping {
     ReducedMass,
 }
 
-/// What the tangential spring holds while the pair slides.
+/// What the tangential spring holds while the pair slides (`|F_t|` is the
+/// Coulomb limit in every case).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SlidingSpring {
-    /// MODEL.md: the spring alone carries the Coulomb limit, `k_t |zeta| = mu |F_n|`.
+    /// Default. The spring is truncated to the limit when it alone exceeds it
+    /// (`k_t |zeta| = mu |F_n|`, MODEL.md's rule), and otherwise keeps its
+    /// elongation: when the dashpot is what exceeds the limit, the spring is
+    /// not stretched up to it. Energy never grows (docs/physics.md).
+    Capped,
+    /// MODEL.md read literally: on every sliding step the spring alone is set
+    /// to the limit. When the dashpot alone exceeds the limit (the onset of a
+    /// fast grazing contact) this stretches the spring by fiat and stores
+    /// energy no force paid for.
     Limit,
     /// LAMMPS: spring plus dashpot sit on the limit (can load the spring backwards).
     SpringPlusDashpot,
@@ -79,7 +89,7 @@ impl Default for ContactLaw {
             gamma_t: 200.0,
             mu: 0.5,
             damping: Damping::Direct,
-            sliding_spring: SlidingSpring::Limit,
+            sliding_spring: SlidingSpring::Capped,
             clamp_normal: false,
         }
     }
@@ -113,7 +123,7 @@ impl ContactLaw {
             gn: self.gamma_n * factor,
             gt: self.gamma_t * factor,
             mu: self.mu,
-            spring_plus_dashpot: self.sliding_spring == SlidingSpring::SpringPlusDashpot,
+            sliding: self.sliding_spring,
             clamp_normal: self.clamp_normal,
             reduced_mass,
         }
@@ -150,7 +160,7 @@ pub struct PairLaw {
     pub gn: f64,
     pub gt: f64,
     pub mu: f64,
-    pub spring_plus_dashpot: bool,
+    pub sliding: SlidingSpring,
     pub clamp_normal: bool,
     pub reduced_mass: f64,
 }
@@ -179,15 +189,22 @@ impl PairLaw {
         let limit = self.mu * fnorm.abs();
         let sliding = trial.abs() > limit;
         let ft = if sliding { limit.copysign(trial) } else { trial };
-        *zeta = if sliding {
-            if self.spring_plus_dashpot {
-                -(ft + self.gt * vt) * self.inv_kt
-            } else {
-                -ft * self.inv_kt
-            }
+        if sliding {
+            *zeta = match self.sliding {
+                SlidingSpring::Capped => {
+                    let cap = limit * self.inv_kt;
+                    if z.abs() > cap {
+                        -ft * self.inv_kt
+                    } else {
+                        z
+                    }
+                }
+                SlidingSpring::Limit => -ft * self.inv_kt,
+                SlidingSpring::SpringPlusDashpot => -(ft + self.gt * vt) * self.inv_kt,
+            };
         } else {
-            z
-        };
+            *zeta = z;
+        }
         ContactForce {
             normal: fnorm,
             tangential: ft,
@@ -223,12 +240,33 @@ mod tests {
         assert!((tc - 7.46e-3).abs() < 0.01e-3, "tc = {tc}");
     }
 
+    /// Why `Capped` is the default: at the onset of a fast grazing contact the
+    /// dashpot alone exceeds the limit, and the literal rule stretches the
+    /// spring to the limit in one step, storing far more energy than the
+    /// friction force did work in that step.
+    #[test]
+    fn literal_limit_rule_stores_energy_no_force_paid_for() {
+        let (xi, vn, vt, dt) = (1e-4, -1.0, 1.0, 1e-4);
+        for (rule, gains) in [(SlidingSpring::Limit, true), (SlidingSpring::Capped, false)] {
+            let law = ContactLaw {
+                sliding_spring: rule,
+                ..ContactLaw::default()
+            }
+            .grain_fixed();
+            let mut zeta = 0.0;
+            let f = law.force(xi, vn, vt, &mut zeta, dt);
+            let stored = 0.5 * law.kt * zeta * zeta;
+            let work_against_slip = f.tangential.abs() * vt * dt;
+            assert_eq!(stored > work_against_slip, gains, "{rule:?}: stored {stored}, work {work_against_slip}");
+        }
+    }
+
     #[test]
     fn sliding_spring_alone_carries_the_limit() {
         let law = ContactLaw::default().grain_fixed();
-        let mut zeta = 0.0;
-        // Strong tangential velocity: the trial force exceeds mu F_n.
-        let f = law.force(1e-3, 0.0, 5.0, &mut zeta, 1e-4);
+        // A spring stretched past the limit: the trial force exceeds mu F_n.
+        let mut zeta = 0.01;
+        let f = law.force(1e-3, 0.0, 0.01, &mut zeta, 1e-4);
         assert!((f.tangential.abs() - law.mu * f.normal).abs() < 1e-9);
         assert!((law.kt * zeta.abs() - law.mu * f.normal).abs() < 1e-9);
         assert!(f.tangential < 0.0, "friction opposes the slip");

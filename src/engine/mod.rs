@@ -199,6 +199,14 @@ impl World {
         (mobile, fixed)
     }
 
+    /// Rebuild the neighbour list now if it may be stale (e.g. after grains
+    /// were placed or relocated), so that [`World::contacts`] sees them all.
+    pub fn refresh_neighbours(&mut self, p: &Params, s: &mut Scratch) {
+        if self.rebuild_requested || self.neighbours.reference.len() != self.pos.len() {
+            self.rebuild(p, s);
+        }
+    }
+
     fn rebuild(&mut self, p: &Params, s: &mut Scratch) {
         self.neighbours.rebuild(&self.pos, &self.fixed, p.skin, &mut s.grid);
         self.rebuild_requested = false;

@@ -220,12 +220,18 @@ impl Silo {
                 placed.push(p);
             }
         }
-        for p in placed {
+        self.place(&placed);
+        Ok(())
+    }
+
+    /// Add mobile grains at rest at the given centres.
+    pub fn place(&mut self, centres: &[[f64; 2]]) {
+        for &p in centres {
             self.world.add_grain(p, [0.0; 2]);
         }
-        self.tracker.passed = vec![false; n];
-        self.tracker.in_flight = vec![false; n];
-        Ok(())
+        let n = self.world.len();
+        self.tracker.passed.resize(n, false);
+        self.tracker.in_flight.resize(n, false);
     }
 
     /// Open the outlet: remove the plug.
@@ -308,7 +314,8 @@ impl Silo {
 
     /// The blocking arch over the outlet, as indices of mobile grains from
     /// the left foot to the right foot.
-    pub fn blocking_arch(&self) -> Option<Vec<usize>> {
+    pub fn blocking_arch(&mut self) -> Option<Vec<usize>> {
+        self.world.refresh_neighbours(&self.params, &mut self.scratch);
         let (mobile, fixed) = self.world.contacts();
         arch::find_arch(&arch::ArchInput {
             pos: &self.world.pos,
