@@ -59,7 +59,7 @@ pub enum SlidingSpring {
 
 /// Material constants of the contact law, in units of m, g, d.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ContactLaw {
     /// Normal stiffness `k_n` (m g / d).
     pub kn: f64,
