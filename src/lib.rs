@@ -7,6 +7,7 @@
 //! - [`series`] and [`stats`]: replicas, records, statistics, result files;
 //! - [`config`]: every parameter, validated.
 
+pub mod bench;
 pub mod config;
 pub mod engine;
 pub mod protocol;

@@ -18,6 +18,56 @@ struct Cli {
 enum Command {
     /// Run one clogging series (MODEL.md §4) and write its results.
     Run(RunArgs),
+    /// The standard benchmark: grain-steps per second while discharging at
+    /// D = 5, Gamma = 1 (630 grains, dt = 1e-4), in the rest phase, and
+    /// avalanches per hour of a short D = 3 series.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Discharge steps to time.
+    #[arg(long, default_value_t = 200_000)]
+    steps: u64,
+    /// Steps of flow before timing.
+    #[arg(long, default_value_t = 50_000)]
+    warmup: u64,
+    /// Rest-phase steps to time.
+    #[arg(long, default_value_t = 100_000)]
+    rest_steps: u64,
+    /// Avalanches of the D = 3 series (0 skips it).
+    #[arg(long, default_value_t = 3)]
+    series_avalanches: u64,
+    #[arg(long, default_value_t = 5.0)]
+    outlet: f64,
+    #[arg(long, default_value_t = 1.0)]
+    gravity: f64,
+    #[arg(long, default_value_t = 1e-4)]
+    dt: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn bench(a: BenchArgs) -> Result<()> {
+    let report = silo::bench::run(&silo::bench::BenchOptions {
+        steps: a.steps,
+        warmup: a.warmup,
+        rest_steps: a.rest_steps,
+        series_avalanches: a.series_avalanches,
+        outlet: a.outlet,
+        gravity: a.gravity,
+        dt: a.dt,
+        seed: a.seed,
+    })?;
+    if a.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", report.table());
+    }
+    Ok(())
 }
 
 /// Flags override the configuration file, which overrides the defaults.
@@ -132,6 +182,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(args),
+        Command::Bench(args) => bench(args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -1,0 +1,171 @@
+//! The standard benchmark (`silo bench`): 630 grains, D = 5, Gamma = 1,
+//! dt = 1e-4. It fills, settles and opens the silo, lets the flow develop,
+//! then times a fixed number of discharge steps; it also times the rest
+//! phase (a settled pile relaxing, most of a series' steps) and a short
+//! D = 3 series for avalanches per hour.
+
+use crate::config::Config;
+use crate::protocol::{Phase, Replica};
+use anyhow::Result;
+use serde::Serialize;
+use std::time::Instant;
+
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Discharge steps timed.
+    pub steps: u64,
+    /// Steps of flow before timing, so the flow is steady.
+    pub warmup: u64,
+    /// Rest-phase steps timed.
+    pub rest_steps: u64,
+    /// Avalanches of the D = 3 series (0: skip it).
+    pub series_avalanches: u64,
+    pub outlet: f64,
+    pub gravity: f64,
+    pub dt: f64,
+    pub seed: u64,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        Self {
+            steps: 200_000,
+            warmup: 50_000,
+            rest_steps: 100_000,
+            series_avalanches: 3,
+            outlet: 5.0,
+            gravity: 1.0,
+            dt: 1e-4,
+            seed: 1,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    pub grains: u32,
+    pub outlet: f64,
+    pub gravity: f64,
+    pub dt: f64,
+    pub steps: u64,
+    pub threads: usize,
+    pub seconds: f64,
+    pub grain_steps_per_second: f64,
+    /// Grains through the outlet per tau over the timed steps.
+    pub flow_rate_per_tau: f64,
+    pub passages: u64,
+    pub neighbour_builds: u64,
+    pub candidate_pairs: usize,
+    pub rest_steps: u64,
+    pub rest_grain_steps_per_second: f64,
+    pub series_avalanches: u64,
+    pub avalanches_per_hour: Option<f64>,
+    pub silo_version: String,
+    pub git_commit: String,
+}
+
+fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
+    let mut c = Config::default();
+    c.seed = o.seed;
+    c.silo.outlet = outlet;
+    c.protocol.gravity = o.gravity;
+    c.numerics.dt = Some(o.dt);
+    c
+}
+
+/// Step a replica until its outlet is open.
+fn open(r: &mut Replica) -> Result<()> {
+    while matches!(r.phase, Phase::Settling { .. }) {
+        r.advance()?;
+    }
+    Ok(())
+}
+
+pub fn run(o: &BenchOptions) -> Result<BenchReport> {
+    let cfg = bench_config(o, o.outlet);
+    cfg.validate()?;
+    let grains = cfg.silo.grains;
+
+    // Rest phase: the pile once it has first come to rest on the closed
+    // outlet, contacts persisting, almost nothing moving.
+    let mut r = Replica::new(&cfg, 0, u64::MAX)?;
+    while !matches!(r.phase, Phase::Settling { quiet } if quiet > 0) {
+        r.advance()?;
+    }
+    let t = Instant::now();
+    for _ in 0..o.rest_steps {
+        r.silo.step(&mut r.rng)?;
+    }
+    let rest_s = t.elapsed().as_secs_f64();
+    open(&mut r)?;
+
+    // Discharge.
+    for _ in 0..o.warmup {
+        r.advance()?;
+    }
+    let (p0, b0) = (r.total_passages, r.silo.world.neighbours.builds);
+    let t = Instant::now();
+    for _ in 0..o.steps {
+        r.advance()?;
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let passages = r.total_passages - p0;
+
+    let aph = if o.series_avalanches > 0 {
+        let mut c = bench_config(o, 3.0);
+        c.numerics.dt = None;
+        c.avalanches = o.series_avalanches;
+        let t = Instant::now();
+        let mut s = Replica::new(&c, 0, c.avalanches)?;
+        while !s.is_finished() {
+            s.advance()?;
+        }
+        Some(o.series_avalanches as f64 / (t.elapsed().as_secs_f64() / 3600.0))
+    } else {
+        None
+    };
+    let (version, commit) = crate::series::provenance();
+    Ok(BenchReport {
+        grains,
+        outlet: o.outlet,
+        gravity: o.gravity,
+        dt: o.dt,
+        steps: o.steps,
+        threads: 1,
+        seconds: secs,
+        grain_steps_per_second: (o.steps * u64::from(grains)) as f64 / secs,
+        flow_rate_per_tau: passages as f64 / (o.steps as f64 * o.dt),
+        passages,
+        neighbour_builds: r.silo.world.neighbours.builds - b0,
+        candidate_pairs: r.silo.world.neighbours.pairs.len() + r.silo.world.neighbours.anchored.len(),
+        rest_steps: o.rest_steps,
+        rest_grain_steps_per_second: (o.rest_steps * u64::from(grains)) as f64 / rest_s,
+        series_avalanches: o.series_avalanches,
+        avalanches_per_hour: aph,
+        silo_version: version.into(),
+        git_commit: commit.into(),
+    })
+}
+
+impl BenchReport {
+    pub fn table(&self) -> String {
+        format!(
+            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread\n  discharge  {:>10.3e} grain-steps/s  ({} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({} steps)\n  series     {}\n",
+            self.grains,
+            self.outlet,
+            self.gravity,
+            self.dt,
+            self.grain_steps_per_second,
+            self.steps,
+            self.seconds,
+            self.flow_rate_per_tau,
+            self.neighbour_builds,
+            self.rest_grain_steps_per_second,
+            self.rest_steps,
+            self.avalanches_per_hour.map_or("skipped".into(), |a| format!(
+                "{a:.0} avalanches/hour at D = 3, Gamma = 1 ({} avalanches)",
+                self.series_avalanches
+            )),
+        )
+    }
+}
