@@ -1,1 +1,290 @@
-//! silo-analysis
+//! silo-analysis: reads the result files of a sweep of silo-clogging series
+//! and writes every table and figure of the study (MODEL.md §5–§7).
+//!
+//! It never runs a simulation. [`analyze`] finds the series folders below a
+//! sweep directory, recomputes each series' statistics from its
+//! `avalanches.csv`, performs the cross-series analysis and writes
+//! `DIR/analysis/` (CSV and JSON tables, SVG and PNG figures, `report.html`).
+
+pub mod collapse;
+pub mod figures;
+pub mod fit;
+pub mod input;
+pub mod plot;
+pub mod report;
+pub mod stats;
+pub mod study;
+pub mod tables;
+
+use anyhow::{bail, Context, Result};
+use collapse::Grid;
+use serde::{Deserialize, Serialize};
+use stats::SeriesResult;
+use std::fs;
+use std::path::{Path, PathBuf};
+use study::{CollapseResults, KFits, LimitSize, ScalingFit};
+
+/// Which extrapolation gives the `<s0>(D)` used downstream (p0, p_b,
+/// normalised curves). Both are always computed and reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitMethod {
+    /// `ln <s>` linear in `Gamma^0.5`, extrapolated to `Gamma -> 0` (the study's).
+    Gravity,
+    /// `ln <s>` linear in `Q`, extrapolated to `Q -> 0`.
+    FlowRate,
+}
+
+/// Options of the analysis; `Default` gives the documented choices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AnalysisOptions {
+    /// Use the transient (first) avalanche of each replica too.
+    pub include_transients: bool,
+    /// Series with fewer avalanches are flagged as sparse.
+    pub min_avalanches: usize,
+    /// Leave sparse series out of the cross-series fits and scans (by
+    /// default they are used, with a warning).
+    pub exclude_sparse_from_fits: bool,
+    pub limit_method: LimitMethod,
+    /// Multiply fit errors by `sqrt(chi2/dof)` when dof >= 1 (gnuplot's and
+    /// scipy's default); otherwise errors follow from the data's error bars.
+    pub scale_fit_errors: bool,
+    /// Log-spaced bins over the range of the trial variable (§6.3).
+    pub collapse_bins: usize,
+    /// Fewer filled bins (>= 2 points) make a score "insufficient".
+    pub collapse_min_filled_bins: usize,
+    pub beta_grid: Grid,
+    pub alpha_grid: Grid,
+    /// Exponent of `E_k` in the energy collapse scan.
+    pub energy_gamma_grid: Grid,
+    /// Write the SVG and PNG figures (tables and report are always written).
+    pub figures: bool,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        AnalysisOptions {
+            include_transients: false,
+            min_avalanches: 20,
+            exclude_sparse_from_fits: false,
+            limit_method: LimitMethod::Gravity,
+            scale_fit_errors: true,
+            collapse_bins: 8,
+            collapse_min_filled_bins: 3,
+            beta_grid: Grid::new(0.0, 4.0, 0.05),
+            alpha_grid: Grid::new(0.0, 2.0, 0.025),
+            energy_gamma_grid: Grid::new(0.0, 2.0, 0.025),
+            figures: true,
+        }
+    }
+}
+
+/// Everything the analysis found; also written as `analysis.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AnalysisReport {
+    pub sweep_dir: PathBuf,
+    pub output_dir: PathBuf,
+    pub options: AnalysisOptions,
+    /// The methodological choices, in words (also in the HTML report).
+    pub methods: Vec<String>,
+    /// One entry per series, sorted by (D, Gamma).
+    pub series: Vec<SeriesResult>,
+    /// One entry per outlet.
+    pub limits: Vec<LimitSize>,
+    pub collapse: CollapseResults,
+    pub k_fits: KFits,
+    pub scalings: Vec<ScalingFit>,
+    /// Every warning, each prefixed with what it concerns.
+    pub warnings: Vec<String>,
+    /// Files written, relative to `output_dir`.
+    pub files: Vec<String>,
+}
+
+/// The methodological choices, stated in the report.
+pub fn methods(opts: &AnalysisOptions) -> Vec<String> {
+    let g = |g: &Grid| format!("{} to {} step {}", g.start, g.stop, g.step);
+    vec![
+        format!(
+            "Statistics use {} avalanches; series with fewer than {} are flagged{}.",
+            if opts.include_transients { "all" } else { "non-transient" },
+            opts.min_avalanches,
+            if opts.exclude_sparse_from_fits { " and left out of the fits" } else { " but used in the fits" }
+        ),
+        "<s> error: standard error of the mean (sample standard deviation / sqrt(n)).".into(),
+        "Q = sum(s-1)/sum(T) over avalanches with s >= 2; E_k = sum(E T)/sum(T) over avalanches with T > 0. \
+         Their errors: delta-method (linearised) standard error of a ratio of sums over independent avalanches, \
+         Var R = n/(n-1) sum((x_i - R y_i)^2)/(sum y)^2 (no bootstrap)."
+            .into(),
+        "Exponential-law check: p = <s>/(<s>+1); chi-square over size bins merged from s = 0 until each expects >= 5, \
+         the tail past the point where fewer than 10 are expected forming one open bin; dof = bins - 2; \
+         plus the Kolmogorov distance max|F_emp - (1 - p^(s+1))|."
+            .into(),
+        format!(
+            "Fits are weighted least squares of straight lines with weights (sigma_y/y)^-2 on ln y; fit errors {}. \
+             Errors on x are neglected.",
+            if opts.scale_fit_errors {
+                "are scaled by sqrt(chi2/dof) when dof >= 1"
+            } else {
+                "follow from the data's error bars alone"
+            }
+        ),
+        format!(
+            "<s0>(D): ln<s> = a + b Γ^0.5 extrapolated to Γ -> 0, and ln<s> = c + d Q extrapolated to Q -> 0 (Q in grains/s); \
+             the one used downstream is the {} fit. <s0> = exp(a), error exp(a) sigma_a.",
+            match opts.limit_method {
+                LimitMethod::Gravity => "Γ",
+                LimitMethod::FlowRate => "Q",
+            }
+        ),
+        "p_b = (<s> - <s0>)/(<s> + 1), first-order error propagation with <s> and <s0> taken as independent; \
+         negative values are kept and flagged."
+            .into(),
+        format!(
+            "Collapse: {} log-spaced bins over the range of the trial variable, mean |Δ(<s>/<s0>)| over all pairs in a bin, \
+             bins with < 2 points dropped, mean over bins; at least {} filled bins required (else 'insufficient', never 0). \
+             Grids: β {}, α {}, γ (of E_k) {}.",
+            opts.collapse_bins,
+            opts.collapse_min_filled_bins,
+            g(&opts.beta_grid),
+            g(&opts.alpha_grid),
+            g(&opts.energy_gamma_grid)
+        ),
+        "The E_k^γ scan: with one variable, log-spaced bins over its own range put each point in the same bin for \
+         every γ > 0, so that score cannot depend on γ; a flat scan is reported as having no minimum."
+            .into(),
+        "k1, k2 (and p1, p2): weighted fit of ln<s> (ln<s0>) vs D^2. Power laws: weighted fit of ln y vs ln x.".into(),
+    ]
+}
+
+/// Analyses the sweep in `sweep_dir` and writes `sweep_dir/analysis/`.
+pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisReport> {
+    let mut warnings = Vec::new();
+    let data = input::load_sweep(sweep_dir, &mut warnings)?;
+    if data.is_empty() {
+        bail!(
+            "no usable series below {} (a series folder holds summary.json and avalanches.csv, at most {} levels down){}",
+            sweep_dir.display(),
+            input::MAX_DEPTH,
+            if warnings.is_empty() { String::new() } else { format!(": {}", warnings.join("; ")) }
+        );
+    }
+    let mut series: Vec<SeriesResult> = data
+        .iter()
+        .map(|d| stats::compute_series(d, opts.include_transients, opts.min_avalanches))
+        .collect();
+    series.sort_by(|a, b| {
+        a.outlet
+            .total_cmp(&b.outlet)
+            .then(a.gravity.total_cmp(&b.gravity))
+    });
+    for w in series.windows(2) {
+        if study::same(w[0].outlet, w[1].outlet) && study::same(w[0].gravity, w[1].gravity) {
+            warnings.push(format!(
+                "{}: two series ({} and {}) have the same parameters; both are used as separate points",
+                w[0].label(),
+                w[0].path,
+                w[1].path
+            ));
+        }
+    }
+
+    let limits = study::limit_sizes(&series, opts);
+    study::apply_limits(&mut series, &limits);
+    let k_fits = study::k_fits(&series, &limits, opts);
+    let scalings = study::scalings(&series, opts);
+    let collapse = study::collapse_scans(&series, opts);
+
+    for s in &series {
+        warnings.extend(
+            s.warnings
+                .iter()
+                .map(|w| format!("{} [{}]: {w}", s.label(), s.path)),
+        );
+    }
+    warnings.extend(limits.iter().flat_map(|l| l.warnings.iter().cloned()));
+    warnings.extend(
+        k_fits
+            .per_gravity
+            .iter()
+            .chain([&k_fits.s0])
+            .flat_map(|k| k.warnings.iter().cloned()),
+    );
+    warnings.extend(scalings.iter().flat_map(|s| s.warnings.iter().cloned()));
+    warnings.extend(collapse.warnings.iter().cloned());
+
+    let output_dir = sweep_dir.join("analysis");
+    fs::create_dir_all(&output_dir)
+        .with_context(|| format!("cannot create {}", output_dir.display()))?;
+    let mut report = AnalysisReport {
+        sweep_dir: sweep_dir.to_path_buf(),
+        output_dir: output_dir.clone(),
+        options: opts.clone(),
+        methods: methods(opts),
+        series,
+        limits,
+        collapse,
+        k_fits,
+        scalings,
+        warnings,
+        files: Vec::new(),
+    };
+    let mut files = tables::write_tables(&report, &output_dir)?;
+    if opts.figures {
+        let (figs, fig_warnings) = figures::write_figures(&report, &output_dir)?;
+        files.extend(figs);
+        report.warnings.extend(fig_warnings);
+    }
+    files.push("report.html".into());
+    files.push("analysis.json".into());
+    report.files = files;
+    report::write_html(&report, &output_dir.join("report.html"))?;
+    let json = serde_json::to_string_pretty(&report)?;
+    fs::write(output_dir.join("analysis.json"), json).context("cannot write analysis.json")?;
+    Ok(report)
+}
+
+impl AnalysisReport {
+    /// The series with this outlet and gravity.
+    pub fn series_at(&self, outlet: f64, gravity: f64) -> Option<&SeriesResult> {
+        self.series
+            .iter()
+            .find(|s| study::same(s.outlet, outlet) && study::same(s.gravity, gravity))
+    }
+
+    /// The limit size of this outlet.
+    pub fn limit(&self, outlet: f64) -> Option<&LimitSize> {
+        self.limits.iter().find(|l| study::same(l.outlet, outlet))
+    }
+
+    /// The minimising `(alpha, beta)` of the collapse scans: beta from the
+    /// scan at alpha = 0.5, alpha from the scan at that beta.
+    pub fn best_exponents(&self) -> (Option<f64>, Option<f64>) {
+        let beta = self.collapse.beta_scan.best.map(|b| b.0);
+        let alpha = self
+            .collapse
+            .alpha_scan_best_beta
+            .as_ref()
+            .and_then(|s| s.best.map(|b| b.0));
+        (alpha, beta)
+    }
+
+    /// Every collapse scan, in the order of §6.3.
+    pub fn scans(&self) -> Vec<&collapse::Scan> {
+        let c = &self.collapse;
+        [
+            Some(&c.beta_scan),
+            c.alpha_scan_best_beta.as_ref(),
+            Some(&c.alpha_scan_beverloo),
+            Some(&c.energy_scan),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+
+    /// A plain-text summary for the terminal.
+    pub fn summary_table(&self) -> String {
+        report::summary_table(self)
+    }
+}

@@ -1,0 +1,371 @@
+//! `report.html` (one offline page: laws, tables, figures, options,
+//! warnings) and the terminal summary.
+
+use crate::figures;
+use crate::fit::LinearFit;
+use crate::tables::{self, Cell, Table};
+use crate::AnalysisReport;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+
+/// `value ± error` with the error to two significant digits and the value
+/// to the same decimal place; scientific notation for very large or small
+/// numbers.
+pub fn fmt_pm(v: f64, e: Option<f64>) -> String {
+    match e.filter(|e| e.is_finite() && *e > 0.0) {
+        None => fmt_val(v),
+        Some(e) => {
+            let mag = v.abs().max(e);
+            if !(1e-3..1e6).contains(&mag) {
+                let p = mag.log10().floor();
+                let s = 10f64.powf(p);
+                let digits = (p - e.log10().floor() + 1.0).clamp(0.0, 8.0) as usize;
+                format!("({:.*} ± {:.*})e{}", digits, v / s, digits, e / s, p as i64)
+            } else {
+                let digits = (1.0 - e.log10().floor()).clamp(0.0, 10.0) as usize;
+                format!("{v:.digits$} ± {e:.digits$}")
+            }
+        }
+    }
+}
+
+/// A value alone with 4 significant digits.
+pub fn fmt_val(v: f64) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e6).contains(&a) {
+        format!("{v:.3e}")
+    } else {
+        let digits = (3.0 - a.log10().floor()).clamp(0.0, 10.0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+fn opt_pm(v: Option<f64>, e: Option<f64>) -> String {
+    v.map(|v| fmt_pm(v, e)).unwrap_or_else(|| "–".into())
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn chi(f: &LinearFit) -> String {
+    f.chi2_red()
+        .map(|c| format!(", χ²/dof = {c:.2}"))
+        .unwrap_or_default()
+}
+
+/// The fitted laws in words, one line each.
+pub fn laws(r: &AnalysisReport) -> Vec<String> {
+    let mut out = Vec::new();
+    for l in &r.limits {
+        if let Some(f) = &l.fit_gamma {
+            out.push(format!(
+                "D = {}: ln<s> = {} + ({}) Γ^0.5{}  ⇒  <s0> = {}",
+                l.outlet,
+                fmt_pm(f.a, f.sigma_a),
+                fmt_pm(f.b, f.sigma_b),
+                chi(f),
+                opt_pm(l.s0_gamma, l.s0_gamma_err)
+            ));
+        }
+        if let Some(f) = &l.fit_flow {
+            out.push(format!(
+                "D = {}: ln<s> = {} + ({}) Q·s{}  ⇒  <s0>(Q→0) = {}{}",
+                l.outlet,
+                fmt_pm(f.a, f.sigma_a),
+                fmt_pm(f.b, f.sigma_b),
+                chi(f),
+                opt_pm(l.s0_flow, l.s0_flow_err),
+                if l.methods_differ == Some(true) {
+                    "  (differs from the Γ → 0 value)"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    for k in &r.k_fits.per_gravity {
+        if let (Some(g), Some(l)) = (k.gravity, &k.law) {
+            out.push(format!(
+                "Γ = {g}: <s> = {} exp(({}) D²){}",
+                fmt_pm(l.prefactor, l.prefactor_err),
+                fmt_pm(l.rate, l.rate_err),
+                chi(&l.line)
+            ));
+        }
+    }
+    if let Some(l) = &r.k_fits.s0.law {
+        out.push(format!(
+            "<s0> = {} exp(({}) D²){}",
+            fmt_pm(l.prefactor, l.prefactor_err),
+            fmt_pm(l.rate, l.rate_err),
+            chi(&l.line)
+        ));
+    }
+    for s in &r.scalings {
+        if let Some(l) = &s.law {
+            let x = s
+                .relation
+                .split(" vs ")
+                .nth(1)
+                .unwrap_or("x")
+                .replace("Gamma", "Γ");
+            let y = s.relation.split(" vs ").next().unwrap_or("y");
+            let expect = s
+                .expected_exponent
+                .map(|e| format!(" (Beverloo: {e})"))
+                .unwrap_or_default();
+            out.push(format!(
+                "{} ({}): {y} = {} ({x})^({}){}{expect}",
+                s.relation.replace("Gamma", "Γ"),
+                s.group,
+                fmt_pm(l.prefactor, l.prefactor_err),
+                fmt_pm(l.exponent, l.exponent_err),
+                chi(&l.line)
+            ));
+        }
+    }
+    for s in r.scans() {
+        let best = match s.best {
+            Some((v, sc)) => format!("minimum at {} = {v} (score {})", s.symbol(), fmt_val(sc)),
+            None => "no grid value has enough filled bins".into(),
+        };
+        let interior = if s.flat {
+            "flat: no minimum"
+        } else if s.interior_minimum {
+            "interior minimum"
+        } else {
+            "minimum at the edge of the grid"
+        };
+        out.push(format!("Collapse vs {}: {best}; {interior}", s.variable));
+    }
+    out
+}
+
+fn html_table(t: &Table, out: &mut String) {
+    let _ = writeln!(out, "<div class=\"scroll\"><table><thead><tr>");
+    for c in &t.columns {
+        let _ = write!(out, "<th>{}</th>", esc(c));
+    }
+    let _ = writeln!(out, "</tr></thead><tbody>");
+    for r in &t.rows {
+        out.push_str("<tr>");
+        for c in r {
+            let s = match c {
+                Cell::Num(Some(v)) => fmt_val(*v),
+                other => other.csv(),
+            };
+            let class = if matches!(c, Cell::Text(_)) {
+                " class=\"txt\""
+            } else {
+                ""
+            };
+            let _ = write!(out, "<td{class}>{}</td>", esc(&s));
+        }
+        out.push_str("</tr>\n");
+    }
+    let _ = writeln!(out, "</tbody></table></div>");
+}
+
+/// Writes the report page. Figures are referenced by relative path (they sit
+/// beside it), so the folder can be copied and read offline.
+pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
+    let mut h = String::new();
+    h.push_str(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>Silo clogging analysis</title>\n<style>\n\
+         body{font-family:DejaVu Sans,Verdana,sans-serif;max-width:1400px;margin:1em auto;padding:0 1em;color:#222}\n\
+         table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:2px 5px;text-align:right}\n\
+         td{white-space:nowrap}td.txt{text-align:left;white-space:normal;min-width:28em}th{background:#eee}.scroll{overflow-x:auto;max-height:40em;overflow-y:auto}\n\
+         figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}.warn{color:#8a4b00}\n\
+         code,pre{background:#f5f5f5}li{margin:.2em 0}\n</style></head><body>\n",
+    );
+    let _ = writeln!(
+        h,
+        "<h1>Silo clogging: analysis of <code>{}</code></h1>",
+        esc(&r.sweep_dir.display().to_string())
+    );
+    let _ = writeln!(
+        h,
+        "<p>{} series, {} outlets, {} gravities, {} warnings. All numbers are recomputed from each series' \
+         <code>avalanches.csv</code>. Tables: CSV and JSON beside this page; everything in \
+         <a href=\"analysis.json\">analysis.json</a>.</p>",
+        r.series.len(),
+        r.limits.len(),
+        r.k_fits.per_gravity.len(),
+        r.warnings.len()
+    );
+    h.push_str("<h2>Contents</h2><ul><li><a href=\"#laws\">Fitted laws</a></li><li><a href=\"#figures\">Figures</a></li>\
+                <li><a href=\"#tables\">Tables</a></li><li><a href=\"#methods\">Methods and options</a></li>\
+                <li><a href=\"#files\">Files</a></li><li><a href=\"#warnings\">Warnings</a></li></ul>\n");
+
+    h.push_str("<h2 id=\"laws\">Fitted laws</h2>\n<p>Errors: one standard deviation.</p><ul>\n");
+    for l in laws(r) {
+        let _ = writeln!(h, "<li>{}</li>", esc(&l));
+    }
+    h.push_str("</ul>\n");
+
+    h.push_str("<h2 id=\"figures\">Figures</h2>\n");
+    if r.options.figures {
+        let (figs, _) = figures::all_figures(r);
+        for f in &figs {
+            let _ = writeln!(
+                h,
+                "<figure id=\"{0}\"><img src=\"{0}.svg\" alt=\"{1}\"><figcaption><b>{1}.</b> {2} \
+                 [<a href=\"{0}.svg\">SVG</a>, <a href=\"{0}.png\">PNG</a>]</figcaption></figure>",
+                f.stem,
+                esc(&f.title),
+                esc(&f.caption)
+            );
+        }
+    } else {
+        h.push_str("<p>Figures were not requested (option <code>figures = false</code>).</p>\n");
+    }
+
+    h.push_str("<h2 id=\"tables\">Tables</h2>\n");
+    let mut section = |title: &str, t: Table, note: &str| {
+        let _ = writeln!(
+            h,
+            "<h3>{} (<a href=\"{2}.csv\">{2}.csv</a>, <a href=\"{2}.json\">{2}.json</a>)</h3><p>{}</p>",
+            esc(title),
+            esc(note),
+            t.name
+        );
+        html_table(&t, &mut h);
+    };
+    section("Series", tables::series_table(r), "Per (D, Γ). Q in grains/s (and per τ), E_k in mm²/s² (m = 1, d = 1 mm, g = 9.81 m/s²); empty: not computable (see warning).");
+    section(
+        "Limit avalanche sizes",
+        tables::limits_table(r),
+        "ln<s> = a + b Γ^0.5 and ln<s> = c + d Q (Q in grains/s); <s0> = exp(a) resp. exp(c).",
+    );
+    section(
+        "Fits of <s>(D)",
+        tables::k_table(r),
+        "<s> = k1 exp(k2 D²) per Γ; last row: <s0> = p1 exp(p2 D²) (p1, p2 in the k1, k2 columns).",
+    );
+    section(
+        "Scalings",
+        tables::scalings_table(r),
+        "y = A x^n, weighted log-log least squares; deviation_sigma = (n - expected)/error.",
+    );
+    section("Collapse scans", tables::collapse_summary_table(r), "");
+    h.push_str("<p>Scan grids and scores: ");
+    for s in r.scans() {
+        let _ = write!(
+            h,
+            "<a href=\"collapse_scan_{0}.csv\">collapse_scan_{0}.csv</a> ",
+            s.name
+        );
+    }
+    h.push_str(
+        "; histograms n(s) with the geometric expectation: <a href=\"histograms.csv\">histograms.csv</a>, \
+         <a href=\"histograms.json\">histograms.json</a>.</p>\n",
+    );
+
+    h.push_str("<h2 id=\"methods\">Methods and options</h2>\n<ul>\n");
+    for m in &r.methods {
+        let _ = writeln!(h, "<li>{}</li>", esc(m));
+    }
+    h.push_str("</ul>\n<pre>");
+    h.push_str(&esc(&serde_json::to_string_pretty(&r.options)?));
+    h.push_str("</pre>\n");
+
+    h.push_str("<h2 id=\"files\">Files</h2>\n<p>");
+    for f in &r.files {
+        let _ = write!(h, "<a href=\"{0}\">{0}</a> ", esc(f));
+    }
+    h.push_str("</p>\n");
+
+    let _ = writeln!(
+        h,
+        "<h2 id=\"warnings\">Warnings ({})</h2>",
+        r.warnings.len()
+    );
+    if r.warnings.is_empty() {
+        h.push_str("<p>None.</p>\n");
+    } else {
+        h.push_str("<ul class=\"warn\">\n");
+        for w in &r.warnings {
+            let _ = writeln!(h, "<li>{}</li>", esc(w));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("</body></html>\n");
+    fs::write(path, h).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The terminal summary: one line per series, the limits, the exponents.
+pub fn summary_table(r: &AnalysisReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:>5} {:>8} {:>6} {:>22} {:>22} {:>22} {:>18}  warn",
+        "D", "Γ", "n", "<s>", "Q (1/s)", "E_k (mm²/s²)", "p_b"
+    );
+    for x in &r.series {
+        let _ = writeln!(
+            s,
+            "{:>5} {:>8} {:>6} {:>22} {:>22} {:>22} {:>18}  {}",
+            x.outlet,
+            x.gravity,
+            x.n,
+            opt_pm(x.mean_size, x.mean_size_sem),
+            opt_pm(x.flow_rate_per_s, x.flow_rate_per_s_err),
+            opt_pm(x.kinetic_energy_mm2_s2, x.kinetic_energy_mm2_s2_err),
+            opt_pm(x.p_b, x.p_b_err),
+            x.warnings.len()
+        );
+    }
+    let _ = writeln!(s, "\n{:>5} {:>22} {:>22}", "D", "<s0> (Γ→0)", "<s0> (Q→0)");
+    for l in &r.limits {
+        let _ = writeln!(
+            s,
+            "{:>5} {:>22} {:>22}{}",
+            l.outlet,
+            opt_pm(l.s0_gamma, l.s0_gamma_err),
+            opt_pm(l.s0_flow, l.s0_flow_err),
+            if l.methods_differ == Some(true) {
+                "  (differ)"
+            } else {
+                ""
+            }
+        );
+    }
+    let (a, b) = r.best_exponents();
+    let f = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_else(|| "–".into());
+    let _ = writeln!(
+        s,
+        "\ncollapse minimum: α = {}, β = {} (Beverloo: 0.5, 1.5)",
+        f(a),
+        f(b)
+    );
+    for x in &r.scalings {
+        if let Some(l) = &x.law {
+            let _ = writeln!(
+                s,
+                "{:<14} {:<10} exponent {}",
+                x.relation,
+                x.group,
+                fmt_pm(l.exponent, l.exponent_err)
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n{} warning(s); report: {}",
+        r.warnings.len(),
+        r.output_dir.join("report.html").display()
+    );
+    s
+}

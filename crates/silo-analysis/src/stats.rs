@@ -1,0 +1,370 @@
+//! Statistics of one series (MODEL.md §5), recomputed from its avalanches.
+
+use crate::input::SeriesData;
+use serde::{Deserialize, Serialize};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+use std::collections::BTreeMap;
+
+/// 1 m g d (m = 1, g = 9.81 m/s^2, d = 1 mm) in mm^2/s^2: 9.81e3 mm/s^2 x 1 mm.
+pub const MGD_IN_MM2_S2: f64 = 9810.0;
+
+/// Minimum expected count of a chi-square bin (the usual rule of thumb).
+pub const MIN_EXPECTED: f64 = 5.0;
+
+/// Mean and standard error (sample standard deviation / sqrt(n)).
+/// `None` for no data; the error is `None` for a single value.
+pub fn mean_sem(values: &[f64]) -> Option<(f64, Option<f64>)> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let mean = values.iter().sum::<f64>() / n as f64;
+    if n < 2 {
+        return Some((mean, None));
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    Some((mean, Some((var / n as f64).sqrt())))
+}
+
+/// A ratio of sums `R = sum(x) / sum(y)` with its standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Ratio {
+    pub value: f64,
+    pub err: Option<f64>,
+    /// Number of terms in the sums.
+    pub n: usize,
+}
+
+/// `sum(x)/sum(y)` with the delta-method (linearisation) standard error of a
+/// ratio estimator over independent pairs:
+/// `Var R = n/(n-1) * sum((x_i - R y_i)^2) / (sum y)^2`.
+/// This is what a bootstrap over avalanches converges to for large n, but is
+/// deterministic and free. `None` when `sum(y) <= 0`.
+pub fn ratio_estimate(x: &[f64], y: &[f64]) -> Option<Ratio> {
+    assert_eq!(x.len(), y.len());
+    let n = x.len();
+    let sy: f64 = y.iter().sum();
+    if n == 0 || sy <= 0.0 {
+        return None;
+    }
+    let r = x.iter().sum::<f64>() / sy;
+    let err = (n >= 2).then(|| {
+        let ss: f64 = x.iter().zip(y).map(|(x, y)| (x - r * y).powi(2)).sum();
+        (n as f64 / (n - 1) as f64 * ss).sqrt() / sy
+    });
+    Some(Ratio { value: r, err, n })
+}
+
+/// Flow rate `Q = sum(s - 1) / sum(T)` over the avalanches with `s >= 2`
+/// (MODEL.md §5): the first grain of an avalanche starts the clock, so an
+/// avalanche of `s` grains has `s - 1` passages in its duration.
+pub fn flow_rate(sizes: &[u64], durations: &[Option<f64>]) -> Option<Ratio> {
+    let (x, y): (Vec<f64>, Vec<f64>) = sizes
+        .iter()
+        .zip(durations)
+        .filter(|(s, _)| **s >= 2)
+        .filter_map(|(s, t)| t.map(|t| ((*s - 1) as f64, t)))
+        .unzip();
+    ratio_estimate(&x, &y)
+}
+
+/// Duration-weighted mean of a per-avalanche time average, over avalanches
+/// with `T > 0` and a value: `sum(E T) / sum(T)`.
+pub fn duration_weighted_mean(values: &[Option<f64>], durations: &[Option<f64>]) -> Option<Ratio> {
+    let (x, y): (Vec<f64>, Vec<f64>) = values
+        .iter()
+        .zip(durations)
+        .filter_map(|(e, t)| match (e, t) {
+            (Some(e), Some(t)) if *t > 0.0 => Some((e * t, *t)),
+            _ => None,
+        })
+        .unzip();
+    ratio_estimate(&x, &y)
+}
+
+/// `n(s)`: the number of avalanches of each size (sizes that occur only).
+pub fn histogram(sizes: &[u64]) -> Vec<(u64, u64)> {
+    let mut m = BTreeMap::new();
+    for s in sizes {
+        *m.entry(*s).or_insert(0u64) += 1;
+    }
+    m.into_iter().collect()
+}
+
+/// One bin of the chi-square test: sizes `lo..=hi` (`hi = None`: and above).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ChiBin {
+    pub lo: u64,
+    pub hi: Option<u64>,
+    pub observed: u64,
+    pub expected: f64,
+}
+
+/// Test of the exponential (geometric) law `n(s) = p^s (1 - p)` with
+/// `p = <s>/(<s> + 1)` (its maximum-likelihood value).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GeometricCheck {
+    pub p: f64,
+    pub chi2: Option<f64>,
+    /// Bins minus 2 (normalisation and the fitted `p`).
+    pub dof: Option<usize>,
+    pub p_value: Option<f64>,
+    pub bins: Vec<ChiBin>,
+    /// `max_s |F_emp(s) - (1 - p^(s+1))|`.
+    pub ks_distance: f64,
+}
+
+/// Chi-square and Kolmogorov distance of `sizes` from the geometric law.
+///
+/// Binning: sizes are taken in order from 0 and a bin is closed as soon as
+/// its expected count reaches 5; once the expected count of the whole
+/// remaining tail falls below 10 it becomes the last, open-ended bin (merged
+/// into the previous one if it still holds less than 5). The chi-square is
+/// reported only with at least one degree of freedom.
+pub fn geometric_check(sizes: &[u64]) -> Option<GeometricCheck> {
+    if sizes.is_empty() {
+        return None;
+    }
+    let n = sizes.len() as f64;
+    let mean = sizes.iter().map(|&s| s as f64).sum::<f64>() / n;
+    let p = mean / (mean + 1.0);
+    let hist = histogram(sizes);
+    let count = |s: u64| {
+        hist.binary_search_by_key(&s, |h| h.0)
+            .map(|i| hist[i].1)
+            .unwrap_or(0)
+    };
+    let count_from = |s: u64| hist.iter().filter(|h| h.0 >= s).map(|h| h.1).sum::<u64>();
+
+    let mut bins: Vec<ChiBin> = Vec::new();
+    let (mut lo, mut obs, mut exp) = (0u64, 0u64, 0.0f64);
+    let mut s = 0u64;
+    let mut ps = 1.0f64; // p^s
+    loop {
+        let tail = n * ps; // expected number with size >= s
+        if tail < 2.0 * MIN_EXPECTED {
+            bins.push(ChiBin {
+                lo,
+                hi: None,
+                observed: obs + count_from(s),
+                expected: exp + tail,
+            });
+            break;
+        }
+        obs += count(s);
+        exp += tail * (1.0 - p);
+        if exp >= MIN_EXPECTED {
+            bins.push(ChiBin {
+                lo,
+                hi: Some(s),
+                observed: obs,
+                expected: exp,
+            });
+            lo = s + 1;
+            obs = 0;
+            exp = 0.0;
+        }
+        s += 1;
+        ps *= p;
+    }
+    while bins.len() >= 2 && bins[bins.len() - 1].expected < MIN_EXPECTED {
+        let last = bins.pop().expect("len >= 2");
+        let prev = bins.last_mut().expect("len >= 1");
+        prev.hi = last.hi;
+        prev.observed += last.observed;
+        prev.expected += last.expected;
+    }
+    let dof = bins.len().checked_sub(2).filter(|d| *d >= 1);
+    let chi2 = dof.map(|_| {
+        bins.iter()
+            .map(|b| (b.observed as f64 - b.expected).powi(2) / b.expected)
+            .sum::<f64>()
+    });
+    let p_value = match (chi2, dof) {
+        (Some(c), Some(d)) => ChiSquared::new(d as f64).ok().map(|dist| dist.sf(c)),
+        _ => None,
+    };
+
+    // Both CDFs are step functions on the integers, and beyond the largest
+    // size the gap only shrinks, so checking s = 0..=max is enough.
+    let mut ks = 0.0f64;
+    let mut below = 0u64;
+    let mut ps1 = p; // p^(s+1)
+    let max_s = hist.last().map(|h| h.0).unwrap_or(0);
+    let mut it = hist.iter().peekable();
+    for s in 0..=max_s {
+        while let Some(h) = it.peek() {
+            if h.0 <= s {
+                below += h.1;
+                it.next();
+            } else {
+                break;
+            }
+        }
+        ks = ks.max((below as f64 / n - (1.0 - ps1)).abs());
+        ps1 *= p;
+    }
+    Some(GeometricCheck {
+        p,
+        chi2,
+        dof,
+        p_value,
+        bins,
+        ks_distance: ks,
+    })
+}
+
+/// Everything the analysis knows about one series. Quantities that cannot
+/// be computed are `None` (empty cells / null), with a reason in `warnings`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct SeriesResult {
+    /// Folder, relative to the sweep directory.
+    pub path: String,
+    pub outlet: f64,
+    pub gravity: f64,
+    /// Avalanches in the statistics.
+    pub n: usize,
+    /// Rows of avalanches.csv, and transients among them left out.
+    pub n_rows: usize,
+    pub n_transient_excluded: usize,
+    pub mean_size: Option<f64>,
+    pub mean_size_sem: Option<f64>,
+    /// Avalanches with s >= 2 (those that define Q).
+    pub n_flowing: usize,
+    pub flow_rate_per_s: Option<f64>,
+    pub flow_rate_per_s_err: Option<f64>,
+    pub flow_rate_per_tau: Option<f64>,
+    pub flow_rate_per_tau_err: Option<f64>,
+    pub kinetic_energy_mm2_s2: Option<f64>,
+    pub kinetic_energy_mm2_s2_err: Option<f64>,
+    pub rotational_energy_mm2_s2: Option<f64>,
+    pub pile_energy_mm2_s2: Option<f64>,
+    /// Avalanches whose unclogging found no arch (fallback removal).
+    pub arch_not_found: usize,
+    pub geometric: Option<GeometricCheck>,
+    /// Filled in by the cross-series analysis (limit size of this D).
+    pub s0: Option<f64>,
+    pub s0_err: Option<f64>,
+    pub p0: Option<f64>,
+    pub p0_err: Option<f64>,
+    pub p_b: Option<f64>,
+    pub p_b_err: Option<f64>,
+    pub histogram: Vec<(u64, u64)>,
+    pub warnings: Vec<String>,
+}
+
+impl SeriesResult {
+    /// A short label such as "D=3 Γ=0.1" for warnings.
+    pub fn label(&self) -> String {
+        format!("D={} Γ={}", self.outlet, self.gravity)
+    }
+}
+
+/// Computes the statistics of one series.
+pub fn compute_series(
+    data: &SeriesData,
+    include_transients: bool,
+    min_avalanches: usize,
+) -> SeriesResult {
+    let used: Vec<_> = data
+        .avalanches
+        .iter()
+        .filter(|a| include_transients || !a.transient)
+        .collect();
+    let n_transient = data.avalanches.iter().filter(|a| a.transient).count();
+    let mut warnings = Vec::new();
+
+    let sizes: Vec<u64> = used.iter().map(|a| a.size).collect();
+    let sizes_f: Vec<f64> = sizes.iter().map(|&s| s as f64).collect();
+    let ms = mean_sem(&sizes_f);
+    let durations: Vec<Option<f64>> = used.iter().map(|a| a.duration_s).collect();
+    let durations_tau: Vec<Option<f64>> = used.iter().map(|a| a.duration_tau).collect();
+    let q = flow_rate(&sizes, &durations);
+    let q_tau = flow_rate(&sizes, &durations_tau);
+    // Prefer the lab-unit column; fall back on converting the m g d one.
+    let ek: Vec<Option<f64>> = used
+        .iter()
+        .map(|a| {
+            a.kinetic_energy_mm2_s2
+                .or(a.kinetic_energy.map(|e| e * MGD_IN_MM2_S2))
+        })
+        .collect();
+    let ek_stat = duration_weighted_mean(&ek, &durations);
+    let rot: Vec<Option<f64>> = used.iter().map(|a| a.rotational_energy_mm2_s2).collect();
+    let pile: Vec<Option<f64>> = used.iter().map(|a| a.pile_energy_mm2_s2).collect();
+    let n_flowing = sizes.iter().filter(|&&s| s >= 2).count();
+    let arch_not_found = used.iter().filter(|a| a.arch_found == Some(false)).count();
+    let geometric = geometric_check(&sizes);
+
+    let n = used.len();
+    if n == 0 {
+        warnings.push("no avalanches in the statistics".to_string());
+    } else if n < min_avalanches {
+        warnings.push(format!(
+            "only {n} avalanches (< {min_avalanches}): statistics unreliable"
+        ));
+    }
+    if n == 1 {
+        warnings.push("a single avalanche: no standard error".into());
+    }
+    if n > 0 && q.is_none() {
+        warnings.push("no avalanche with s >= 2 and a duration > 0: Q undefined".into());
+    }
+    if n > 0 && ek_stat.is_none() {
+        warnings
+            .push("no avalanche with a duration > 0 and a kinetic energy: E_k undefined".into());
+    }
+    if let Some((m, _)) = ms {
+        if m == 0.0 {
+            warnings.push("all avalanches have size 0: <s> = 0, no logarithm".into());
+        }
+    }
+    if geometric.as_ref().is_some_and(|g| g.chi2.is_none()) {
+        warnings
+            .push("too few populated bins for the chi-square test of the exponential law".into());
+    }
+    if arch_not_found > 0 {
+        warnings.push(format!(
+            "{arch_not_found} avalanches ended with no arch found (fallback unclogging)"
+        ));
+    }
+    // Cross-check the simulator's own summary: a mismatch points at a bug
+    // on one side, or a different treatment of transients.
+    if let (Some(sm), Some((m, _))) = (data.summary.mean_size, ms) {
+        if !include_transients && (sm - m).abs() > 1e-6 * m.abs().max(1.0) {
+            warnings.push(format!(
+                "summary.json mean_size = {sm} differs from {m} recomputed from avalanches.csv"
+            ));
+        }
+    }
+
+    SeriesResult {
+        path: data.rel_path.display().to_string(),
+        outlet: data.outlet,
+        gravity: data.gravity,
+        n,
+        n_rows: data.avalanches.len(),
+        n_transient_excluded: if include_transients { 0 } else { n_transient },
+        mean_size: ms.map(|m| m.0),
+        mean_size_sem: ms.and_then(|m| m.1),
+        n_flowing,
+        flow_rate_per_s: q.map(|r| r.value),
+        flow_rate_per_s_err: q.and_then(|r| r.err),
+        flow_rate_per_tau: q_tau.map(|r| r.value),
+        flow_rate_per_tau_err: q_tau.and_then(|r| r.err),
+        kinetic_energy_mm2_s2: ek_stat.map(|r| r.value),
+        kinetic_energy_mm2_s2_err: ek_stat.and_then(|r| r.err),
+        rotational_energy_mm2_s2: duration_weighted_mean(&rot, &durations).map(|r| r.value),
+        pile_energy_mm2_s2: duration_weighted_mean(&pile, &durations).map(|r| r.value),
+        arch_not_found,
+        geometric,
+        s0: None,
+        s0_err: None,
+        p0: None,
+        p0_err: None,
+        p_b: None,
+        p_b_err: None,
+        histogram: histogram(&sizes),
+        warnings,
+    }
+}

@@ -1,0 +1,426 @@
+//! The result tables, built once and written as CSV, JSON (an array of
+//! objects) and, by `report`, HTML. A missing value is an empty CSV cell and
+//! a JSON `null`; the row's `warning` column says why.
+
+use crate::collapse::Scan;
+use crate::fit::LinearFit;
+use crate::AnalysisReport;
+use anyhow::{Context, Result};
+use serde_json::{Map, Value};
+use std::fs;
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    Num(Option<f64>),
+    Int(usize),
+    Bool(Option<bool>),
+    Text(String),
+}
+
+impl Cell {
+    pub fn csv(&self) -> String {
+        match self {
+            Cell::Num(Some(v)) if v.is_finite() => format!("{v}"),
+            Cell::Num(_) | Cell::Bool(None) => String::new(),
+            Cell::Int(i) => i.to_string(),
+            Cell::Bool(Some(b)) => b.to_string(),
+            Cell::Text(t) => t.clone(),
+        }
+    }
+
+    fn json(&self) -> Value {
+        match self {
+            Cell::Num(Some(v)) if v.is_finite() => Value::from(*v),
+            Cell::Num(_) | Cell::Bool(None) => Value::Null,
+            Cell::Int(i) => Value::from(*i),
+            Cell::Bool(Some(b)) => Value::from(*b),
+            Cell::Text(t) => Value::from(t.clone()),
+        }
+    }
+}
+
+fn num(v: Option<f64>) -> Cell {
+    Cell::Num(v)
+}
+
+fn text(s: impl Into<String>) -> Cell {
+    Cell::Text(s.into())
+}
+
+fn joined(w: &[String]) -> Cell {
+    Cell::Text(w.join("; "))
+}
+
+#[derive(Debug, Clone)]
+pub struct Table {
+    /// File stem, e.g. "series".
+    pub name: String,
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<Cell>>,
+}
+
+impl Table {
+    fn new(name: &str, columns: &[&str]) -> Self {
+        Table {
+            name: name.into(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, row: Vec<Cell>) {
+        assert_eq!(
+            row.len(),
+            self.columns.len(),
+            "table {}: row width",
+            self.name
+        );
+        self.rows.push(row);
+    }
+
+    pub fn write_csv(&self, path: &Path) -> Result<()> {
+        let mut w = csv::Writer::from_path(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        w.write_record(&self.columns)?;
+        for r in &self.rows {
+            w.write_record(r.iter().map(Cell::csv))?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+
+    pub fn to_json(&self) -> Value {
+        Value::Array(
+            self.rows
+                .iter()
+                .map(|r| {
+                    let m: Map<String, Value> = self
+                        .columns
+                        .iter()
+                        .cloned()
+                        .zip(r.iter().map(Cell::json))
+                        .collect();
+                    Value::Object(m)
+                })
+                .collect(),
+        )
+    }
+}
+
+fn line_cells(f: Option<&LinearFit>) -> Vec<Cell> {
+    vec![
+        num(f.map(|f| f.a)),
+        num(f.and_then(|f| f.sigma_a)),
+        num(f.map(|f| f.b)),
+        num(f.and_then(|f| f.sigma_b)),
+        num(f.and_then(|f| f.cov_ab)),
+        num(f.and_then(|f| f.chi2_red())),
+    ]
+}
+
+pub fn series_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "series",
+        &[
+            "path",
+            "outlet",
+            "gravity",
+            "n",
+            "n_rows",
+            "n_transient_excluded",
+            "mean_size",
+            "mean_size_sem",
+            "n_flowing",
+            "flow_rate_per_s",
+            "flow_rate_per_s_err",
+            "flow_rate_per_tau",
+            "flow_rate_per_tau_err",
+            "kinetic_energy_mm2_s2",
+            "kinetic_energy_mm2_s2_err",
+            "rotational_energy_mm2_s2",
+            "pile_energy_mm2_s2",
+            "arch_not_found",
+            "geometric_p",
+            "chi2",
+            "chi2_dof",
+            "chi2_p_value",
+            "ks_distance",
+            "s0",
+            "s0_err",
+            "p0",
+            "p0_err",
+            "p_b",
+            "p_b_err",
+            "warning",
+        ],
+    );
+    for s in &r.series {
+        let g = s.geometric.as_ref();
+        t.push(vec![
+            text(s.path.clone()),
+            num(Some(s.outlet)),
+            num(Some(s.gravity)),
+            Cell::Int(s.n),
+            Cell::Int(s.n_rows),
+            Cell::Int(s.n_transient_excluded),
+            num(s.mean_size),
+            num(s.mean_size_sem),
+            Cell::Int(s.n_flowing),
+            num(s.flow_rate_per_s),
+            num(s.flow_rate_per_s_err),
+            num(s.flow_rate_per_tau),
+            num(s.flow_rate_per_tau_err),
+            num(s.kinetic_energy_mm2_s2),
+            num(s.kinetic_energy_mm2_s2_err),
+            num(s.rotational_energy_mm2_s2),
+            num(s.pile_energy_mm2_s2),
+            Cell::Int(s.arch_not_found),
+            num(g.map(|g| g.p)),
+            num(g.and_then(|g| g.chi2)),
+            num(g.and_then(|g| g.dof).map(|d| d as f64)),
+            num(g.and_then(|g| g.p_value)),
+            num(g.map(|g| g.ks_distance)),
+            num(s.s0),
+            num(s.s0_err),
+            num(s.p0),
+            num(s.p0_err),
+            num(s.p_b),
+            num(s.p_b_err),
+            joined(&s.warnings),
+        ]);
+    }
+    t
+}
+
+pub fn histogram_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "histograms",
+        &["outlet", "gravity", "size", "count", "expected_geometric"],
+    );
+    for s in &r.series {
+        let p = s.geometric.as_ref().map(|g| g.p);
+        for &(size, count) in &s.histogram {
+            let expected = p.map(|p| s.n as f64 * p.powf(size as f64) * (1.0 - p));
+            t.push(vec![
+                num(Some(s.outlet)),
+                num(Some(s.gravity)),
+                Cell::Int(size as usize),
+                Cell::Int(count as usize),
+                num(expected),
+            ]);
+        }
+    }
+    t
+}
+
+pub fn limits_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "limit_sizes",
+        &[
+            "outlet",
+            "points_gamma",
+            "a",
+            "a_err",
+            "b",
+            "b_err",
+            "cov_ab",
+            "chi2_red_gamma",
+            "s0_gamma",
+            "s0_gamma_err",
+            "points_flow",
+            "c",
+            "c_err",
+            "d",
+            "d_err",
+            "cov_cd",
+            "chi2_red_flow",
+            "s0_flow",
+            "s0_flow_err",
+            "methods_differ",
+            "s0_used",
+            "s0_used_err",
+            "warning",
+        ],
+    );
+    for l in &r.limits {
+        let mut row = vec![num(Some(l.outlet)), Cell::Int(l.points_gamma)];
+        row.extend(line_cells(l.fit_gamma.as_ref()));
+        row.extend([
+            num(l.s0_gamma),
+            num(l.s0_gamma_err),
+            Cell::Int(l.points_flow),
+        ]);
+        row.extend(line_cells(l.fit_flow.as_ref()));
+        row.extend([
+            num(l.s0_flow),
+            num(l.s0_flow_err),
+            Cell::Bool(l.methods_differ),
+            num(l.s0),
+            num(l.s0_err),
+            joined(&l.warnings),
+        ]);
+        t.push(row);
+    }
+    t
+}
+
+pub fn scan_table(s: &Scan) -> Table {
+    let mut t = Table::new(
+        &format!("collapse_scan_{}", s.name),
+        &[s.parameter.as_str(), "score", "filled_bins", "status"],
+    );
+    for (v, sc) in s.grid.iter().zip(&s.scores) {
+        t.push(vec![
+            num(Some(*v)),
+            num(sc.score),
+            Cell::Int(sc.filled_bins),
+            text(if sc.score.is_some() {
+                "ok"
+            } else {
+                "insufficient"
+            }),
+        ]);
+    }
+    t
+}
+
+pub fn collapse_summary_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "collapse",
+        &[
+            "scan",
+            "parameter",
+            "variable",
+            "points",
+            "best_value",
+            "best_score",
+            "interior_minimum",
+            "flat",
+        ],
+    );
+    for s in r.scans() {
+        t.push(vec![
+            text(s.name.clone()),
+            text(s.parameter.clone()),
+            text(s.variable.clone()),
+            Cell::Int(s.points),
+            num(s.best.map(|b| b.0)),
+            num(s.best.map(|b| b.1)),
+            Cell::Bool(Some(s.interior_minimum)),
+            Cell::Bool(Some(s.flat)),
+        ]);
+    }
+    t
+}
+
+pub fn k_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "k_fits",
+        &[
+            "fit",
+            "gravity",
+            "points",
+            "k1",
+            "k1_err",
+            "k2",
+            "k2_err",
+            "cov_lnk1_k2",
+            "chi2_red",
+            "warning",
+        ],
+    );
+    for (fit, k) in r
+        .k_fits
+        .per_gravity
+        .iter()
+        .map(|k| ("k", k))
+        .chain([("s0 (p1, p2)", &r.k_fits.s0)])
+    {
+        let l = k.law.as_ref();
+        t.push(vec![
+            text(fit),
+            num(k.gravity),
+            Cell::Int(k.points),
+            num(l.map(|l| l.prefactor)),
+            num(l.and_then(|l| l.prefactor_err)),
+            num(l.map(|l| l.rate)),
+            num(l.and_then(|l| l.rate_err)),
+            num(l.and_then(|l| l.line.cov_ab)),
+            num(l.and_then(|l| l.line.chi2_red())),
+            joined(&k.warnings),
+        ]);
+    }
+    t
+}
+
+pub fn scalings_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "scalings",
+        &[
+            "relation",
+            "group",
+            "points",
+            "exponent",
+            "exponent_err",
+            "prefactor",
+            "prefactor_err",
+            "chi2_red",
+            "expected_exponent",
+            "deviation_sigma",
+            "warning",
+        ],
+    );
+    for s in &r.scalings {
+        let l = s.law.as_ref();
+        let dev = match (l, s.expected_exponent) {
+            (Some(l), Some(e)) => l
+                .exponent_err
+                .filter(|v| *v > 0.0)
+                .map(|err| (l.exponent - e) / err),
+            _ => None,
+        };
+        t.push(vec![
+            text(s.relation.clone()),
+            text(s.group.clone()),
+            Cell::Int(s.points),
+            num(l.map(|l| l.exponent)),
+            num(l.and_then(|l| l.exponent_err)),
+            num(l.map(|l| l.prefactor)),
+            num(l.and_then(|l| l.prefactor_err)),
+            num(l.and_then(|l| l.line.chi2_red())),
+            num(s.expected_exponent),
+            num(dev),
+            joined(&s.warnings),
+        ]);
+    }
+    t
+}
+
+/// Writes every table as CSV and JSON (scans as CSV, and all of them in
+/// `collapse.json`). Returns the file names.
+pub fn write_tables(r: &AnalysisReport, dir: &Path) -> Result<Vec<String>> {
+    let mut files = Vec::new();
+    let with_json = [
+        series_table(r),
+        limits_table(r),
+        k_table(r),
+        scalings_table(r),
+        histogram_table(r),
+        collapse_summary_table(r),
+    ];
+    for t in &with_json {
+        t.write_csv(&dir.join(format!("{}.csv", t.name)))?;
+        let path = dir.join(format!("{}.json", t.name));
+        fs::write(&path, serde_json::to_string_pretty(&t.to_json())?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        files.push(format!("{}.csv", t.name));
+        files.push(format!("{}.json", t.name));
+    }
+    for s in r.scans() {
+        let t = scan_table(s);
+        t.write_csv(&dir.join(format!("{}.csv", t.name)))?;
+        files.push(format!("{}.csv", t.name));
+    }
+    Ok(files)
+}

@@ -1,0 +1,252 @@
+//! Per-series estimators (MODEL.md §5) on data with a known answer.
+
+mod common;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use silo_analysis::input::{Avalanche, SeriesData, Summary};
+use silo_analysis::stats::{
+    compute_series, duration_weighted_mean, flow_rate, geometric_check, histogram, mean_sem,
+    ratio_estimate,
+};
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+#[test]
+fn geometric_sample_gives_back_mean_and_p() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let p = 0.9; // <s> = p/(1-p) = 9
+    let n = 20_000;
+    let sizes: Vec<u64> = (0..n)
+        .map(|_| common::geometric(&mut rng, p / (1.0 - p)))
+        .collect();
+    let f: Vec<f64> = sizes.iter().map(|&s| s as f64).collect();
+    let (mean, sem) = mean_sem(&f).unwrap();
+    let sem = sem.unwrap();
+    // Theory: sd = sqrt(p)/(1-p).
+    let sem_true = p.sqrt() / (1.0 - p) / (n as f64).sqrt();
+    assert!(
+        close(sem, sem_true, 0.05 * sem_true),
+        "sem {sem} vs {sem_true}"
+    );
+    assert!(close(mean, 9.0, 4.0 * sem_true), "mean {mean}");
+    let g = geometric_check(&sizes).unwrap();
+    assert!(close(g.p, mean / (mean + 1.0), 1e-12));
+    assert!(close(g.p, p, 0.004), "p = {}", g.p);
+    let pv = g.p_value.expect("enough bins for a chi-square");
+    assert!(
+        pv > 1e-3,
+        "a true geometric sample must not be rejected: p-value {pv}"
+    );
+    assert!(g.ks_distance < 0.015, "KS distance {}", g.ks_distance);
+}
+
+#[test]
+fn chi_square_bins_are_consistent() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let sizes: Vec<u64> = (0..3000)
+        .map(|_| common::geometric(&mut rng, 30.0))
+        .collect();
+    let g = geometric_check(&sizes).unwrap();
+    let n = sizes.len() as f64;
+    assert!(
+        g.bins.iter().all(|b| b.expected >= 5.0),
+        "every bin expects >= 5"
+    );
+    assert!(close(
+        g.bins.iter().map(|b| b.expected).sum::<f64>(),
+        n,
+        1e-6 * n
+    ));
+    assert_eq!(
+        g.bins.iter().map(|b| b.observed).sum::<u64>(),
+        sizes.len() as u64
+    );
+    assert_eq!(g.dof, Some(g.bins.len() - 2));
+    assert_eq!(g.bins[0].lo, 0);
+    assert_eq!(
+        g.bins.last().unwrap().hi,
+        None,
+        "the last bin is open-ended"
+    );
+    for w in g.bins.windows(2) {
+        assert_eq!(w[0].hi.unwrap() + 1, w[1].lo, "bins are contiguous");
+    }
+}
+
+#[test]
+fn chi_square_rejects_a_non_geometric_law() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let sizes: Vec<u64> = (0..2000).map(|_| rng.gen_range(4..=6)).collect();
+    let g = geometric_check(&sizes).unwrap();
+    assert!(g.p_value.unwrap() < 1e-6, "p-value {:?}", g.p_value);
+    assert!(g.ks_distance > 0.2, "KS {}", g.ks_distance);
+}
+
+#[test]
+fn degenerate_samples_give_no_chi_square_and_no_panic() {
+    let g = geometric_check(&[0; 50]).unwrap();
+    assert_eq!(g.p, 0.0);
+    assert_eq!(g.chi2, None);
+    assert_eq!(g.ks_distance, 0.0);
+    let g = geometric_check(&[3, 1, 2]).unwrap();
+    assert_eq!(g.chi2, None, "three avalanches cannot fill two bins");
+    assert!(geometric_check(&[]).is_none());
+}
+
+#[test]
+fn ks_distance_hand_case() {
+    // <s> = 1 so p = 1/2, F_geo(0) = 1/2, F_geo(1) = 3/4, F_geo(2) = 7/8.
+    // Sample {0, 2}: F_emp(0) = 1/2, F_emp(1) = 1/2, F_emp(2) = 1: max gap 1/4 at s = 1.
+    let g = geometric_check(&[0, 2]).unwrap();
+    assert!(close(g.p, 0.5, 1e-15));
+    assert!(close(g.ks_distance, 0.25, 1e-12), "{}", g.ks_distance);
+}
+
+#[test]
+fn mean_and_sem_hand_case() {
+    let (m, e) = mean_sem(&[1.0, 2.0, 3.0, 4.0]).unwrap();
+    assert_eq!(m, 2.5);
+    // sample sd = sqrt(5/3), sem = sd / 2
+    assert!(close(e.unwrap(), (5.0f64 / 3.0).sqrt() / 2.0, 1e-12));
+    assert_eq!(mean_sem(&[7.0]), Some((7.0, None)));
+    assert_eq!(mean_sem(&[]), None);
+}
+
+#[test]
+fn flow_rate_uses_s_minus_one_over_avalanches_with_s_at_least_two() {
+    // s = 0 and s = 1 are left out; (3-1 + 11-1) / (1 + 4) = 2.4.
+    let q = flow_rate(
+        &[0, 1, 3, 11],
+        &[Some(0.0), Some(0.0), Some(1.0), Some(4.0)],
+    )
+    .unwrap();
+    assert!(close(q.value, 2.4, 1e-12));
+    assert_eq!(q.n, 2);
+    assert!(
+        flow_rate(&[0, 1, 1], &[Some(0.0); 3]).is_none(),
+        "no avalanche with s >= 2"
+    );
+}
+
+#[test]
+fn duration_weighted_energy_hand_case() {
+    // (10*1 + 20*3) / (1 + 3); the T = 0 and empty rows are left out.
+    let e = duration_weighted_mean(
+        &[Some(10.0), Some(20.0), Some(999.0), None],
+        &[Some(1.0), Some(3.0), Some(0.0), Some(2.0)],
+    )
+    .unwrap();
+    assert!(close(e.value, 17.5, 1e-12));
+    assert_eq!(e.n, 2);
+}
+
+#[test]
+fn ratio_error_matches_the_spread_of_replicates() {
+    // The delta-method error of Q must match the scatter of Q over
+    // independent replicates of a series.
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let (reps, n, q_true) = (400, 200, 50.0);
+    let mut qs = Vec::new();
+    let mut errs = Vec::new();
+    for _ in 0..reps {
+        let sizes: Vec<u64> = (0..n).map(|_| common::geometric(&mut rng, 20.0)).collect();
+        let t: Vec<Option<f64>> = sizes
+            .iter()
+            .map(|&s| Some(s.saturating_sub(1) as f64 / q_true * rng.gen_range(0.5..1.5)))
+            .collect();
+        let q = flow_rate(&sizes, &t).unwrap();
+        qs.push(q.value);
+        errs.push(q.err.unwrap());
+    }
+    let (mq, sq) = mean_sem(&qs).unwrap();
+    let spread = sq.unwrap() * (reps as f64).sqrt();
+    let mean_err = errs.iter().sum::<f64>() / reps as f64;
+    assert!(
+        close(mean_err, spread, 0.12 * spread),
+        "delta-method error {mean_err} vs spread {spread}"
+    );
+    assert!(close(mq, q_true, 0.03 * q_true), "mean Q {mq}");
+    // A ratio with one term has no error.
+    assert_eq!(ratio_estimate(&[1.0], &[2.0]).unwrap().err, None);
+}
+
+#[test]
+fn histogram_counts_each_size() {
+    assert_eq!(histogram(&[3, 0, 3, 1, 0, 3]), vec![(0, 2), (1, 1), (3, 3)]);
+}
+
+fn row(size: u64, transient: bool, dur: f64, ek: Option<f64>) -> Avalanche {
+    Avalanche {
+        size,
+        transient,
+        duration_tau: Some(dur / common::TAU_S),
+        duration_s: Some(dur),
+        kinetic_energy_mm2_s2: ek,
+        ..Default::default()
+    }
+}
+
+fn series(rows: Vec<Avalanche>) -> SeriesData {
+    SeriesData {
+        rel_path: "x".into(),
+        outlet: 3.0,
+        gravity: 1.0,
+        summary: Summary::default(),
+        avalanches: rows,
+    }
+}
+
+#[test]
+fn series_statistics_leave_out_transients_by_default() {
+    let data = series(vec![
+        row(100, true, 10.0, Some(1.0)),
+        row(3, false, 1.0, Some(10.0)),
+        row(5, false, 3.0, Some(20.0)),
+        row(0, false, 0.0, None),
+    ]);
+    let s = compute_series(&data, false, 2);
+    assert_eq!(s.n, 3);
+    assert_eq!(s.n_transient_excluded, 1);
+    assert!(close(s.mean_size.unwrap(), 8.0 / 3.0, 1e-12));
+    assert!(close(s.flow_rate_per_s.unwrap(), 6.0 / 4.0, 1e-12));
+    assert!(close(s.kinetic_energy_mm2_s2.unwrap(), 70.0 / 4.0, 1e-12));
+    // Q per tau: the same passages over durations in tau.
+    assert!(close(
+        s.flow_rate_per_tau.unwrap(),
+        6.0 / 4.0 * common::TAU_S,
+        1e-12
+    ));
+    let all = compute_series(&data, true, 2);
+    assert_eq!(all.n, 4);
+    assert!(close(all.mean_size.unwrap(), 27.0, 1e-12));
+}
+
+#[test]
+fn sparse_series_is_flagged() {
+    let data = series(vec![
+        row(3, false, 1.0, Some(1.0)),
+        row(4, false, 1.0, Some(1.0)),
+        row(2, false, 1.0, Some(1.0)),
+    ]);
+    let s = compute_series(&data, false, 20);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("only 3 avalanches")),
+        "{:?}",
+        s.warnings
+    );
+    let empty = compute_series(&series(vec![row(5, true, 1.0, None)]), false, 20);
+    assert_eq!(empty.n, 0);
+    assert_eq!(empty.mean_size, None);
+    assert!(empty.warnings.iter().any(|w| w.contains("no avalanches")));
+}
+
+#[test]
+fn energy_falls_back_on_the_mgd_column() {
+    let mut r = row(3, false, 2.0, None);
+    r.kinetic_energy = Some(2.0);
+    let s = compute_series(&series(vec![r]), false, 1);
+    assert!(close(s.kinetic_energy_mm2_s2.unwrap(), 2.0 * 9810.0, 1e-9));
+}
