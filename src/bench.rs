@@ -51,6 +51,8 @@ pub struct BenchReport {
     pub threads: usize,
     pub seconds: f64,
     pub grain_steps_per_second: f64,
+    /// The same per second of this thread's CPU time (robust on a loaded machine).
+    pub grain_steps_per_cpu_second: f64,
     /// Grains through the outlet per tau over the timed steps.
     pub flow_rate_per_tau: f64,
     pub passages: u64,
@@ -105,10 +107,12 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     }
     let (p0, b0) = (r.total_passages, r.silo.world.neighbours.builds);
     let t = Instant::now();
+    let cpu = cpu_time::ThreadTime::now();
     for _ in 0..o.steps {
         r.advance()?;
     }
     let secs = t.elapsed().as_secs_f64();
+    let cpu_secs = cpu.elapsed().as_secs_f64();
     let passages = r.total_passages - p0;
 
     let aph = if o.series_avalanches > 0 {
@@ -134,6 +138,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         threads: 1,
         seconds: secs,
         grain_steps_per_second: (o.steps * u64::from(grains)) as f64 / secs,
+        grain_steps_per_cpu_second: (o.steps * u64::from(grains)) as f64 / cpu_secs,
         flow_rate_per_tau: passages as f64 / (o.steps as f64 * o.dt),
         passages,
         neighbour_builds: r.silo.world.neighbours.builds - b0,
@@ -150,12 +155,13 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
 impl BenchReport {
     pub fn table(&self) -> String {
         format!(
-            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread\n  discharge  {:>10.3e} grain-steps/s  ({} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({} steps)\n  series     {}\n",
+            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({} steps)\n  series     {}\n",
             self.grains,
             self.outlet,
             self.gravity,
             self.dt,
             self.grain_steps_per_second,
+            self.grain_steps_per_cpu_second,
             self.steps,
             self.seconds,
             self.flow_rate_per_tau,

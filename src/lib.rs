@@ -14,3 +14,4 @@ pub mod protocol;
 pub mod series;
 pub mod silo;
 pub mod stats;
+pub mod sweep;

@@ -159,6 +159,18 @@ pub const AVALANCHE_COLUMNS: [&str; 21] = [
 
 /// Run the series of `cfg` into `out` (already prepared).
 pub fn run_series(cfg: &Config, out: &Path, opts: &RunOptions) -> Result<SeriesResult> {
+    run_series_observed(cfg, out, opts, &|| {})
+}
+
+/// [`run_series`], calling `on_avalanche` whenever an avalanche that counts
+/// towards the target is recorded, so that a caller running many series (a
+/// sweep) can keep its own progress display.
+pub fn run_series_observed(
+    cfg: &Config,
+    out: &Path,
+    opts: &RunOptions,
+    on_avalanche: &(dyn Fn() + Sync),
+) -> Result<SeriesResult> {
     let cfg = cfg.resolved();
     write_atomic(&out.join(CONFIG_FILE), cfg.to_toml().as_bytes())?;
     let started = Instant::now();
@@ -203,6 +215,7 @@ pub fn run_series(cfg: &Config, out: &Path, opts: &RunOptions) -> Result<SeriesR
                     if let Some(Event::Avalanche(a)) = event {
                         if !a.transient || cfg.protocol.include_transient {
                             bar.inc(1);
+                            on_avalanche();
                         }
                     }
                     bar.set_message(format!(

@@ -78,10 +78,10 @@ fn a_settled_silo_is_at_rest_and_stays_so() {
 
 #[test]
 fn reinjection_conserves_grains_and_counts_every_passage_once() {
-    // The study's widest outlet keeps flowing: a steady, dense discharge.
-    // (In a silo whose outlet is most of its width the flow is a dilute rain
-    // and "the pile's surface" is no longer defined.)
-    let mut cfg = small_config(5.0, 300);
+    // An outlet of 6 in a silo of 18 practically never clogs: a steady,
+    // dense discharge. (In a silo whose outlet is most of its width the flow
+    // is a dilute rain and "the pile's surface" is no longer defined.)
+    let mut cfg = small_config(6.0, 300);
     cfg.silo.width = 18.0;
     let (mut silo, mut rng) = small_silo(&cfg, 5);
     settle(&mut silo, &mut rng, cfg.rest_energy(), 2000, 2_000_000);

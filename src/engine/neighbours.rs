@@ -34,6 +34,8 @@ pub struct NeighbourList {
     pub reference: Vec<[f64; 2]>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Bound on how far any grain has moved since the last build.
+    pub travel: f64,
 }
 
 /// Buffers reused by every rebuild, so a rebuild allocates nothing once warm.
@@ -177,6 +179,7 @@ impl NeighbourList {
         self.reference.clear();
         self.reference.extend_from_slice(mobile);
         self.builds += 1;
+        self.travel = 0.0;
     }
 
     /// Forget every contact history of mobile grain `g` (it was relocated or

@@ -1,0 +1,300 @@
+//! `silo sweep` as a library: folders, resuming, reproducibility, refusals.
+//! Tiny silos (width 8, 70 grains, short clog window, 2 avalanches) keep each
+//! series to about a second; one 2 x 2 sweep is shared by the tests that
+//! only read it (they work on copies when they change anything).
+
+use silo::config::Config;
+use silo::series::{self, RunOptions};
+use silo::sweep::{run_sweep, SweepOptions, SweepPlan};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::SystemTime;
+
+fn plan() -> SweepPlan {
+    let mut base = Config::default();
+    base.silo.width = 8.0;
+    base.silo.grains = 70;
+    base.protocol.clog_window = 3000;
+    SweepPlan {
+        outlets: vec![2.5, 3.0],
+        gravities: vec![0.5, 1.0],
+        avalanches: 2,
+        seed: 11,
+        base,
+    }
+}
+
+fn opts(jobs: usize) -> SweepOptions {
+    SweepOptions {
+        jobs,
+        progress: false,
+    }
+}
+
+/// The shared sweep (jobs = 2), run once per test binary into the target's
+/// temporary folder (a static is never dropped, so a `TempDir` would leak).
+fn shared() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep_shared");
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+        let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+        assert_eq!((report.run, report.skipped), (4, 0), "{}", report.table());
+        dir
+    })
+}
+
+/// Every file below `dir`: relative path -> (bytes, mtime).
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (Vec<u8>, SystemTime)> {
+    fn walk(root: &Path, p: &Path, out: &mut BTreeMap<PathBuf, (Vec<u8>, SystemTime)>) {
+        for e in std::fs::read_dir(p).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let mtime = std::fs::metadata(&p).unwrap().modified().unwrap();
+                out.insert(
+                    p.strip_prefix(root).unwrap().into(),
+                    (std::fs::read(&p).unwrap(), mtime),
+                );
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn contents(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    snapshot(dir)
+        .into_iter()
+        .map(|(k, (b, _))| (k, b))
+        .collect()
+}
+
+/// A copy of `src` in a fresh temporary folder.
+fn copy_of(src: &Path) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dst = tmp.path().join("sweep");
+    for (rel, (bytes, _)) in snapshot(src) {
+        let p = dst.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+    (tmp, dst)
+}
+
+/// `summary.json` without what depends on the machine's speed.
+fn summary_sans_timing(path: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    let m = v.as_object_mut().unwrap();
+    m.remove("wall_seconds");
+    m.remove("grain_steps_per_second");
+    v
+}
+
+const FOLDERS: [(&str, f64, f64); 4] = [
+    ("series/D2.5_G0.5", 2.5, 0.5),
+    ("series/D2.5_G1", 2.5, 1.0),
+    ("series/D3_G0.5", 3.0, 0.5),
+    ("series/D3_G1", 3.0, 1.0),
+];
+
+#[test]
+fn a_two_by_two_sweep_writes_four_complete_series() {
+    let dir = shared();
+    assert!(dir.join("sweep.toml").is_file());
+    let mut found: Vec<String> = std::fs::read_dir(dir.join("series"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    found.sort();
+    assert_eq!(found, ["D2.5_G0.5", "D2.5_G1", "D3_G0.5", "D3_G1"]);
+    for (folder, d, g) in FOLDERS {
+        let f = dir.join(folder);
+        let cfg = Config::from_file(&f.join("config.toml")).unwrap();
+        assert_eq!(
+            (cfg.silo.outlet, cfg.protocol.gravity, cfg.avalanches),
+            (d, g, 2)
+        );
+        assert_eq!(
+            cfg.numerics.dt,
+            Some(silo::config::scheduled_dt(g)),
+            "dt follows the schedule"
+        );
+        let s = summary_sans_timing(&f.join("summary.json"));
+        assert_eq!(
+            (s["outlet"].as_f64(), s["gravity"].as_f64()),
+            (Some(d), Some(g)),
+            "{folder}"
+        );
+        assert_eq!(s["avalanches"].as_u64(), Some(2), "{folder}");
+        let csv = std::fs::read_to_string(f.join("avalanches.csv")).unwrap();
+        assert!(csv.starts_with("replica,index,size,"));
+        assert_eq!(
+            csv.lines().count(),
+            1 + 3,
+            "header, the transient and 2 avalanches: {csv}"
+        );
+    }
+}
+
+#[test]
+fn re_running_the_same_sweep_skips_everything_and_touches_nothing() {
+    let (_tmp, dir) = copy_of(shared());
+    let before = snapshot(&dir);
+    let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert_eq!(
+        (report.run, report.skipped, report.grain_steps),
+        (0, 4, 0),
+        "{}",
+        report.table()
+    );
+    assert!(report.table().contains("skipped"));
+    assert_eq!(snapshot(&dir), before, "files or mtimes changed");
+}
+
+#[test]
+fn a_series_re_run_alone_from_its_config_is_identical() {
+    let dir = shared();
+    let folder = dir.join("series/D3_G0.5");
+    let cfg = Config::from_file(&folder.join("config.toml")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        overwrite: true,
+        progress: false,
+        threads: 1,
+    };
+    series::run_series(&cfg, out.path(), &opts).unwrap();
+    for f in ["avalanches.csv", "config.toml"] {
+        assert_eq!(
+            std::fs::read(out.path().join(f)).unwrap(),
+            std::fs::read(folder.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+#[test]
+fn one_job_and_two_jobs_give_identical_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let report = run_sweep(&plan(), &dir, &opts(1)).unwrap();
+    assert_eq!(report.run, 4);
+    let (one, two) = (contents(&dir), contents(shared()));
+    assert_eq!(
+        one.keys().collect::<Vec<_>>(),
+        two.keys().collect::<Vec<_>>()
+    );
+    for (rel, bytes) in &one {
+        if rel.ends_with("summary.json") {
+            assert_eq!(
+                summary_sans_timing(&dir.join(rel)),
+                summary_sans_timing(&shared().join(rel)),
+                "{rel:?}"
+            );
+        } else {
+            assert!(
+                *bytes == two[rel],
+                "{rel:?} differs between jobs = 1 and jobs = 2"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_different_grid_in_the_same_folder_is_refused() {
+    let (_tmp, dir) = copy_of(shared());
+    let before = snapshot(&dir);
+    let mut other = plan();
+    other.gravities = vec![0.5, 2.0];
+    let e = format!("{:#}", run_sweep(&other, &dir, &opts(2)).unwrap_err());
+    assert!(
+        e.contains("different sweep") && e.contains("gravities"),
+        "{e}"
+    );
+    let mut other = plan();
+    other.base.silo.grains = 60;
+    let e = format!("{:#}", run_sweep(&other, &dir, &opts(2)).unwrap_err());
+    assert!(
+        e.contains("different sweep") && e.contains("base.silo.grains"),
+        "{e}"
+    );
+    assert_eq!(snapshot(&dir), before);
+}
+
+#[test]
+fn an_invalid_grid_is_refused_naming_the_parameter_before_any_folder_exists() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let mut p = plan();
+    p.outlets = vec![3.0, -1.0];
+    let e = format!("{:#}", run_sweep(&p, &dir, &opts(2)).unwrap_err());
+    assert!(e.contains("silo.outlet") && e.contains("D = -1"), "{e}");
+    let mut p = plan();
+    p.gravities = vec![0.0, 1.0];
+    let e = format!("{:#}", run_sweep(&p, &dir, &opts(2)).unwrap_err());
+    assert!(
+        e.contains("protocol.gravity") && e.contains("Gamma = 0"),
+        "{e}"
+    );
+    let mut p = plan();
+    p.gravities = vec![];
+    let e = format!("{:#}", run_sweep(&p, &dir, &opts(2)).unwrap_err());
+    assert!(e.contains("gravities"), "{e}");
+    assert!(!dir.exists(), "a folder was created for an invalid grid");
+}
+
+#[test]
+fn an_unfinished_series_is_redone_and_finished_ones_are_untouched() {
+    let (_tmp, dir) = copy_of(shared());
+    // One series lost its summary; another was interrupted while in its temporary folder.
+    std::fs::remove_file(dir.join("series/D2.5_G1/summary.json")).unwrap();
+    std::fs::rename(dir.join("series/D3_G1"), dir.join("series/D3_G1.partial")).unwrap();
+    let before = snapshot(&dir);
+    let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert_eq!((report.run, report.skipped), (2, 2), "{}", report.table());
+    let after = snapshot(&dir);
+    for (rel, v) in &before {
+        if rel.starts_with("series/D2.5_G0.5")
+            || rel.starts_with("series/D3_G0.5")
+            || rel == Path::new("sweep.toml")
+        {
+            assert_eq!(
+                after.get(rel),
+                Some(v),
+                "{rel:?} of a finished series changed"
+            );
+        }
+    }
+    assert!(!dir.join("series/D3_G1.partial").exists());
+    let redone = ["series/D2.5_G1", "series/D3_G1"];
+    for f in redone {
+        assert_eq!(
+            std::fs::read(dir.join(f).join("avalanches.csv")).unwrap(),
+            std::fs::read(shared().join(f).join("avalanches.csv")).unwrap()
+        );
+    }
+    assert_eq!(
+        contents(&dir).keys().collect::<Vec<_>>(),
+        contents(shared()).keys().collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_grid_file_and_sweep_toml_give_the_same_plan() {
+    let grid = "outlets = [2.5, 3]\ngravities = [0.5, 1]\navalanches = 2\nseed = 11\njobs = 2\n\
+                [base.silo]\nwidth = 8\ngrains = 70\n[base.protocol]\nclog_window = 3000\n";
+    let (p, jobs) = SweepPlan::from_toml_str(grid).unwrap();
+    assert_eq!((&p, jobs), (&plan(), Some(2)));
+    let (back, _) = SweepPlan::from_toml_file(&shared().join("sweep.toml")).unwrap();
+    assert_eq!(back.series(), plan().series());
+    let e = format!(
+        "{:#}",
+        SweepPlan::from_toml_str("outlets = [3]\ngravities = [1]\n[base]\nsed = 1\n").unwrap_err()
+    );
+    assert!(e.contains("sed"), "{e}");
+}
