@@ -22,6 +22,241 @@ enum Command {
     /// D = 5, Gamma = 1 (630 grains, dt = 1e-4), in the rest phase, and
     /// avalanches per hour of a short D = 3 series.
     Bench(BenchArgs),
+    /// Run a grid of series (outlets x gravities), in parallel, resumable.
+    Sweep(SweepArgs),
+    /// Analyse a sweep (or any folder of series): tables, figures 2-13, report.html.
+    Analyze(AnalyzeArgs),
+    /// Snapshots of clogged silos side by side, arch highlighted (the study's Fig. 1).
+    Snapshot(SnapshotArgs),
+    /// A movie of silos discharging side by side on one clock of simulated time.
+    Movie(MovieArgs),
+}
+
+fn list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
+        .collect()
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// Outlet widths D, comma-separated.
+    #[arg(long, value_parser = list, allow_hyphen_values = true)]
+    outlets: Option<std::vec::Vec<f64>>,
+    /// Gravities Gamma, comma-separated.
+    #[arg(long, value_parser = list, allow_hyphen_values = true)]
+    gravities: Option<std::vec::Vec<f64>>,
+    /// Avalanches per series.
+    #[arg(long)]
+    avalanches: Option<u64>,
+    /// Seed of the sweep; each series derives its own from it and its (D, Gamma).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// The grid as TOML (outlets, gravities, avalanches, seed, [base]); flags override it.
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Base configuration of every series (any key of a run's config.toml).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Sweep directory (results go to DIR/series/...).
+    #[arg(long)]
+    out: PathBuf,
+    /// Series run at once [default: one per core].
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct AnalyzeArgs {
+    /// The sweep directory (series folders are found below it).
+    dir: PathBuf,
+    /// Count each replica's first (transient) avalanche.
+    #[arg(long)]
+    include_transients: bool,
+    /// Series with fewer avalanches are flagged as sparse.
+    #[arg(long, default_value_t = 20)]
+    min_avalanches: usize,
+    /// Tables only, no figures.
+    #[arg(long)]
+    no_figures: bool,
+}
+
+#[derive(Args)]
+struct SnapshotArgs {
+    /// Outlets, one clogged silo each, side by side.
+    #[arg(long, value_parser = list, default_value = "2.5,4.5")]
+    outlets: std::vec::Vec<f64>,
+    #[arg(long, default_value_t = 1.0)]
+    gravity: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Base configuration (any key of a run's config.toml).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output file stem: writes STEM.png, STEM.svg and STEM.json (the frames).
+    #[arg(long, default_value = "fig1_clogged_silos")]
+    out: PathBuf,
+    /// Image size in pixels.
+    #[arg(long, default_value_t = 1600)]
+    width_px: u32,
+    #[arg(long, default_value_t = 1300)]
+    height_px: u32,
+    /// Colour by speed on a linear axis instead of the log axis that shows a clog's creep.
+    #[arg(long)]
+    linear: bool,
+}
+
+#[derive(Args)]
+struct MovieArgs {
+    /// Gravities, one silo each, side by side.
+    #[arg(long, value_parser = list, default_value = "0.01,10")]
+    gravities: std::vec::Vec<f64>,
+    #[arg(long, default_value_t = 4.0)]
+    outlet: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Base configuration (any key of a run's config.toml).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Simulated time after the opening (tau).
+    #[arg(long, default_value_t = 20.0)]
+    duration: f64,
+    /// Simulated time between frames (tau).
+    #[arg(long, default_value_t = 0.1)]
+    frame_tau: f64,
+    /// Frames per second of the movie.
+    #[arg(long, default_value_t = 20.0)]
+    fps: f64,
+    /// The GIF to write.
+    #[arg(long, default_value = "discharge.gif")]
+    out: PathBuf,
+    /// Also an MP4 (needs ffmpeg).
+    #[arg(long)]
+    mp4: Option<PathBuf>,
+    #[arg(long, default_value_t = 1200)]
+    width_px: u32,
+    #[arg(long, default_value_t = 900)]
+    height_px: u32,
+}
+
+fn base_config(path: &Option<PathBuf>) -> Result<Config> {
+    Ok(match path {
+        Some(p) => Config::from_file(p)?,
+        None => Config::default(),
+    })
+}
+
+fn sweep(a: SweepArgs) -> Result<()> {
+    use silo::sweep::{SweepOptions, SweepPlan};
+    let mut plan = match &a.grid {
+        Some(p) => SweepPlan::from_toml_file(p)?.0,
+        None => SweepPlan {
+            outlets: vec![],
+            gravities: vec![],
+            avalanches: 100,
+            seed: 1,
+            base: Config::default(),
+        },
+    };
+    if let Some(p) = &a.config {
+        plan.base = Config::from_file(p)?;
+    }
+    if let Some(v) = a.outlets {
+        plan.outlets = v;
+    }
+    if let Some(v) = a.gravities {
+        plan.gravities = v;
+    }
+    if let Some(v) = a.avalanches {
+        plan.avalanches = v;
+    }
+    if let Some(v) = a.seed {
+        plan.seed = v;
+    }
+    for w in plan.validate()? {
+        eprintln!("warning: {w}");
+    }
+    let opts = SweepOptions {
+        jobs: a.jobs,
+        progress: !a.quiet && std::io::stderr().is_terminal(),
+    };
+    let report = silo::sweep::run_sweep(&plan, &a.out, &opts)?;
+    print!("{}", report.table());
+    println!("analyse with: silo analyze {}", a.out.display());
+    Ok(())
+}
+
+fn analyze(a: AnalyzeArgs) -> Result<()> {
+    let opts = silo_analysis::AnalysisOptions {
+        include_transients: a.include_transients,
+        min_avalanches: a.min_avalanches,
+        figures: !a.no_figures,
+        ..Default::default()
+    };
+    let report = silo_analysis::analyze(&a.dir, &opts)?;
+    print!("{}", report.summary_table());
+    println!("report: {}", a.dir.join("analysis/report.html").display());
+    Ok(())
+}
+
+fn snapshot(a: SnapshotArgs) -> Result<()> {
+    let base = base_config(&a.config)?;
+    let mut frames = vec![];
+    for &d in &a.outlets {
+        let mut c = base.clone();
+        c.silo.outlet = d;
+        c.protocol.gravity = a.gravity;
+        c.seed = a.seed;
+        for w in c.validate()? {
+            eprintln!("warning: {w}");
+        }
+        eprintln!("running D = {d}, Gamma = {} to its first clog...", a.gravity);
+        frames.push(silo::visual::first_clog(&c)?);
+    }
+    let mut opts = if a.linear {
+        silo_render::RenderOptions::sized(a.width_px, a.height_px)
+    } else {
+        silo_render::RenderOptions::clogged(a.width_px, a.height_px)
+    };
+    opts.title = Some("Clogged silos: the blocking arch in red".into());
+    let (png, svg) = silo::visual::write_snapshot(&frames, &opts, &a.out)?;
+    silo::visual::write_frames_json(&frames, &a.out.with_extension("json"))?;
+    println!("wrote {} and {}", png.display(), svg.display());
+    Ok(())
+}
+
+fn movie(a: MovieArgs) -> Result<()> {
+    let base = base_config(&a.config)?;
+    let cfgs = a
+        .gravities
+        .iter()
+        .map(|&g| {
+            let mut c = base.clone();
+            c.silo.outlet = a.outlet;
+            c.protocol.gravity = g;
+            c.seed = a.seed;
+            c.validate().map(|w| {
+                w.iter().for_each(|w| eprintln!("warning: {w}"));
+                c
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    anyhow::ensure!(a.duration > 0.0 && a.frame_tau > 0.0, "--duration and --frame-tau must be > 0");
+    let mut render = silo_render::RenderOptions::sized(a.width_px, a.height_px);
+    render.title = Some(format!("Discharge through D = {}: same clock of simulated time", a.outlet));
+    let mut opts = silo_render::MovieOptions::gif(&a.out, render, a.fps);
+    opts.mp4 = a.mp4.clone();
+    if a.mp4.is_some() && !silo_render::ffmpeg_available(&opts.ffmpeg) {
+        eprintln!("warning: ffmpeg not found: no MP4 (apt-get install ffmpeg); writing the GIF only");
+        opts.mp4 = None;
+    }
+    eprintln!("settling {} silos...", cfgs.len());
+    let frames = silo::visual::movie(&cfgs, a.duration, a.frame_tau, opts, std::io::stderr().is_terminal())?;
+    println!("wrote {} frames to {}{}", frames, a.out.display(), a.mp4.map_or(String::new(), |p| format!(" and {}", p.display())));
+    Ok(())
 }
 
 #[derive(Args)]
@@ -112,6 +347,12 @@ struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Write a ParaView frame (VTK PolyData) every N steps into DIR/vtk/, with a .pvd collection.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    vtk_every: Option<u64>,
+    /// Write a PNG and SVG snapshot of each clog, arch highlighted, into DIR/snapshots/.
+    #[arg(long)]
+    snapshots: bool,
 }
 
 impl RunArgs {
@@ -162,6 +403,8 @@ fn run(args: RunArgs) -> Result<()> {
         overwrite: args.overwrite,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         threads: args.threads,
+        vtk_every: args.vtk_every,
+        snapshot_clogs: args.snapshots,
     };
     eprintln!(
         "silo run: D = {}, Gamma = {}, {} avalanches, {} replica(s), seed {} -> {}",
@@ -183,6 +426,10 @@ fn main() {
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Bench(args) => bench(args),
+        Command::Sweep(args) => sweep(args),
+        Command::Analyze(args) => analyze(args),
+        Command::Snapshot(args) => snapshot(args),
+        Command::Movie(args) => movie(args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -135,6 +135,23 @@ pub struct Replica {
     /// Kinetic energy measured when the outlet was opened.
     pub opening_energy: Option<f64>,
     pub total_passages: u64,
+    /// Keep the state of the silo at each clog, before the arch is broken
+    /// (for snapshots).
+    pub keep_clogs: bool,
+    pub last_clog: Option<ClogState>,
+}
+
+/// The silo at the moment a clog was detected, with its blocking arch.
+#[derive(Clone, Debug)]
+pub struct ClogState {
+    pub time_tau: f64,
+    pub pos: Vec<[f64; 2]>,
+    pub vel: Vec<[f64; 2]>,
+    pub omega: Vec<f64>,
+    /// The blocking arch (empty if none was found).
+    pub arch: Vec<usize>,
+    /// Index of the avalanche that ended in this clog.
+    pub avalanche: u32,
 }
 
 /// The seed of replica `k`: SplitMix64 of the series seed and the index, so
@@ -175,6 +192,8 @@ impl Replica {
             include_transient: cfg.protocol.include_transient,
             opening_energy: None,
             total_passages: 0,
+            keep_clogs: false,
+            last_clog: None,
         })
     }
 
@@ -194,13 +213,12 @@ impl Replica {
         self.phase == Phase::Finished
     }
 
-    /// Run to the end, calling `on_step` every `every` steps (for progress).
-    pub fn run(&mut self, every: u64, mut on_step: impl FnMut(&Replica, Option<&Event>)) -> Result<(), ProtocolError> {
+    /// Run to the end, calling `on_step` after every step (for progress and
+    /// output; it decides itself what to do when).
+    pub fn run(&mut self, mut on_step: impl FnMut(&Replica, Option<&Event>) -> anyhow::Result<()>) -> anyhow::Result<()> {
         while !self.is_finished() {
             let event = self.advance()?;
-            if event.is_some() || self.silo.world.steps % every == 0 {
-                on_step(self, event.as_ref());
-            }
+            on_step(self, event.as_ref())?;
         }
         Ok(())
     }
@@ -264,6 +282,17 @@ impl Replica {
         let dt = self.silo.params.dt;
         let steps = self.silo.world.steps;
         let arch = self.silo.blocking_arch();
+        if self.keep_clogs {
+            let w = &self.silo.world;
+            self.last_clog = Some(ClogState {
+                time_tau: steps as f64 * dt,
+                pos: w.pos.clone(),
+                vel: w.vel.clone(),
+                omega: w.omega.clone(),
+                arch: arch.clone().unwrap_or_default(),
+                avalanche: self.records.len() as u32,
+            });
+        }
         let removed = match &arch {
             Some(a) => arch::keystone_and_neighbours(a, &self.silo.world.pos),
             None => self.silo.nearest_outlet(3),

@@ -5,7 +5,8 @@
 //! the series seed, so a series is byte-identical for any number of threads.
 
 use crate::config::Config;
-use crate::protocol::{Avalanche, Event, ProtocolError, Replica};
+use crate::protocol::{Avalanche, Event, Replica};
+use crate::visual::{self, VtkOutput};
 use crate::stats::SeriesStats;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -34,6 +35,23 @@ pub struct RunOptions {
     pub progress: bool,
     /// Worker threads (0: one per replica, up to the cores).
     pub threads: usize,
+    /// Write a ParaView frame every this many steps (`DIR/vtk/`).
+    pub vtk_every: Option<u64>,
+    /// Write a PNG and SVG snapshot of each clog (`DIR/snapshots/`).
+    pub snapshot_clogs: bool,
+}
+
+impl RunOptions {
+    /// Results only: no progress bar, no pictures.
+    pub fn quiet(threads: usize) -> Self {
+        Self {
+            overwrite: true,
+            progress: false,
+            threads,
+            vtk_every: None,
+            snapshot_clogs: false,
+        }
+    }
 }
 
 /// `summary.json`.
@@ -191,6 +209,7 @@ pub fn run_series_observed(
     let sim_steps = AtomicU64::new(0);
     let dt = cfg.dt();
     let report_every = 10_000;
+    let snapshot_opts = silo_render::RenderOptions::clogged(900, 1200);
 
     let threads = if opts.threads == 0 {
         (cfg.replicas as usize).min(std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -201,28 +220,40 @@ pub fn run_series_observed(
         .num_threads(threads)
         .build()
         .context("cannot start worker threads")?;
-    let replicas: Vec<Result<Replica, ProtocolError>> = pool.install(|| {
+    let replicas: Vec<Result<Replica>> = pool.install(|| {
         (0..cfg.replicas)
             .into_par_iter()
             .map(|k| {
                 let mut replica = Replica::new(&cfg, k, share(cfg.avalanches, cfg.replicas, k))?;
+                replica.keep_clogs = opts.snapshot_clogs;
+                let mut vtk = opts.vtk_every.map(|n| VtkOutput::new(out, k, n)).transpose()?;
                 let (mut last_steps, mut last_passed) = (0, 0);
-                replica.run(report_every, |r, event| {
-                    let steps = r.silo.world.steps;
-                    sim_steps.fetch_add(steps - last_steps, Ordering::Relaxed);
-                    passed.fetch_add(r.total_passages - last_passed, Ordering::Relaxed);
-                    (last_steps, last_passed) = (steps, r.total_passages);
+                replica.run(|r, event| {
+                    if let Some(v) = vtk.as_mut() {
+                        v.on_step(r)?;
+                    }
                     if let Some(Event::Avalanche(a)) = event {
                         if !a.transient || cfg.protocol.include_transient {
                             bar.inc(1);
                             on_avalanche();
                         }
+                        if let Some(c) = &r.last_clog {
+                            visual::clog_snapshot(out, r, c, &snapshot_opts)?;
+                        }
                     }
+                    let steps = r.silo.world.steps;
+                    if event.is_none() && steps % report_every != 0 {
+                        return Ok(());
+                    }
+                    sim_steps.fetch_add(steps - last_steps, Ordering::Relaxed);
+                    passed.fetch_add(r.total_passages - last_passed, Ordering::Relaxed);
+                    (last_steps, last_passed) = (steps, r.total_passages);
                     bar.set_message(format!(
                         "{} grains passed, {:.0} tau simulated",
                         passed.load(Ordering::Relaxed),
                         sim_steps.load(Ordering::Relaxed) as f64 * dt / f64::from(cfg.replicas)
                     ));
+                    Ok(())
                 })?;
                 Ok(replica)
             })

@@ -213,27 +213,48 @@ impl SweepPlan {
 
     /// The plan as written to `sweep.toml`: the base keys replaced per series
     /// are left out, so that two plans differing only there are equal.
-    fn to_value(&self) -> toml::Value {
-        let mut v = toml::Value::try_from(self).expect("a plan always serialises");
-        if let Some(base) = v.get_mut("base").and_then(|b| b.as_table_mut()) {
-            base.remove("seed");
-            base.remove("avalanches");
+    fn written(&self) -> Written<'_> {
+        let mut base = toml::Value::try_from(&self.base).expect("a config always serialises");
+        if let Some(t) = base.as_table_mut() {
+            t.remove("seed");
+            t.remove("avalanches");
             for (table, key) in [("silo", "outlet"), ("protocol", "gravity")] {
-                if let Some(t) = base.get_mut(table).and_then(|t| t.as_table_mut()) {
+                if let Some(t) = t.get_mut(table).and_then(|t| t.as_table_mut()) {
                     t.remove(key);
                 }
             }
         }
-        v
+        Written {
+            outlets: &self.outlets,
+            gravities: &self.gravities,
+            avalanches: self.avalanches,
+            seed: self.seed,
+            base,
+        }
+    }
+
+    /// [`SweepPlan::written`] as a TOML value, to compare plans key by key.
+    fn to_value(&self) -> toml::Value {
+        toml::Value::try_from(self.written()).expect("a plan always serialises")
     }
 
     /// The text of `sweep.toml`.
     pub fn to_toml(&self) -> String {
         format!(
             "# silo sweep plan: `silo sweep --grid sweep.toml --out <this folder>` resumes the sweep.\n{}",
-            toml::to_string_pretty(&self.to_value()).expect("a plan always serialises")
+            toml::to_string_pretty(&self.written()).expect("a plan always serialises")
         )
     }
+}
+
+/// The plan's keys in the order of [`SweepPlan`], for a readable `sweep.toml`.
+#[derive(Serialize)]
+struct Written<'a> {
+    outlets: &'a [f64],
+    gravities: &'a [f64],
+    avalanches: u64,
+    seed: u64,
+    base: toml::Value,
 }
 
 /// Keys (dotted) whose values differ between `a` and `b`, with both values.
@@ -625,11 +646,7 @@ fn run_one(
 ) -> Result<u64> {
     std::fs::create_dir_all(partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
-    let opts = RunOptions {
-        overwrite: true,
-        progress: false,
-        threads: 1,
-    };
+    let opts = RunOptions::quiet(1);
     let result = series::run_series_observed(cfg, partial, &opts, on_avalanche)?;
     std::fs::rename(partial, folder).with_context(|| {
         format!(

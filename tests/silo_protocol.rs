@@ -259,11 +259,7 @@ fn same_seed_gives_byte_identical_avalanches_for_any_thread_count() {
     cfg.replicas = 2;
     let dirs: Vec<tempfile::TempDir> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
     for (dir, threads) in dirs.iter().zip([1, 2, 1]) {
-        let opts = RunOptions {
-            overwrite: true,
-            progress: false,
-            threads,
-        };
+        let opts = RunOptions::quiet(threads);
         series::run_series(&cfg, dir.path(), &opts).unwrap();
     }
     let read = |d: &tempfile::TempDir| std::fs::read(d.path().join(series::AVALANCHES_FILE)).unwrap();
@@ -274,11 +270,7 @@ fn same_seed_gives_byte_identical_avalanches_for_any_thread_count() {
     let mut other = cfg.clone();
     other.seed += 1;
     let d = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        overwrite: true,
-        progress: false,
-        threads: 2,
-    };
+    let opts = RunOptions::quiet(2);
     series::run_series(&other, d.path(), &opts).unwrap();
     assert_ne!(first, read(&d), "another seed, another series");
 }

@@ -1,5 +1,5 @@
 //! `silo sweep` as a library: folders, resuming, reproducibility, refusals.
-//! Tiny silos (width 8, 70 grains, short clog window, 2 avalanches) keep each
+//! Tiny silos (width 8, 60 grains, short clog window, 2 avalanches) keep each
 //! series to about a second; one 2 x 2 sweep is shared by the tests that
 //! only read it (they work on copies when they change anything).
 
@@ -14,10 +14,10 @@ use std::time::SystemTime;
 fn plan() -> SweepPlan {
     let mut base = Config::default();
     base.silo.width = 8.0;
-    base.silo.grains = 70;
+    base.silo.grains = 60;
     base.protocol.clog_window = 3000;
     SweepPlan {
-        outlets: vec![2.5, 3.0],
+        outlets: vec![2.5, 2.75],
         gravities: vec![0.5, 1.0],
         avalanches: 2,
         seed: 11,
@@ -99,8 +99,8 @@ fn summary_sans_timing(path: &Path) -> serde_json::Value {
 const FOLDERS: [(&str, f64, f64); 4] = [
     ("series/D2.5_G0.5", 2.5, 0.5),
     ("series/D2.5_G1", 2.5, 1.0),
-    ("series/D3_G0.5", 3.0, 0.5),
-    ("series/D3_G1", 3.0, 1.0),
+    ("series/D2.75_G0.5", 2.75, 0.5),
+    ("series/D2.75_G1", 2.75, 1.0),
 ];
 
 #[test]
@@ -112,7 +112,7 @@ fn a_two_by_two_sweep_writes_four_complete_series() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     found.sort();
-    assert_eq!(found, ["D2.5_G0.5", "D2.5_G1", "D3_G0.5", "D3_G1"]);
+    assert_eq!(found, ["D2.5_G0.5", "D2.5_G1", "D2.75_G0.5", "D2.75_G1"]);
     for (folder, d, g) in FOLDERS {
         let f = dir.join(folder);
         let cfg = Config::from_file(&f.join("config.toml")).unwrap();
@@ -160,14 +160,10 @@ fn re_running_the_same_sweep_skips_everything_and_touches_nothing() {
 #[test]
 fn a_series_re_run_alone_from_its_config_is_identical() {
     let dir = shared();
-    let folder = dir.join("series/D3_G0.5");
+    let folder = dir.join("series/D2.75_G0.5");
     let cfg = Config::from_file(&folder.join("config.toml")).unwrap();
     let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        overwrite: true,
-        progress: false,
-        threads: 1,
-    };
+    let opts = RunOptions::quiet(1);
     series::run_series(&cfg, out.path(), &opts).unwrap();
     for f in ["avalanches.csv", "config.toml"] {
         assert_eq!(
@@ -217,7 +213,7 @@ fn a_different_grid_in_the_same_folder_is_refused() {
         "{e}"
     );
     let mut other = plan();
-    other.base.silo.grains = 60;
+    other.base.silo.grains = 70;
     let e = format!("{:#}", run_sweep(&other, &dir, &opts(2)).unwrap_err());
     assert!(
         e.contains("different sweep") && e.contains("base.silo.grains"),
@@ -253,14 +249,18 @@ fn an_unfinished_series_is_redone_and_finished_ones_are_untouched() {
     let (_tmp, dir) = copy_of(shared());
     // One series lost its summary; another was interrupted while in its temporary folder.
     std::fs::remove_file(dir.join("series/D2.5_G1/summary.json")).unwrap();
-    std::fs::rename(dir.join("series/D3_G1"), dir.join("series/D3_G1.partial")).unwrap();
+    std::fs::rename(
+        dir.join("series/D2.75_G1"),
+        dir.join("series/D2.75_G1.partial"),
+    )
+    .unwrap();
     let before = snapshot(&dir);
     let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
     assert_eq!((report.run, report.skipped), (2, 2), "{}", report.table());
     let after = snapshot(&dir);
     for (rel, v) in &before {
         if rel.starts_with("series/D2.5_G0.5")
-            || rel.starts_with("series/D3_G0.5")
+            || rel.starts_with("series/D2.75_G0.5")
             || rel == Path::new("sweep.toml")
         {
             assert_eq!(
@@ -270,8 +270,8 @@ fn an_unfinished_series_is_redone_and_finished_ones_are_untouched() {
             );
         }
     }
-    assert!(!dir.join("series/D3_G1.partial").exists());
-    let redone = ["series/D2.5_G1", "series/D3_G1"];
+    assert!(!dir.join("series/D2.75_G1.partial").exists());
+    let redone = ["series/D2.5_G1", "series/D2.75_G1"];
     for f in redone {
         assert_eq!(
             std::fs::read(dir.join(f).join("avalanches.csv")).unwrap(),
@@ -286,8 +286,8 @@ fn an_unfinished_series_is_redone_and_finished_ones_are_untouched() {
 
 #[test]
 fn a_grid_file_and_sweep_toml_give_the_same_plan() {
-    let grid = "outlets = [2.5, 3]\ngravities = [0.5, 1]\navalanches = 2\nseed = 11\njobs = 2\n\
-                [base.silo]\nwidth = 8\ngrains = 70\n[base.protocol]\nclog_window = 3000\n";
+    let grid = "outlets = [2.5, 2.75]\ngravities = [0.5, 1]\navalanches = 2\nseed = 11\njobs = 2\n\
+                [base.silo]\nwidth = 8\ngrains = 60\n[base.protocol]\nclog_window = 3000\n";
     let (p, jobs) = SweepPlan::from_toml_str(grid).unwrap();
     assert_eq!((&p, jobs), (&plan(), Some(2)));
     let (back, _) = SweepPlan::from_toml_file(&shared().join("sweep.toml")).unwrap();
