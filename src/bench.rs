@@ -67,8 +67,10 @@ pub struct BenchReport {
 }
 
 fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
-    let mut c = Config::default();
-    c.seed = o.seed;
+    let mut c = Config {
+        seed: o.seed,
+        ..Config::default()
+    };
     c.silo.outlet = outlet;
     c.protocol.gravity = o.gravity;
     c.numerics.dt = Some(o.dt);
@@ -142,7 +144,8 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         flow_rate_per_tau: passages as f64 / (o.steps as f64 * o.dt),
         passages,
         neighbour_builds: r.silo.world.neighbours.builds - b0,
-        candidate_pairs: r.silo.world.neighbours.pairs.len() + r.silo.world.neighbours.anchored.len(),
+        candidate_pairs: r.silo.world.neighbours.pairs.len()
+            + r.silo.world.neighbours.anchored.len(),
         rest_steps: o.rest_steps,
         rest_grain_steps_per_second: (o.rest_steps * u64::from(grains)) as f64 / rest_s,
         series_avalanches: o.series_avalanches,

@@ -115,7 +115,10 @@ impl Default for ProtocolConfig {
 
 impl Default for Numerics {
     fn default() -> Self {
-        Self { dt: None, skin: 0.2 }
+        Self {
+            dt: None,
+            skin: 0.2,
+        }
     }
 }
 
@@ -136,14 +139,25 @@ pub fn scheduled_dt(gravity: f64) -> f64 {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     #[error("invalid `{key}` = {value}: {why}")]
-    Invalid { key: &'static str, value: String, why: String },
+    Invalid {
+        key: &'static str,
+        value: String,
+        why: String,
+    },
     #[error("cannot read config {path}: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("malformed config {path}: {message}")]
     Malformed { path: String, message: String },
 }
 
-fn invalid(key: &'static str, value: impl std::fmt::Display, why: impl Into<String>) -> ConfigError {
+fn invalid(
+    key: &'static str,
+    value: impl std::fmt::Display,
+    why: impl Into<String>,
+) -> ConfigError {
     ConfigError::Invalid {
         key,
         value: value.to_string(),
@@ -185,7 +199,9 @@ impl Config {
     }
 
     pub fn dt(&self) -> f64 {
-        self.numerics.dt.unwrap_or_else(|| scheduled_dt(self.protocol.gravity))
+        self.numerics
+            .dt
+            .unwrap_or_else(|| scheduled_dt(self.protocol.gravity))
     }
 
     pub fn settle_max_tau(&self) -> f64 {
@@ -270,10 +286,18 @@ impl Config {
             ));
         }
         if s.width < 2.0 {
-            return Err(invalid("silo.width", s.width, "grains cannot fit in a silo narrower than 2 diameters"));
+            return Err(invalid(
+                "silo.width",
+                s.width,
+                "grains cannot fit in a silo narrower than 2 diameters",
+            ));
         }
         if !(s.reinjection_gap.is_finite() && s.reinjection_gap >= 0.0) {
-            return Err(invalid("silo.reinjection_gap", s.reinjection_gap, "must be finite and >= 0"));
+            return Err(invalid(
+                "silo.reinjection_gap",
+                s.reinjection_gap,
+                "must be finite and >= 0",
+            ));
         }
         if !(s.relocate_below.is_finite() && s.relocate_below < -0.5) {
             return Err(invalid(
@@ -286,7 +310,11 @@ impl Config {
         let c = &self.contact;
         finite_pos("contact.kn", c.kn)?;
         finite_pos("contact.kt", c.kt)?;
-        for (key, v) in [("contact.gamma_n", c.gamma_n), ("contact.gamma_t", c.gamma_t), ("contact.mu", c.mu)] {
+        for (key, v) in [
+            ("contact.gamma_n", c.gamma_n),
+            ("contact.gamma_t", c.gamma_t),
+            ("contact.mu", c.mu),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(invalid(key, v, "must be a finite number >= 0"));
             }
@@ -296,7 +324,11 @@ impl Config {
         finite_pos("protocol.gravity", p.gravity)?;
         finite_pos("protocol.rest_energy_per_grain", p.rest_energy_per_grain)?;
         if p.clog_window == 0 {
-            return Err(invalid("protocol.clog_window", 0, "must be at least one step"));
+            return Err(invalid(
+                "protocol.clog_window",
+                0,
+                "must be at least one step",
+            ));
         }
         if let Some(t) = p.settle_max_tau {
             finite_pos("protocol.settle_max_tau", t)?;
@@ -307,7 +339,11 @@ impl Config {
 
         finite_pos("numerics.skin", self.numerics.skin)?;
         if self.numerics.skin > 1.0 {
-            return Err(invalid("numerics.skin", self.numerics.skin, "a skin above one diameter only slows the run"));
+            return Err(invalid(
+                "numerics.skin",
+                self.numerics.skin,
+                "a skin above one diameter only slows the run",
+            ));
         }
         let dt = self.dt();
         finite_pos("numerics.dt", dt)?;

@@ -14,5 +14,5 @@ pub mod protocol;
 pub mod series;
 pub mod silo;
 pub mod stats;
-pub mod visual;
 pub mod sweep;
+pub mod visual;

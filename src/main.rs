@@ -8,7 +8,11 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "silo", version, about = "Clogging of a 2D silo under varied gravity: simulation and analysis")]
+#[command(
+    name = "silo",
+    version,
+    about = "Clogging of a 2D silo under varied gravity: simulation and analysis"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -213,7 +217,10 @@ fn snapshot(a: SnapshotArgs) -> Result<()> {
         for w in c.validate()? {
             eprintln!("warning: {w}");
         }
-        eprintln!("running D = {d}, Gamma = {} to its first clog...", a.gravity);
+        eprintln!(
+            "running D = {d}, Gamma = {} to its first clog...",
+            a.gravity
+        );
         frames.push(silo::visual::first_clog(&c)?);
     }
     let mut opts = if a.linear {
@@ -244,18 +251,38 @@ fn movie(a: MovieArgs) -> Result<()> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    anyhow::ensure!(a.duration > 0.0 && a.frame_tau > 0.0, "--duration and --frame-tau must be > 0");
+    anyhow::ensure!(
+        a.duration > 0.0 && a.frame_tau > 0.0,
+        "--duration and --frame-tau must be > 0"
+    );
     let mut render = silo_render::RenderOptions::sized(a.width_px, a.height_px);
-    render.title = Some(format!("Discharge through D = {}: same clock of simulated time", a.outlet));
+    render.title = Some(format!(
+        "Discharge through D = {}: same clock of simulated time",
+        a.outlet
+    ));
     let mut opts = silo_render::MovieOptions::gif(&a.out, render, a.fps);
     opts.mp4 = a.mp4.clone();
     if a.mp4.is_some() && !silo_render::ffmpeg_available(&opts.ffmpeg) {
-        eprintln!("warning: ffmpeg not found: no MP4 (apt-get install ffmpeg); writing the GIF only");
+        eprintln!(
+            "warning: ffmpeg not found: no MP4 (apt-get install ffmpeg); writing the GIF only"
+        );
         opts.mp4 = None;
     }
     eprintln!("settling {} silos...", cfgs.len());
-    let frames = silo::visual::movie(&cfgs, a.duration, a.frame_tau, opts, std::io::stderr().is_terminal())?;
-    println!("wrote {} frames to {}{}", frames, a.out.display(), a.mp4.map_or(String::new(), |p| format!(" and {}", p.display())));
+    let frames = silo::visual::movie(
+        &cfgs,
+        a.duration,
+        a.frame_tau,
+        opts,
+        std::io::stderr().is_terminal(),
+    )?;
+    println!(
+        "wrote {} frames to {}{}",
+        frames,
+        a.out.display(),
+        a.mp4
+            .map_or(String::new(), |p| format!(" and {}", p.display()))
+    );
     Ok(())
 }
 
@@ -394,7 +421,10 @@ fn run(args: RunArgs) -> Result<()> {
     for w in cfg.validate()? {
         eprintln!("warning: {w}");
     }
-    let out = args.out.clone().unwrap_or_else(|| series::fresh_run_dir(&cfg));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| series::fresh_run_dir(&cfg));
     if args.out.is_none() {
         std::fs::create_dir_all("runs").context("cannot create ./runs")?;
     }

@@ -174,7 +174,12 @@ impl Replica {
         };
         let dt = cfg.dt();
         let params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin);
-        let mut silo = Silo::new(geometry, params, cfg.silo.reinjection_gap, cfg.silo.relocate_below);
+        let mut silo = Silo::new(
+            geometry,
+            params,
+            cfg.silo.reinjection_gap,
+            cfg.silo.relocate_below,
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(replica_seed(cfg.seed, index));
         silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng)?;
         Ok(Self {
@@ -215,7 +220,10 @@ impl Replica {
 
     /// Run to the end, calling `on_step` after every step (for progress and
     /// output; it decides itself what to do when).
-    pub fn run(&mut self, mut on_step: impl FnMut(&Replica, Option<&Event>) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    pub fn run(
+        &mut self,
+        mut on_step: impl FnMut(&Replica, Option<&Event>) -> anyhow::Result<()>,
+    ) -> anyhow::Result<()> {
         while !self.is_finished() {
             let event = self.advance()?;
             on_step(self, event.as_ref())?;
@@ -253,7 +261,11 @@ impl Replica {
             }
             Phase::Flowing(flow) => {
                 let e = step.energies;
-                for (acc, v) in flow.running.iter_mut().zip([e.inside, e.rotational, e.pile]) {
+                for (acc, v) in flow
+                    .running
+                    .iter_mut()
+                    .zip([e.inside, e.rotational, e.pile])
+                {
                     *acc += v;
                 }
                 if step.passages > 0 {
@@ -297,12 +309,22 @@ impl Replica {
             Some(a) => arch::keystone_and_neighbours(a, &self.silo.world.pos),
             None => self.silo.nearest_outlet(3),
         };
-        let record = self.record(&flow, arch.as_ref().map(|a| a.len()), removed.len(), dt, steps);
+        let record = self.record(
+            &flow,
+            arch.as_ref().map(|a| a.len()),
+            removed.len(),
+            dt,
+            steps,
+        );
         for &g in &removed {
             self.silo.relocate_on_top(g, &mut self.rng);
         }
 
-        self.zero_run = if record.size == 0 { self.zero_run + 1 } else { 0 };
+        self.zero_run = if record.size == 0 {
+            self.zero_run + 1
+        } else {
+            0
+        };
         if self.zero_run >= self.max_zero_run {
             return Err(ProtocolError::ZeroRun {
                 replica: self.index,
@@ -322,7 +344,14 @@ impl Replica {
         Ok(Event::Avalanche(Box::new(record)))
     }
 
-    fn record(&self, flow: &Flow, arch_len: Option<usize>, removed: usize, dt: f64, steps: u64) -> Avalanche {
+    fn record(
+        &self,
+        flow: &Flow,
+        arch_len: Option<usize>,
+        removed: usize,
+        dt: f64,
+        steps: u64,
+    ) -> Avalanche {
         let size = flow.passages;
         let (first, last) = match flow.first_step {
             Some(f) => (Some(f as f64 * dt), Some(flow.last_step as f64 * dt)),
@@ -331,7 +360,9 @@ impl Replica {
         let span_steps = flow.first_step.map_or(0, |f| flow.last_step - f);
         let duration = span_steps as f64 * dt;
         let rate = (size >= 2 && duration > 0.0).then(|| (size - 1) as f64 / duration);
-        let mean = |k: usize| (span_steps > 0).then(|| (flow.at_last[k] - flow.at_first[k]) / span_steps as f64);
+        let mean = |k: usize| {
+            (span_steps > 0).then(|| (flow.at_last[k] - flow.at_first[k]) / span_steps as f64)
+        };
         let lab = |v: Option<f64>| v.map(|e| e * lab::ENERGY_MM2_S2);
         let (ke, rot, pile) = (mean(0), mean(1), mean(2));
         Avalanche {

@@ -6,8 +6,8 @@
 
 use crate::config::Config;
 use crate::protocol::{Avalanche, Event, Replica};
-use crate::visual::{self, VtkOutput};
 use crate::stats::SeriesStats;
+use crate::visual::{self, VtkOutput};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -114,11 +114,19 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<()> {
             );
         }
     } else {
-        let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let parent = dir
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         if !parent.is_dir() {
-            bail!("cannot create output directory {}: parent {} does not exist", dir.display(), parent.display());
+            bail!(
+                "cannot create output directory {}: parent {} does not exist",
+                dir.display(),
+                parent.display()
+            );
         }
-        std::fs::create_dir(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
+        std::fs::create_dir(dir)
+            .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     }
     Ok(())
 }
@@ -226,7 +234,10 @@ pub fn run_series_observed(
             .map(|k| {
                 let mut replica = Replica::new(&cfg, k, share(cfg.avalanches, cfg.replicas, k))?;
                 replica.keep_clogs = opts.snapshot_clogs;
-                let mut vtk = opts.vtk_every.map(|n| VtkOutput::new(out, k, n)).transpose()?;
+                let mut vtk = opts
+                    .vtk_every
+                    .map(|n| VtkOutput::new(out, k, n))
+                    .transpose()?;
                 let (mut last_steps, mut last_passed) = (0, 0);
                 replica.run(|r, event| {
                     if let Some(v) = vtk.as_mut() {
@@ -242,7 +253,7 @@ pub fn run_series_observed(
                         }
                     }
                     let steps = r.silo.world.steps;
-                    if event.is_none() && steps % report_every != 0 {
+                    if event.is_none() && !steps.is_multiple_of(report_every) {
                         return Ok(());
                     }
                     sim_steps.fetch_add(steps - last_steps, Ordering::Relaxed);
@@ -263,7 +274,10 @@ pub fn run_series_observed(
     let replicas = replicas.into_iter().collect::<Result<Vec<_>, _>>()?;
     let wall = started.elapsed().as_secs_f64();
 
-    let records: Vec<Avalanche> = replicas.iter().flat_map(|r| r.records.iter().cloned()).collect();
+    let records: Vec<Avalanche> = replicas
+        .iter()
+        .flat_map(|r| r.records.iter().cloned())
+        .collect();
     let stats = SeriesStats::of(&records, cfg.protocol.include_transient);
     let steps: u64 = replicas.iter().map(|r| r.silo.world.steps).sum();
     let grain_steps = steps * u64::from(cfg.silo.grains);
@@ -279,7 +293,10 @@ pub fn run_series_observed(
         replicas: cfg.replicas,
         dt,
         e_rest: cfg.rest_energy(),
-        opening_kinetic_energy: replicas.iter().map(|r| r.opening_energy.unwrap_or(f64::NAN)).collect(),
+        opening_kinetic_energy: replicas
+            .iter()
+            .map(|r| r.opening_energy.unwrap_or(f64::NAN))
+            .collect(),
         clog_window_steps: cfg.protocol.clog_window,
         clog_window_tau: cfg.protocol.clog_window as f64 * dt,
         transients_excluded: !cfg.protocol.include_transient,
@@ -316,7 +333,8 @@ pub fn fresh_run_dir(cfg: &Config) -> PathBuf {
 
 /// A readable table of a summary for the terminal.
 pub fn summary_table(s: &Summary) -> String {
-    let opt = |v: Option<f64>, unit: &str| v.map_or("—".to_string(), |v| format!("{v:.4} {unit}"));
+    let opt =
+        |v: Option<f64>, unit: &str| v.map_or("—".to_string(), |v| format!("{v:.4} {unit}"));
     let exp = s.stats.exponential.as_ref();
     let rows = [
         ("outlet D", format!("{} d", s.outlet)),
@@ -328,12 +346,24 @@ pub fn summary_table(s: &Summary) -> String {
             "avalanches",
             format!(
                 "{} in statistics ({} recorded, {} of size 0, {} arches not found)",
-                s.stats.avalanches, s.avalanches_recorded, s.stats.zero_avalanches, s.stats.arches_not_found
+                s.stats.avalanches,
+                s.avalanches_recorded,
+                s.stats.zero_avalanches,
+                s.stats.arches_not_found
             ),
         ),
-        ("mean size <s>", format!("{:.3} ± {:.3} grains", s.stats.mean_size, s.stats.mean_size_sem)),
+        (
+            "mean size <s>",
+            format!(
+                "{:.3} ± {:.3} grains",
+                s.stats.mean_size, s.stats.mean_size_sem
+            ),
+        ),
         ("flow rate Q", opt(s.stats.flow_rate_per_s, "grains/s")),
-        ("kinetic energy E_k", opt(s.stats.kinetic_energy_mm2_s2, "mm²/s²")),
+        (
+            "kinetic energy E_k",
+            opt(s.stats.kinetic_energy_mm2_s2, "mm²/s²"),
+        ),
         (
             "exponential law",
             exp.map_or("—".into(), |e| {
@@ -348,7 +378,13 @@ pub fn summary_table(s: &Summary) -> String {
                 )
             }),
         ),
-        ("simulated", format!("{:.1} tau ({} grains passed)", s.simulated_tau, s.grains_passed)),
+        (
+            "simulated",
+            format!(
+                "{:.1} tau ({} grains passed)",
+                s.simulated_tau, s.grains_passed
+            ),
+        ),
         (
             "cost",
             format!(
@@ -357,7 +393,9 @@ pub fn summary_table(s: &Summary) -> String {
             ),
         ),
     ];
-    rows.iter().map(|(k, v)| format!("  {k:<20} {v}\n")).collect()
+    rows.iter()
+        .map(|(k, v)| format!("  {k:<20} {v}\n"))
+        .collect()
 }
 
 #[cfg(test)]

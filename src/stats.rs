@@ -54,10 +54,17 @@ impl SeriesStats {
     /// Statistics over the avalanches that count (transients excluded unless
     /// `include_transient`).
     pub fn of(records: &[Avalanche], include_transient: bool) -> Self {
-        let rows: Vec<&Avalanche> = records.iter().filter(|a| include_transient || !a.transient).collect();
+        let rows: Vec<&Avalanche> = records
+            .iter()
+            .filter(|a| include_transient || !a.transient)
+            .collect();
         let n = rows.len() as f64;
         let sizes: Vec<f64> = rows.iter().map(|a| a.size as f64).collect();
-        let mean = if rows.is_empty() { f64::NAN } else { sizes.iter().sum::<f64>() / n };
+        let mean = if rows.is_empty() {
+            f64::NAN
+        } else {
+            sizes.iter().sum::<f64>() / n
+        };
         let var = if rows.len() > 1 {
             sizes.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (n - 1.0)
         } else {
@@ -80,7 +87,8 @@ impl SeriesStats {
             pile_energy_mm2_s2: weighted(&rows, |a| a.pile_energy_mm2_s2),
             zero_avalanches: rows.iter().filter(|a| a.size == 0).count() as u64,
             arches_not_found: rows.iter().filter(|a| !a.arch_found).count() as u64,
-            exponential: (!rows.is_empty()).then(|| exponential_check(&rows.iter().map(|a| a.size).collect::<Vec<_>>())),
+            exponential: (!rows.is_empty())
+                .then(|| exponential_check(&rows.iter().map(|a| a.size).collect::<Vec<_>>())),
         }
     }
 }

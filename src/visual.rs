@@ -14,7 +14,9 @@ use std::path::{Path, PathBuf};
 /// Contacts of each grain (grains, fixed grains and walls), counted from the
 /// positions: pictures need them rarely, so a plain cell-free count is fine.
 fn contact_counts(pos: &[[f64; 2]], fixed: &[[f64; 2]], width: f64) -> Vec<u32> {
-    let touch = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) < 4.0 * RADIUS * RADIUS;
+    let touch = |a: [f64; 2], b: [f64; 2]| {
+        (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) < 4.0 * RADIUS * RADIUS
+    };
     let mut n = vec![0u32; pos.len()];
     for i in 0..pos.len() {
         for j in i + 1..pos.len() {
@@ -29,7 +31,14 @@ fn contact_counts(pos: &[[f64; 2]], fixed: &[[f64; 2]], width: f64) -> Vec<u32> 
     n
 }
 
-fn frame_of(r: &Replica, time_tau: f64, pos: &[[f64; 2]], vel: &[[f64; 2]], omega: &[f64], arch: &[usize]) -> Frame {
+fn frame_of(
+    r: &Replica,
+    time_tau: f64,
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    omega: &[f64],
+    arch: &[usize],
+) -> Frame {
     let g = &r.silo.geometry;
     let fixed = r.silo.world.fixed.clone();
     let contacts = contact_counts(pos, &fixed, g.width);
@@ -76,7 +85,11 @@ pub fn first_clog(cfg: &Config) -> Result<Frame> {
 }
 
 /// Render frames side by side as `stem.png` and `stem.svg`; returns both paths.
-pub fn write_snapshot(frames: &[Frame], opts: &RenderOptions, stem: &Path) -> Result<(PathBuf, PathBuf)> {
+pub fn write_snapshot(
+    frames: &[Frame],
+    opts: &RenderOptions,
+    stem: &Path,
+) -> Result<(PathBuf, PathBuf)> {
     let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
     silo_render::render_png(frames, opts, &png)?;
     silo_render::render_svg(frames, opts, &svg)?;
@@ -85,7 +98,13 @@ pub fn write_snapshot(frames: &[Frame], opts: &RenderOptions, stem: &Path) -> Re
 
 /// Settle and open each silo, then record a movie of their discharges on the
 /// same clock of simulated time: one frame every `frame_tau` for `duration_tau`.
-pub fn movie(cfgs: &[Config], duration_tau: f64, frame_tau: f64, opts: MovieOptions, progress: bool) -> Result<usize> {
+pub fn movie(
+    cfgs: &[Config],
+    duration_tau: f64,
+    frame_tau: f64,
+    opts: MovieOptions,
+    progress: bool,
+) -> Result<usize> {
     let mut silos = cfgs
         .iter()
         .map(|c| Replica::new(c, 0, u64::MAX))
@@ -102,7 +121,10 @@ pub fn movie(cfgs: &[Config], duration_tau: f64, frame_tau: f64, opts: MovieOpti
     } else {
         ProgressBar::hidden()
     };
-    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} frames ({per_sec}, ETA {eta})").expect("valid template"));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} frames ({per_sec}, ETA {eta})")
+            .expect("valid template"),
+    );
     let mut writer = MovieWriter::new(opts)?;
     for k in 0..frames {
         let t = k as f64 * frame_tau;
@@ -132,13 +154,14 @@ pub struct VtkOutput {
 impl VtkOutput {
     pub fn new(dir: &Path, replica: u32, every: u64) -> Result<Self> {
         let sub = dir.join("vtk");
-        std::fs::create_dir_all(&sub).with_context(|| format!("cannot create {}", sub.display()))?;
+        std::fs::create_dir_all(&sub)
+            .with_context(|| format!("cannot create {}", sub.display()))?;
         let pvd = PvdWriter::new(sub.join(format!("replica-{replica:03}.pvd")))?;
         Ok(Self { pvd, every })
     }
 
     pub fn on_step(&mut self, r: &Replica) -> Result<()> {
-        if r.silo.world.steps % self.every == 0 {
+        if r.silo.world.steps.is_multiple_of(self.every) {
             self.pvd.write_frame(&frame_now(r))?;
         }
         Ok(())
@@ -147,9 +170,15 @@ impl VtkOutput {
 
 /// Snapshots of one replica at each clog: `snapshots/replica-K/clog-NNNN.png` and `.svg`.
 pub fn clog_snapshot(dir: &Path, r: &Replica, c: &ClogState, opts: &RenderOptions) -> Result<()> {
-    let sub = dir.join("snapshots").join(format!("replica-{:03}", r.index));
+    let sub = dir
+        .join("snapshots")
+        .join(format!("replica-{:03}", r.index));
     std::fs::create_dir_all(&sub).with_context(|| format!("cannot create {}", sub.display()))?;
-    write_snapshot(&[frame_at_clog(r, c)], opts, &sub.join(format!("clog-{:04}", c.avalanche)))?;
+    write_snapshot(
+        &[frame_at_clog(r, c)],
+        opts,
+        &sub.join(format!("clog-{:04}", c.avalanche)),
+    )?;
     Ok(())
 }
 

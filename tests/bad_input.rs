@@ -5,8 +5,14 @@ use std::path::Path;
 use std::process::Command;
 
 fn silo(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_silo")).args(args).output().unwrap();
-    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = Command::new(env!("CARGO_BIN_EXE_silo"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// Every file in `tests/bad_configs/` is rejected with the message its first
@@ -14,19 +20,42 @@ fn silo(args: &[&str]) -> (bool, String) {
 #[test]
 fn every_rejected_configuration_says_why() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_configs");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
     assert!(files.len() >= 20);
     let tmp = tempfile::tempdir().unwrap();
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap();
-        let expect = text.lines().next().unwrap().strip_prefix("# expect: ").expect("first line: # expect: ...");
+        let expect = text
+            .lines()
+            .next()
+            .unwrap()
+            .strip_prefix("# expect: ")
+            .expect("first line: # expect: ...");
         let out = tmp.path().join(f.file_stem().unwrap());
-        let (ok, err) = silo(&["run", "--quiet", "--config", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let (ok, err) = silo(&[
+            "run",
+            "--quiet",
+            "--config",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert!(!ok, "{} was accepted", f.display());
-        assert!(err.contains(expect), "{}: expected {expect:?} in {err:?}", f.display());
+        assert!(
+            err.contains(expect),
+            "{}: expected {expect:?} in {err:?}",
+            f.display()
+        );
         assert!(err.starts_with("error: "), "{err}");
-        assert!(!out.exists(), "{}: nothing is written for a rejected configuration", f.display());
+        assert!(
+            !out.exists(),
+            "{}: nothing is written for a rejected configuration",
+            f.display()
+        );
     }
 }
 
@@ -46,13 +75,19 @@ fn bad_flags_name_the_parameter() {
         (vec!["--avalanches", "0"], "avalanches"),
         (vec!["--grains", "0"], "silo.grains"),
         (vec!["--dt", "0.005"], "t_c"),
-        (vec!["--config", "/nonexistent/silo.toml"], "cannot read config /nonexistent/silo.toml"),
+        (
+            vec!["--config", "/nonexistent/silo.toml"],
+            "cannot read config /nonexistent/silo.toml",
+        ),
     ] {
         let mut all = vec!["run", "--quiet", "--out", out];
         all.extend(args.iter());
         let (ok, err) = silo(&all);
         assert!(!ok, "{args:?} was accepted");
-        assert!(err.contains(expect), "{args:?}: expected {expect:?} in {err:?}");
+        assert!(
+            err.contains(expect),
+            "{args:?}: expected {expect:?} in {err:?}"
+        );
     }
 }
 
@@ -64,8 +99,14 @@ fn output_problems_are_refused_without_touching_results() {
     std::fs::create_dir(&full).unwrap();
     std::fs::write(full.join("avalanches.csv"), "precious").unwrap();
     let (ok, err) = silo(&["run", "--quiet", "--out", full.to_str().unwrap()]);
-    assert!(!ok && err.contains("not empty") && err.contains("--overwrite"), "{err}");
-    assert_eq!(std::fs::read_to_string(full.join("avalanches.csv")).unwrap(), "precious");
+    assert!(
+        !ok && err.contains("not empty") && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(full.join("avalanches.csv")).unwrap(),
+        "precious"
+    );
     // A missing parent directory.
     let orphan = tmp.path().join("missing/deeper/out");
     let (ok, err) = silo(&["run", "--quiet", "--out", orphan.to_str().unwrap()]);
@@ -84,9 +125,24 @@ fn a_large_time_step_is_accepted_with_a_warning_that_gives_t_c() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("r");
     let (ok, err) = silo(&[
-        "run", "--quiet", "--dt", "5e-4", "--grains", "30", "--width", "6", "--outlet", "2.5", "--avalanches", "1",
-        "--out", out.to_str().unwrap(),
+        "run",
+        "--quiet",
+        "--dt",
+        "5e-4",
+        "--grains",
+        "30",
+        "--width",
+        "6",
+        "--outlet",
+        "2.5",
+        "--avalanches",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
     ]);
-    assert!(err.contains("warning: numerics.dt") && err.contains("t_c"), "{err}");
+    assert!(
+        err.contains("warning: numerics.dt") && err.contains("t_c"),
+        "{err}"
+    );
     assert!(ok, "{err}");
 }

@@ -30,7 +30,13 @@ fn head_on(fixed_target: bool, dt: f64) -> (f64, f64) {
         let other = if fixed_target { [0.0, 0.0] } else { w.pos[1] };
         ((w.pos[0][0] - other[0]).powi(2) + (w.pos[0][1] - other[1]).powi(2)).sqrt() - 1.0
     };
-    let rel = |w: &World| if fixed_target { w.vel[0][0] } else { w.vel[0][0] - w.vel[1][0] };
+    let rel = |w: &World| {
+        if fixed_target {
+            w.vel[0][0]
+        } else {
+            w.vel[0][0] - w.vel[1][0]
+        }
+    };
     let mut in_contact_steps = 0u64;
     let mut touched = false;
     for _ in 0..1_000_000 {
@@ -90,13 +96,22 @@ fn friction_sticks_below_the_coulomb_limit_and_slides_above_it() {
         assert!(f.tangential.abs() <= law.mu * f.normal.abs() * (1.0 + 1e-12));
         let trial = law.kt * imposed + law.gt * vt;
         if trial < law.mu * fnorm {
-            assert!((zeta - imposed).abs() < 1e-9 * imposed, "sticks: the spring follows the displacement");
+            assert!(
+                (zeta - imposed).abs() < 1e-9 * imposed,
+                "sticks: the spring follows the displacement"
+            );
             assert!(f.tangential.abs() < law.mu * fnorm);
         } else {
             stuck_until.get_or_insert(k);
-            assert!((f.tangential.abs() - law.mu * fnorm).abs() < 1e-9, "slides on the limit");
+            assert!(
+                (f.tangential.abs() - law.mu * fnorm).abs() < 1e-9,
+                "slides on the limit"
+            );
             if law.kt * imposed > law.mu * fnorm {
-                assert!((law.kt * zeta.abs() - law.mu * fnorm).abs() < 1e-9, "the spring alone carries it");
+                assert!(
+                    (law.kt * zeta.abs() - law.mu * fnorm).abs() < 1e-9,
+                    "the spring alone carries it"
+                );
             } else {
                 // The dashpot's share took the pair over the limit: the spring
                 // keeps its elongation and is not stretched to the limit.
@@ -128,7 +143,10 @@ fn a_grain_pressed_on_a_fixed_grain_and_pushed_sideways_sticks_or_slides() {
             let fnorm = law.kn * xi - law.gamma_n * w.vel[0][1];
             // Torque -R F_t: |F_t| from the spring or the limit.
             let ft = w.torque[0] / -0.5;
-            assert!(ft.abs() <= law.mu * fnorm.abs() * (1.0 + 1e-9) + 1e-12, "|F_t| = {ft} > mu F_n");
+            assert!(
+                ft.abs() <= law.mu * fnorm.abs() * (1.0 + 1e-9) + 1e-12,
+                "|F_t| = {ft} > mu F_n"
+            );
             if (ft.abs() - law.mu * fnorm.abs()).abs() < 1e-9 * fnorm.abs() && pair.zeta != 0.0 {
                 slid = true;
             }
@@ -211,7 +229,10 @@ fn free_collisions_conserve_momentum_and_never_gain_energy() {
             // The torque acts at radius d/2 while the centres are d - xi apart:
             // angular momentum is conserved up to the overlap's share (xi ~ 1e-3).
             let scale = l0.abs().max(1.0);
-            assert!((l0 - l1).abs() < 2e-3 * scale, "b = {b}, omega = {omega}: L {l0} -> {l1}");
+            assert!(
+                (l0 - l1).abs() < 2e-3 * scale,
+                "b = {b}, omega = {omega}: L {l0} -> {l1}"
+            );
         }
     }
 }

@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use silo::config::Config;
 use silo::engine::contact::RADIUS;
-use silo::engine::Params;
+use silo::engine::{Contact, Params};
 use silo::protocol::{Event, Replica};
 use silo::series::{self, RunOptions};
 use silo::silo::arch::{find_arch, keystone_and_neighbours, ArchInput};
@@ -26,10 +26,16 @@ fn small_silo(cfg: &Config, seed: u64) -> (Silo, ChaCha8Rng) {
         outlet: cfg.silo.outlet,
         base_spacing: cfg.silo.base_spacing,
     };
-    let p = Params::new(&cfg.contact, cfg.dt(), cfg.protocol.gravity, cfg.numerics.skin);
+    let p = Params::new(
+        &cfg.contact,
+        cfg.dt(),
+        cfg.protocol.gravity,
+        cfg.numerics.skin,
+    );
     let mut silo = Silo::new(g, p, cfg.silo.reinjection_gap, cfg.silo.relocate_below);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng).unwrap();
+    silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng)
+        .unwrap();
     (silo, rng)
 }
 
@@ -38,7 +44,11 @@ fn settle(silo: &mut Silo, rng: &mut ChaCha8Rng, e_rest: f64, window: u64, max_s
     let mut quiet = 0;
     for k in 0..max_steps {
         let s = silo.step(rng).unwrap();
-        quiet = if s.kinetic_energy <= e_rest { quiet + 1 } else { 0 };
+        quiet = if s.kinetic_energy <= e_rest {
+            quiet + 1
+        } else {
+            0
+        };
         if quiet >= window {
             return k;
         }
@@ -64,11 +74,22 @@ fn a_settled_silo_is_at_rest_and_stays_so() {
     let n = cfg.silo.grains as f64;
     for phase in ["settled", "20 000 steps later"] {
         let ke = silo.world.kinetic_energy();
-        assert!(ke / n < 1e-5, "{phase}: kinetic energy per grain {:.3e} m g d", ke / n);
+        assert!(
+            ke / n < 1e-5,
+            "{phase}: kinetic energy per grain {:.3e} m g d",
+            ke / n
+        );
         let overlap = max_overlap(&silo);
-        assert!(overlap > 0.0 && overlap < 2e-3, "{phase}: max overlap {overlap}");
+        assert!(
+            overlap > 0.0 && overlap < 2e-3,
+            "{phase}: max overlap {overlap}"
+        );
         // All grains inside the silo, none below the base.
-        assert!(silo.world.pos.iter().all(|p| p[0] > 0.0 && p[0] < 10.0 && p[1] > RADIUS));
+        assert!(silo
+            .world
+            .pos
+            .iter()
+            .all(|p| p[0] > 0.0 && p[0] < 10.0 && p[1] > RADIUS));
         for _ in 0..20_000 {
             silo.step(&mut rng).unwrap();
         }
@@ -89,7 +110,13 @@ fn reinjection_conserves_grains_and_counts_every_passage_once() {
     // The column's height as the mean height of the grains inside: the
     // surface itself tilts (a crater over the outlet, heaps at the walls).
     let top = |s: &Silo| {
-        let inside: Vec<f64> = s.world.pos.iter().map(|p| p[1]).filter(|&y| y > 0.0).collect();
+        let inside: Vec<f64> = s
+            .world
+            .pos
+            .iter()
+            .map(|p| p[1])
+            .filter(|&y| y > 0.0)
+            .collect();
         inside.iter().sum::<f64>() / inside.len() as f64
     };
     let height_before = top(&silo);
@@ -114,11 +141,21 @@ fn reinjection_conserves_grains_and_counts_every_passage_once() {
     assert!(seen > 200, "a real discharge: {seen} passages");
     assert_eq!(counted, seen, "every passage counted once");
     let inside = silo.grains_inside();
-    assert!(inside >= n - 10, "grains below the base are relocated promptly: {inside} of {n} inside");
+    assert!(
+        inside >= n - 10,
+        "grains below the base are relocated promptly: {inside} of {n} inside"
+    );
     // The column keeps its height (relocated grains land on its top).
     let height_after = top(&silo);
-    assert!((height_after - height_before).abs() < 1.5, "mean height {height_before} -> {height_after}");
-    assert!(silo.world.pos.iter().all(|p| p[0] > 0.0 && p[0] < 18.0 && p[1] > -1.5));
+    assert!(
+        (height_after - height_before).abs() < 1.5,
+        "mean height {height_before} -> {height_after}"
+    );
+    assert!(silo
+        .world
+        .pos
+        .iter()
+        .all(|p| p[0] > 0.0 && p[0] < 18.0 && p[1] > -1.5));
 }
 
 /// A hand-built arch over an outlet of 3 between rims at x = 7 and x = 11:
@@ -136,14 +173,16 @@ fn hand_built() -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<usize>) {
     let (c, rho, phi0, chords) = ([9.0, 0.6], 1.7, 0.15, 5);
     let dphi = (std::f64::consts::PI - 2.0 * phi0) / chords as f64;
     let at = |r: f64, phi: f64| [c[0] - r * phi.cos(), c[1] + r * phi.sin()];
-    let mut pos: Vec<[f64; 2]> = (0..=chords).map(|k| at(rho, phi0 + k as f64 * dphi)).collect();
+    let mut pos: Vec<[f64; 2]> = (0..=chords)
+        .map(|k| at(rho, phi0 + k as f64 * dphi))
+        .collect();
     let arch = (0..pos.len()).collect();
     pos.extend((0..chords).map(|k| at(2.5, phi0 + (k as f64 + 0.5) * dphi)));
     pos.push([7.9, -0.05]);
     (pos, fixed, arch)
 }
 
-fn contacts_of(pos: &[[f64; 2]], fixed: &[[f64; 2]]) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+fn contacts_of(pos: &[[f64; 2]], fixed: &[[f64; 2]]) -> (Vec<Contact>, Vec<Contact>) {
     let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
     let mut m = vec![];
     for i in 0..pos.len() {
@@ -154,9 +193,9 @@ fn contacts_of(pos: &[[f64; 2]], fixed: &[[f64; 2]]) -> (Vec<(usize, usize)>, Ve
         }
     }
     let mut f = vec![];
-    for i in 0..pos.len() {
-        for (k, q) in fixed.iter().enumerate() {
-            if d2(pos[i], *q) < 1.0 {
+    for (i, &p) in pos.iter().enumerate() {
+        for (k, &q) in fixed.iter().enumerate() {
+            if d2(p, q) < 1.0 {
                 f.push((i, k));
             }
         }
@@ -172,7 +211,10 @@ fn a_hand_built_arch_is_found_exactly() {
     // touches the base only, and is nearer the gap than the foot.
     let rattler = pos.len() - 1;
     assert!(m.contains(&(0, 6)) && m.contains(&(1, 6)) && m.contains(&(4, 10)));
-    assert!(f.iter().any(|&(g, _)| g == rattler) && !m.iter().any(|&(i, j)| i == rattler || j == rattler));
+    assert!(
+        f.iter().any(|&(g, _)| g == rattler)
+            && !m.iter().any(|&(i, j)| i == rattler || j == rattler)
+    );
     assert!((pos[rattler][0] - 9.0).abs() < (pos[0][0] - 9.0).abs());
     assert!(f.iter().any(|&(g, _)| g == 0) && f.iter().any(|&(g, _)| g == 5));
     let found = find_arch(&ArchInput {
@@ -197,26 +239,45 @@ fn a_real_clog_has_an_arch_and_breaking_it_restarts_the_flow() {
     let mut clogs = 0;
     let mut restarted = 0;
     while clogs < 3 {
-        settle(&mut silo, &mut rng, e_rest, cfg.protocol.clog_window, 5_000_000);
+        settle(
+            &mut silo,
+            &mut rng,
+            e_rest,
+            cfg.protocol.clog_window,
+            5_000_000,
+        );
         clogs += 1;
-        let arch = silo.blocking_arch().expect("a clogged silo has a blocking arch");
+        let arch = silo
+            .blocking_arch()
+            .expect("a clogged silo has a blocking arch");
         let (l, r) = silo.geometry.rims();
         let p = |g: usize| silo.world.pos[g];
         // A chain of contacts from one side of the gap to the other, over it.
         assert!(arch.len() >= 3);
         for w in arch.windows(2) {
             let (a, b) = (p(w[0]), p(w[1]));
-            assert!((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) < 1.0, "consecutive grains touch");
+            assert!(
+                (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) < 1.0,
+                "consecutive grains touch"
+            );
         }
         assert!(p(arch[0])[0] < l + 1.0 && p(*arch.last().unwrap())[0] > r - 1.0);
-        assert!(arch.iter().all(|&g| p(g)[1] > 0.0 && p(g)[1] < 6.0), "the arch sits on the outlet");
+        assert!(
+            arch.iter().all(|&g| p(g)[1] > 0.0 && p(g)[1] < 6.0),
+            "the arch sits on the outlet"
+        );
         for g in keystone_and_neighbours(&arch, &silo.world.pos) {
             silo.relocate_on_top(g, &mut rng);
         }
-        let passed: u32 = (0..100_000).map(|_| silo.step(&mut rng).unwrap().passages).sum();
+        let passed: u32 = (0..100_000)
+            .map(|_| silo.step(&mut rng).unwrap().passages)
+            .sum();
         restarted += usize::from(passed > 0);
     }
-    assert!(restarted >= 2, "breaking the arch restarted the flow {restarted} times of 3");
+    assert!(
+        restarted >= 2,
+        "breaking the arch restarted the flow {restarted} times of 3"
+    );
 }
 
 #[test]
@@ -239,7 +300,10 @@ fn a_series_records_avalanches_with_consistent_fields() {
     assert_eq!(total, r.total_passages);
     for a in &r.records {
         assert!(a.clog_tau > a.start_tau);
-        assert_eq!(a.flow_rate_per_tau.is_some(), a.size >= 2 && a.duration_tau > 0.0);
+        assert_eq!(
+            a.flow_rate_per_tau.is_some(),
+            a.size >= 2 && a.duration_tau > 0.0
+        );
         if let (Some(f), Some(l)) = (a.first_passage_tau, a.last_passage_tau) {
             assert!(f >= a.start_tau && l >= f && (a.duration_tau - (l - f)).abs() < 1e-9);
             // The quiet window follows the last passage.
@@ -262,7 +326,8 @@ fn same_seed_gives_byte_identical_avalanches_for_any_thread_count() {
         let opts = RunOptions::quiet(threads);
         series::run_series(&cfg, dir.path(), &opts).unwrap();
     }
-    let read = |d: &tempfile::TempDir| std::fs::read(d.path().join(series::AVALANCHES_FILE)).unwrap();
+    let read =
+        |d: &tempfile::TempDir| std::fs::read(d.path().join(series::AVALANCHES_FILE)).unwrap();
     let first = read(&dirs[0]);
     assert!(first.len() > 200);
     assert_eq!(first, read(&dirs[1]), "1 thread vs 2 threads");

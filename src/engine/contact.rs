@@ -188,7 +188,11 @@ impl PairLaw {
         let trial = -self.kt * z - self.gt * vt;
         let limit = self.mu * fnorm.abs();
         let sliding = trial.abs() > limit;
-        let ft = if sliding { limit.copysign(trial) } else { trial };
+        let ft = if sliding {
+            limit.copysign(trial)
+        } else {
+            trial
+        };
         if sliding {
             *zeta = match self.sliding {
                 SlidingSpring::Capped => {
@@ -214,7 +218,11 @@ impl PairLaw {
 
 /// Elastic energy stored in a contact: normal and tangential springs.
 pub fn spring_energy(law: &PairLaw, xi: f64, zeta: f64) -> f64 {
-    let normal = if xi > 0.0 { 0.5 * law.kn * xi * xi } else { 0.0 };
+    let normal = if xi > 0.0 {
+        0.5 * law.kn * xi * xi
+    } else {
+        0.0
+    };
     normal + 0.5 * law.kt * zeta * zeta
 }
 
@@ -257,7 +265,11 @@ mod tests {
             let f = law.force(xi, vn, vt, &mut zeta, dt);
             let stored = 0.5 * law.kt * zeta * zeta;
             let work_against_slip = f.tangential.abs() * vt * dt;
-            assert_eq!(stored > work_against_slip, gains, "{rule:?}: stored {stored}, work {work_against_slip}");
+            assert_eq!(
+                stored > work_against_slip,
+                gains,
+                "{rule:?}: stored {stored}, work {work_against_slip}"
+            );
         }
     }
 

@@ -96,6 +96,9 @@ impl Observer for () {
     fn observe(&mut self, _: &[[f64; 2]], _: &[[f64; 2]], _: &[f64], _: &[[f64; 2]]) {}
 }
 
+/// A contact between mobile grain `.0` and grain `.1` (mobile or fixed, by list).
+pub type Contact = (usize, usize);
+
 /// Totals of one step.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StepReport {
@@ -168,7 +171,10 @@ impl World {
 
     /// Total translational kinetic energy of the mobile grains.
     pub fn kinetic_energy(&self) -> f64 {
-        self.vel.iter().map(|v| 0.5 * (v[0] * v[0] + v[1] * v[1])).sum()
+        self.vel
+            .iter()
+            .map(|v| 0.5 * (v[0] * v[0] + v[1] * v[1]))
+            .sum()
     }
 
     /// Total rotational kinetic energy of the mobile grains.
@@ -178,7 +184,7 @@ impl World {
 
     /// Contacts with positive overlap, as `(i, j)` mobile pairs and
     /// `(i, fixed)` pairs. Valid between steps (the list covers all contacts).
-    pub fn contacts(&self) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+    pub fn contacts(&self) -> (Vec<Contact>, Vec<Contact>) {
         let touching = |a: [f64; 2], b: [f64; 2]| {
             let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
             dx * dx + dy * dy < 4.0 * RADIUS * RADIUS
@@ -209,7 +215,8 @@ impl World {
     }
 
     fn rebuild(&mut self, p: &Params, s: &mut Scratch) {
-        self.neighbours.rebuild(&self.pos, &self.fixed, p.skin, &mut s.grid);
+        self.neighbours
+            .rebuild(&self.pos, &self.fixed, p.skin, &mut s.grid);
         self.rebuild_requested = false;
     }
 }
@@ -272,7 +279,10 @@ fn drift_loop(
     let hg = h * p.gravity;
     let hi = h / INERTIA;
     let mut vmax2: f64 = 0.0;
-    let grains = pos.iter_mut().zip(vel.iter_mut()).zip(angle.iter_mut().zip(omega.iter_mut()));
+    let grains = pos
+        .iter_mut()
+        .zip(vel.iter_mut())
+        .zip(angle.iter_mut().zip(omega.iter_mut()));
     for (((x, v), (a, w)), (f, t)) in grains.zip(force.iter_mut().zip(torque.iter_mut())) {
         let vx = v[0] + h * f[0];
         let vy = v[1] + h * f[1] - hg;
@@ -301,9 +311,32 @@ fn contact_forces(p: &Params, w: &mut World, dt_history: f64) {
         neighbours,
         ..
     } = w;
-    assert_eq!(neighbours.reference.len(), pos.len(), "neighbour list built for another set of grains");
-    mobile_pairs(&p.grain_grain, dt_history, &mut neighbours.pairs, pos, vel, omega, force, torque);
-    fixed_pairs(&p.grain_fixed, dt_history, &mut neighbours.anchored, pos, vel, omega, fixed, force, torque);
+    assert_eq!(
+        neighbours.reference.len(),
+        pos.len(),
+        "neighbour list built for another set of grains"
+    );
+    mobile_pairs(
+        &p.grain_grain,
+        dt_history,
+        &mut neighbours.pairs,
+        pos,
+        vel,
+        omega,
+        force,
+        torque,
+    );
+    fixed_pairs(
+        &p.grain_fixed,
+        dt_history,
+        &mut neighbours.anchored,
+        pos,
+        vel,
+        omega,
+        fixed,
+        force,
+        torque,
+    );
 }
 
 /// Unit normal, overlap and relative velocities of a pair in contact
@@ -408,7 +441,13 @@ fn fixed_pairs(
 
 /// Smooth walls: normal spring–dashpot only, no history (MODEL.md §3).
 #[inline(never)]
-fn wall_forces(law: &PairLaw, walls: Walls, pos: &[[f64; 2]], vel: &[[f64; 2]], force: &mut [[f64; 2]]) {
+fn wall_forces(
+    law: &PairLaw,
+    walls: Walls,
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    force: &mut [[f64; 2]],
+) {
     for ((x, v), f) in pos.iter().zip(vel).zip(force) {
         f[0] += wall_force(law, walls, x[0], v[0]);
     }
@@ -443,12 +482,22 @@ fn kick_observe<O: Observer>(p: &Params, w: &mut World, obs: &mut O) -> StepRepo
 
 /// The loop of phase 4: returns the translational kinetic energy.
 #[inline(never)]
-fn kick_loop(p: &Params, vel: &mut [[f64; 2]], omega: &mut [f64], force: &[[f64; 2]], torque: &[f64]) -> f64 {
+fn kick_loop(
+    p: &Params,
+    vel: &mut [[f64; 2]],
+    omega: &mut [f64],
+    force: &[[f64; 2]],
+    torque: &[f64],
+) -> f64 {
     let h = 0.5 * p.dt;
     let hg = h * p.gravity;
     let hi = h / INERTIA;
     let mut ke = 0.0;
-    for ((v, w), (f, t)) in vel.iter_mut().zip(omega.iter_mut()).zip(force.iter().zip(torque)) {
+    for ((v, w), (f, t)) in vel
+        .iter_mut()
+        .zip(omega.iter_mut())
+        .zip(force.iter().zip(torque))
+    {
         let vx = v[0] + h * f[0];
         let vy = v[1] + h * f[1] - hg;
         *v = [vx, vy];
@@ -466,14 +515,24 @@ mod tests {
     fn a_free_grain_falls_as_a_parabola() {
         let law = ContactLaw::default();
         let p = Params::new(&law, 1e-3, 2.0, 0.2);
-        let mut w = World::new(vec![], Walls { left: -100.0, right: 100.0 });
+        let mut w = World::new(
+            vec![],
+            Walls {
+                left: -100.0,
+                right: 100.0,
+            },
+        );
         w.add_grain([0.0, 0.0], [1.0, 0.0]);
         let mut s = Scratch::default();
         for _ in 0..1000 {
             step(&p, &mut w, &mut s, &mut ());
         }
         // Velocity Verlet is exact for a constant force.
-        assert!((w.pos[0][1] + 0.5 * 2.0 * 1.0).abs() < 1e-12, "y = {}", w.pos[0][1]);
+        assert!(
+            (w.pos[0][1] + 0.5 * 2.0 * 1.0).abs() < 1e-12,
+            "y = {}",
+            w.pos[0][1]
+        );
         assert!((w.pos[0][0] - 1.0).abs() < 1e-12);
         assert!((w.vel[0][1] + 2.0).abs() < 1e-12);
     }

@@ -92,7 +92,13 @@ impl Grid {
 }
 
 /// Counting sort of points into cells: `start[c]..start[c+1]` indexes `items`.
-fn bin(grid: &Grid, points: &[[f64; 2]], cell_of: &mut Vec<u32>, start: &mut Vec<u32>, items: &mut Vec<u32>) {
+fn bin(
+    grid: &Grid,
+    points: &[[f64; 2]],
+    cell_of: &mut Vec<u32>,
+    start: &mut Vec<u32>,
+    items: &mut Vec<u32>,
+) {
     let ncell = grid.nx * grid.ny;
     start.clear();
     start.resize(ncell + 1, 0);
@@ -120,7 +126,13 @@ fn bin(grid: &Grid, points: &[[f64; 2]], cell_of: &mut Vec<u32>, start: &mut Vec
 impl NeighbourList {
     /// Rebuild from the current positions, keeping the history of every pair
     /// present in both the old and the new list.
-    pub fn rebuild(&mut self, mobile: &[[f64; 2]], fixed: &[[f64; 2]], skin: f64, s: &mut GridScratch) {
+    pub fn rebuild(
+        &mut self,
+        mobile: &[[f64; 2]],
+        fixed: &[[f64; 2]],
+        skin: f64,
+        s: &mut GridScratch,
+    ) {
         let reach = 2.0 * RADIUS + skin;
         let reach2 = reach * reach;
         let grid = Grid::cover(mobile.iter().chain(fixed.iter()).copied(), reach);
@@ -245,6 +257,9 @@ mod tests {
         }
         let before = list.pairs.clone();
         list.rebuild(&pts, &[], 0.3, &mut s);
-        assert_eq!(list.pairs, before, "a rebuild at the same positions keeps every history");
+        assert_eq!(
+            list.pairs, before,
+            "a rebuild at the same positions keeps every history"
+        );
     }
 }

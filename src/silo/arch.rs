@@ -56,16 +56,26 @@ pub fn find_arch(input: &ArchInput) -> Option<Vec<usize>> {
     }
     // Candidate feet on the left, nearest the gap first; a rattler (resting on
     // the base with no other contact) is no start.
-    let mut starts: Vec<usize> = (0..n).filter(|&g| left[g] && !neighbours[g].is_empty()).collect();
+    let mut starts: Vec<usize> = (0..n)
+        .filter(|&g| left[g] && !neighbours[g].is_empty())
+        .collect();
     starts.sort_by(|&a, &b| {
         let da = (input.outlet_centre - input.pos[a][0]).abs();
         let db = (input.outlet_centre - input.pos[b][0]).abs();
         da.total_cmp(&db).then(a.cmp(&b))
     });
-    starts.into_iter().take(4).find_map(|s| walk(input, &neighbours, &right, s))
+    starts
+        .into_iter()
+        .take(4)
+        .find_map(|s| walk(input, &neighbours, &right, s))
 }
 
-fn walk(input: &ArchInput, neighbours: &[Vec<usize>], right: &[bool], start: usize) -> Option<Vec<usize>> {
+fn walk(
+    input: &ArchInput,
+    neighbours: &[Vec<usize>],
+    right: &[bool],
+    start: usize,
+) -> Option<Vec<usize>> {
     let pos = input.pos;
     let mut path = vec![start];
     let mut back = [0.0, -1.0]; // as if we had come up from the base
@@ -75,7 +85,9 @@ fn walk(input: &ArchInput, neighbours: &[Vec<usize>], right: &[bool], start: usi
         let next = *neighbours[current].iter().min_by(|&&a, &&b| {
             let da = [pos[a][0] - c[0], pos[a][1] - c[1]];
             let db = [pos[b][0] - c[0], pos[b][1] - c[1]];
-            anticlockwise(back, da).total_cmp(&anticlockwise(back, db)).then(a.cmp(&b))
+            anticlockwise(back, da)
+                .total_cmp(&anticlockwise(back, db))
+                .then(a.cmp(&b))
         })?;
         back = [c[0] - pos[next][0], c[1] - pos[next][1]];
         current = next;
@@ -102,7 +114,7 @@ pub fn keystone_and_neighbours(arch: &[usize], pos: &[[f64; 2]]) -> Vec<usize> {
         return arch.to_vec();
     }
     let mut m = arch.len() / 2;
-    if arch.len() % 2 == 0 && pos[arch[m - 1]][1] > pos[arch[m]][1] {
+    if arch.len().is_multiple_of(2) && pos[arch[m - 1]][1] > pos[arch[m]][1] {
         m -= 1;
     }
     arch[m - 1..=m + 1].to_vec()
@@ -122,7 +134,10 @@ mod tests {
     #[test]
     fn keystone_is_the_middle() {
         let pos = vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 1.5], [4.0, 1.0]];
-        assert_eq!(keystone_and_neighbours(&[0, 1, 2, 3, 4], &pos), vec![1, 2, 3]);
+        assert_eq!(
+            keystone_and_neighbours(&[0, 1, 2, 3, 4], &pos),
+            vec![1, 2, 3]
+        );
         assert_eq!(keystone_and_neighbours(&[0, 1, 2], &pos), vec![0, 1, 2]);
         // Even: the higher of the two middles is the keystone.
         assert_eq!(keystone_and_neighbours(&[0, 1, 2, 3], &pos), vec![1, 2, 3]);

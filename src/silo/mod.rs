@@ -153,8 +153,15 @@ pub enum SiloError {
         y0: f64,
         y1: f64,
     },
-    #[error("grain {grain} left the silo at step {step}: position ({x}, {y}) is not below the outlet")]
-    Escaped { grain: usize, step: u64, x: f64, y: f64 },
+    #[error(
+        "grain {grain} left the silo at step {step}: position ({x}, {y}) is not below the outlet"
+    )]
+    Escaped {
+        grain: usize,
+        step: u64,
+        x: f64,
+        y: f64,
+    },
 }
 
 /// A silo with its grains: the geometry, the engine state and the bookkeeping.
@@ -170,7 +177,12 @@ pub struct Silo {
 
 impl Silo {
     /// An empty silo with its outlet closed by the plug.
-    pub fn new(geometry: Geometry, params: Params, reinjection_gap: f64, relocate_below: f64) -> Self {
+    pub fn new(
+        geometry: Geometry,
+        params: Params,
+        reinjection_gap: f64,
+        relocate_below: f64,
+    ) -> Self {
         let mut fixed = geometry.base();
         fixed.extend(geometry.plug());
         let world = World::new(
@@ -223,7 +235,10 @@ impl Silo {
                 });
             }
             let p = [rng.gen_range(x0..=x1), rng.gen_range(y0..=y1)];
-            let (cx, cy) = (((p[0] - x0) as usize).min(nx - 1), ((p[1] - y0) as usize).min(ny - 1));
+            let (cx, cy) = (
+                ((p[0] - x0) as usize).min(nx - 1),
+                ((p[1] - y0) as usize).min(ny - 1),
+            );
             let clear = (cy.saturating_sub(1)..=(cy + 1).min(ny - 1)).all(|y| {
                 (cx.saturating_sub(1)..=(cx + 1).min(nx - 1)).all(|x| {
                     cells[y * nx + x].iter().all(|&k| {
@@ -266,7 +281,12 @@ impl Silo {
         self.tracker.sums = StepEnergies::default();
         self.tracker.passages = 0;
         self.tracker.to_relocate.clear();
-        let report = engine::step(&self.params, &mut self.world, &mut self.scratch, &mut self.tracker);
+        let report = engine::step(
+            &self.params,
+            &mut self.world,
+            &mut self.scratch,
+            &mut self.tracker,
+        );
         let out = SiloStep {
             kinetic_energy: report.kinetic_energy,
             energies: self.tracker.sums,
@@ -294,7 +314,11 @@ impl Silo {
     fn surface_at(&self, x: f64, skip: usize) -> f64 {
         let mut h = RADIUS; // the base grains' top
         for (k, p) in self.world.pos.iter().enumerate() {
-            if k != skip && !self.tracker.in_flight[k] && p[1] > 0.0 && (p[0] - x).abs() < 2.0 * RADIUS {
+            if k != skip
+                && !self.tracker.in_flight[k]
+                && p[1] > 0.0
+                && (p[0] - x).abs() < 2.0 * RADIUS
+            {
                 h = h.max(p[1] + RADIUS);
             }
         }
@@ -332,7 +356,8 @@ impl Silo {
     /// The blocking arch over the outlet, as indices of mobile grains from
     /// the left foot to the right foot.
     pub fn blocking_arch(&mut self) -> Option<Vec<usize>> {
-        self.world.refresh_neighbours(&self.params, &mut self.scratch);
+        self.world
+            .refresh_neighbours(&self.params, &mut self.scratch);
         let (mobile, fixed) = self.world.contacts();
         arch::find_arch(&arch::ArchInput {
             pos: &self.world.pos,
@@ -381,7 +406,10 @@ mod tests {
             assert!(base.iter().all(|p| p[0] <= l + 1e-12 || p[0] >= r - 1e-12));
             for w in base.windows(2) {
                 let gap = w[1][0] - w[0][0];
-                assert!((gap - 0.5).abs() < 1e-9 || (gap - (d + 1.0)).abs() < 1e-9, "gap {gap}");
+                assert!(
+                    (gap - 0.5).abs() < 1e-9 || (gap - (d + 1.0)).abs() < 1e-9,
+                    "gap {gap}"
+                );
             }
             assert!(base[0][0] >= 0.0 && base[0][0] < 0.5 + 1e-9);
             // The plug closes the gap at no more than the base spacing.
