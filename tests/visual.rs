@@ -21,7 +21,11 @@ fn array(doc: &roxmltree::Document, name: &str) -> Vec<f64> {
         .descendants()
         .find(|n| n.has_tag_name("DataArray") && n.attribute("Name") == Some(name))
         .unwrap_or_else(|| panic!("no array {name}"));
-    node.text().unwrap_or("").split_whitespace().map(|v| v.parse().unwrap()).collect()
+    node.text()
+        .unwrap_or("")
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect()
 }
 
 #[test]
@@ -29,16 +33,23 @@ fn vtk_frames_hold_the_simulation_positions_exactly() {
     let cfg = tiny(2.5);
     let dir = tempfile::tempdir().unwrap();
     let mut r = Replica::new(&cfg, 0, 1).unwrap();
-    let mut out = visual::VtkOutput::new(dir.path(), 0, 500).unwrap();
-    for _ in 0..1500 {
+    let mut out = visual::VtkOutput::new(dir.path(), 0, 20_000).unwrap();
+    for _ in 0..80_000 {
         r.advance().unwrap();
         out.on_step(&r).unwrap();
     }
     let pvd = std::fs::read_to_string(dir.path().join("vtk/replica-000.pvd")).unwrap();
     let doc = roxmltree::Document::parse(&pvd).unwrap();
-    let files: Vec<&str> = doc.descendants().filter_map(|n| n.attribute("file")).collect();
-    assert_eq!(files.len(), 3, "frames at steps 500, 1000, 1500");
-    let last = std::fs::read_to_string(dir.path().join("vtk").join(files[2])).unwrap();
+    let files: Vec<&str> = doc
+        .descendants()
+        .filter_map(|n| n.attribute("file"))
+        .collect();
+    assert_eq!(
+        files.len(),
+        4,
+        "frames at steps 20 000, 40 000, 60 000, 80 000"
+    );
+    let last = std::fs::read_to_string(dir.path().join("vtk").join(files[3])).unwrap();
     let doc = roxmltree::Document::parse(&last).unwrap();
     let points = array(&doc, "Points");
     let fixed = array(&doc, "fixed");
@@ -47,12 +58,18 @@ fn vtk_frames_hold_the_simulation_positions_exactly() {
     assert_eq!(points.len(), 3 * (n + nf));
     assert_eq!(fixed.iter().filter(|&&f| f == 1.0).count(), nf);
     for (k, p) in r.silo.world.pos.iter().enumerate() {
-        assert_eq!([points[3 * k], points[3 * k + 1], points[3 * k + 2]], [p[0], p[1], 0.0]);
+        assert_eq!(
+            [points[3 * k], points[3 * k + 1], points[3 * k + 2]],
+            [p[0], p[1], 0.0]
+        );
     }
     let vel = array(&doc, "velocity");
     assert_eq!(vel[0], r.silo.world.vel[0][0]);
     assert_eq!(array(&doc, "radius").len(), n + nf);
-    assert!(array(&doc, "contacts").iter().any(|&c| c > 0.0), "a pile has contacts");
+    assert!(
+        array(&doc, "contacts").iter().any(|&c| c > 0.0),
+        "a pile has contacts"
+    );
 }
 
 #[test]
@@ -71,13 +88,19 @@ fn a_run_with_snapshots_writes_one_picture_per_clog_with_its_arch() {
     let clogs = result.records.len();
     assert_eq!(shots.iter().filter(|f| f.ends_with(".png")).count(), clogs);
     assert_eq!(shots.iter().filter(|f| f.ends_with(".svg")).count(), clogs);
-    let svg = std::fs::read_to_string(dir.path().join("snapshots/replica-000/clog-0000.svg")).unwrap();
+    let svg =
+        std::fs::read_to_string(dir.path().join("snapshots/replica-000/clog-0000.svg")).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let arch = doc
         .descendants()
-        .filter(|n| n.attribute("class").is_some_and(|c| c.contains("arch")) && n.has_tag_name("circle"))
+        .filter(|n| {
+            n.attribute("class").is_some_and(|c| c.contains("arch")) && n.has_tag_name("circle")
+        })
         .count();
-    assert_eq!(arch as u32, result.records[0].arch_grains, "the arch of the clog is highlighted");
+    assert_eq!(
+        arch as u32, result.records[0].arch_grains,
+        "the arch of the clog is highlighted"
+    );
 }
 
 #[test]
@@ -89,7 +112,8 @@ fn a_movie_of_two_silos_has_one_frame_per_clock_tick() {
     }];
     let dir = tempfile::tempdir().unwrap();
     let gif = dir.path().join("m.gif");
-    let opts = silo_render::MovieOptions::gif(&gif, silo_render::RenderOptions::sized(320, 240), 10.0);
+    let opts =
+        silo_render::MovieOptions::gif(&gif, silo_render::RenderOptions::sized(320, 240), 10.0);
     let frames = visual::movie(&cfgs, 0.5, 0.1, opts, false).unwrap();
     assert_eq!(frames, 6);
     let bytes = std::fs::read(&gif).unwrap();
