@@ -8,11 +8,13 @@
 //! - [`config`]: every parameter, validated.
 
 pub mod bench;
+pub mod checkpoint;
 pub mod config;
 pub mod engine;
 pub mod protocol;
 pub mod series;
 pub mod silo;
+pub mod slurm;
 pub mod stats;
 pub mod sweep;
 pub mod visual;

@@ -6,6 +6,8 @@ use silo::config::Config;
 use silo::series::{self, RunOptions};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 #[derive(Parser)]
 #[command(
@@ -380,6 +382,12 @@ struct RunArgs {
     /// Write a PNG and SVG snapshot of each clog, arch highlighted, into DIR/snapshots/.
     #[arg(long)]
     snapshots: bool,
+    /// Continue an interrupted run in DIR from its checkpoints (bitwise as if uninterrupted).
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// Seconds of wall time between checkpoints (one is also written at each avalanche's end).
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
+    checkpoint_every: f64,
 }
 
 impl RunArgs {
@@ -417,27 +425,72 @@ impl RunArgs {
 }
 
 fn run(args: RunArgs) -> Result<()> {
-    let cfg = args.config()?;
+    let (cfg, out) = match &args.resume {
+        Some(dir) => {
+            let conflicting = args.outlet.is_some()
+                || args.gravity.is_some()
+                || args.avalanches.is_some()
+                || args.seed.is_some()
+                || args.replicas.is_some()
+                || args.grains.is_some()
+                || args.width.is_some()
+                || args.dt.is_some()
+                || args.config.is_some()
+                || args.out.is_some();
+            anyhow::ensure!(
+                !conflicting,
+                "--resume continues the run in {} with its own config.toml: it takes no parameters",
+                dir.display()
+            );
+            let path = dir.join(series::CONFIG_FILE);
+            anyhow::ensure!(
+                path.is_file(),
+                "cannot resume: {} not found",
+                path.display()
+            );
+            (Config::from_file(&path)?, dir.clone())
+        }
+        None => {
+            let cfg = args.config()?;
+            let out = args
+                .out
+                .clone()
+                .unwrap_or_else(|| series::fresh_run_dir(&cfg));
+            (cfg, out)
+        }
+    };
     for w in cfg.validate()? {
         eprintln!("warning: {w}");
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| series::fresh_run_dir(&cfg));
-    if args.out.is_none() {
-        std::fs::create_dir_all("runs").context("cannot create ./runs")?;
+    if args.resume.is_none() {
+        if args.out.is_none() {
+            std::fs::create_dir_all("runs").context("cannot create ./runs")?;
+        }
+        series::prepare_out_dir(&out, args.overwrite)?;
     }
-    series::prepare_out_dir(&out, args.overwrite)?;
+    anyhow::ensure!(
+        args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite(),
+        "invalid --checkpoint-every {}: must be a number of seconds > 0",
+        args.checkpoint_every
+    );
+    let interrupt = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&interrupt))
+            .context("cannot install signal handlers")?;
+    }
     let opts = RunOptions {
         overwrite: args.overwrite,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         threads: args.threads,
         vtk_every: args.vtk_every,
         snapshot_clogs: args.snapshots,
+        resume: args.resume.is_some(),
+        checkpoint_every_s: args.checkpoint_every,
+        interrupt: Some(interrupt),
     };
     eprintln!(
-        "silo run: D = {}, Gamma = {}, {} avalanches, {} replica(s), seed {} -> {}",
+        "silo run{}: D = {}, Gamma = {}, {} avalanches, {} replica(s), seed {} -> {}",
+        if opts.resume { " (resumed)" } else { "" },
         cfg.silo.outlet,
         cfg.protocol.gravity,
         cfg.avalanches,
@@ -445,10 +498,22 @@ fn run(args: RunArgs) -> Result<()> {
         cfg.seed,
         out.display()
     );
-    let result = series::run_series(&cfg, &out, &opts)?;
-    println!("{}", series::summary_table(&result.summary));
-    println!("results in {}", out.display());
-    Ok(())
+    match series::run_series(&cfg, &out, &opts) {
+        Ok(result) => {
+            println!("{}", series::summary_table(&result.summary));
+            println!("results in {}", out.display());
+            Ok(())
+        }
+        Err(e) if e.downcast_ref::<series::Interrupted>().is_some() => {
+            eprintln!(
+                "interrupted: checkpoint written in {}; continue with: silo run --resume {}",
+                out.display(),
+                out.display()
+            );
+            std::process::exit(130);
+        }
+        Err(e) => Err(e),
+    }
 }
 
 fn main() {

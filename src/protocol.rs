@@ -69,7 +69,7 @@ pub struct Avalanche {
 }
 
 /// Where the protocol of one silo stands.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Phase {
     /// Grains falling onto the closed outlet; `quiet` steps at or below `E_rest` so far.
     Settling { quiet: u64 },
@@ -81,7 +81,7 @@ pub enum Phase {
 }
 
 /// The avalanche in progress.
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct Flow {
     pub start_step: u64,
     pub passages: u64,
@@ -117,6 +117,9 @@ pub enum Event {
     Finished,
 }
 
+/// Steps between two sanity checks of the state (a check costs about one step).
+pub const SANITY_EVERY: u64 = 1000;
+
 /// One silo running the protocol until it holds its share of avalanches.
 pub struct Replica {
     pub index: u32,
@@ -139,6 +142,60 @@ pub struct Replica {
     /// (for snapshots).
     pub keep_clogs: bool,
     pub last_clog: Option<ClogState>,
+}
+
+/// Everything of a replica that evolves: with the configuration it was made
+/// from, it continues the run bit for bit (checkpoints).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ReplicaState {
+    pub index: u32,
+    pub target: u64,
+    pub world: crate::engine::World,
+    pub passed: Vec<bool>,
+    pub in_flight: Vec<bool>,
+    pub open: bool,
+    pub rng: ChaCha8Rng,
+    pub phase: Phase,
+    pub records: Vec<Avalanche>,
+    pub zero_run: u32,
+    pub opening_energy: Option<f64>,
+    pub total_passages: u64,
+}
+
+impl Replica {
+    /// The state to checkpoint (a copy; the replica is untouched).
+    pub fn state(&self) -> ReplicaState {
+        ReplicaState {
+            index: self.index,
+            target: self.target,
+            world: self.silo.world.clone(),
+            passed: self.silo.tracker.passed.clone(),
+            in_flight: self.silo.tracker.in_flight.clone(),
+            open: self.silo.open,
+            rng: self.rng.clone(),
+            phase: self.phase.clone(),
+            records: self.records.clone(),
+            zero_run: self.zero_run,
+            opening_energy: self.opening_energy,
+            total_passages: self.total_passages,
+        }
+    }
+
+    /// The replica of `cfg` continued from `state`.
+    pub fn restore(cfg: &Config, state: ReplicaState) -> Result<Self, ProtocolError> {
+        let mut r = Self::build(cfg, state.index, state.target);
+        r.silo.world = state.world;
+        r.silo.tracker.passed = state.passed;
+        r.silo.tracker.in_flight = state.in_flight;
+        r.silo.open = state.open;
+        r.rng = state.rng;
+        r.phase = state.phase;
+        r.records = state.records;
+        r.zero_run = state.zero_run;
+        r.opening_energy = state.opening_energy;
+        r.total_passages = state.total_passages;
+        Ok(r)
+    }
 }
 
 /// The silo at the moment a clog was detected, with its blocking arch.
@@ -167,6 +224,14 @@ impl Replica {
     /// Build the silo of `cfg` and fill it (the grains start falling at the
     /// first step). `target` is this replica's share of the avalanches.
     pub fn new(cfg: &Config, index: u32, target: u64) -> Result<Self, ProtocolError> {
+        let mut r = Self::build(cfg, index, target);
+        r.silo
+            .fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut r.rng)?;
+        Ok(r)
+    }
+
+    /// The empty silo of `cfg` with its generator, before the fill.
+    fn build(cfg: &Config, index: u32, target: u64) -> Self {
         let geometry = Geometry {
             width: cfg.silo.width,
             outlet: cfg.silo.outlet,
@@ -174,18 +239,16 @@ impl Replica {
         };
         let dt = cfg.dt();
         let params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin);
-        let mut silo = Silo::new(
+        let silo = Silo::new(
             geometry,
             params,
             cfg.silo.reinjection_gap,
             cfg.silo.relocate_below,
         );
-        let mut rng = ChaCha8Rng::seed_from_u64(replica_seed(cfg.seed, index));
-        silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng)?;
-        Ok(Self {
+        Self {
             index,
             silo,
-            rng,
+            rng: ChaCha8Rng::seed_from_u64(replica_seed(cfg.seed, index)),
             phase: Phase::Settling { quiet: 0 },
             target,
             records: vec![],
@@ -199,7 +262,7 @@ impl Replica {
             total_passages: 0,
             keep_clogs: false,
             last_clog: None,
-        })
+        }
     }
 
     pub fn e_rest(&self) -> f64 {
@@ -235,6 +298,9 @@ impl Replica {
     pub fn advance(&mut self) -> Result<Option<Event>, ProtocolError> {
         let step = self.silo.step(&mut self.rng)?;
         let steps = self.silo.world.steps;
+        if steps.is_multiple_of(SANITY_EVERY) {
+            self.silo.check_sanity()?;
+        }
         let quiet_now = step.kinetic_energy <= self.e_rest;
         match &mut self.phase {
             Phase::Settling { quiet } => {
@@ -291,6 +357,8 @@ impl Replica {
 
     /// The silo is clogged: record the avalanche, break the arch, go on.
     fn clogged(&mut self, flow: Flow) -> Result<Event, ProtocolError> {
+        // No record from a broken state.
+        self.silo.check_sanity()?;
         let dt = self.silo.params.dt;
         let steps = self.silo.world.steps;
         let arch = self.silo.blocking_arch();

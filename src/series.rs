@@ -4,6 +4,7 @@
 //! Replica `k` records `share(k)` avalanches with its own seed derived from
 //! the series seed, so a series is byte-identical for any number of threads.
 
+use crate::checkpoint::{self, AvalancheLog};
 use crate::config::Config;
 use crate::protocol::{Avalanche, Event, Replica};
 use crate::stats::SeriesStats;
@@ -14,7 +15,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 pub const CONFIG_FILE: &str = "config.toml";
@@ -39,7 +41,18 @@ pub struct RunOptions {
     pub vtk_every: Option<u64>,
     /// Write a PNG and SVG snapshot of each clog (`DIR/snapshots/`).
     pub snapshot_clogs: bool,
+    /// Continue from the checkpoints in the output directory.
+    pub resume: bool,
+    /// Wall-time interval between checkpoints (one is also taken at each avalanche's end).
+    pub checkpoint_every_s: f64,
+    /// Set by a signal handler: checkpoint and stop.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
+
+/// The run was stopped by a signal after writing its checkpoints.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted: checkpoints written")]
+pub struct Interrupted;
 
 impl RunOptions {
     /// Results only: no progress bar, no pictures.
@@ -50,6 +63,9 @@ impl RunOptions {
             threads,
             vtk_every: None,
             snapshot_clogs: false,
+            resume: false,
+            checkpoint_every_s: 60.0,
+            interrupt: None,
         }
     }
 }
@@ -198,7 +214,17 @@ pub fn run_series_observed(
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<SeriesResult> {
     let cfg = cfg.resolved();
-    write_atomic(&out.join(CONFIG_FILE), cfg.to_toml().as_bytes())?;
+    if opts.resume {
+        if out.join(SUMMARY_FILE).exists() {
+            bail!(
+                "{} holds a finished series (summary.json exists): nothing to resume",
+                out.display()
+            );
+        }
+    } else {
+        write_atomic(&out.join(CONFIG_FILE), cfg.to_toml().as_bytes())?;
+    }
+    write_provenance(out)?;
     let started = Instant::now();
 
     let bar = if opts.progress {
@@ -228,22 +254,41 @@ pub fn run_series_observed(
         .num_threads(threads)
         .build()
         .context("cannot start worker threads")?;
-    let replicas: Vec<Result<Replica>> = pool.install(|| {
+    let replicas: Vec<Result<(Replica, f64)>> = pool.install(|| {
         (0..cfg.replicas)
             .into_par_iter()
             .map(|k| {
-                let mut replica = Replica::new(&cfg, k, share(cfg.avalanches, cfg.replicas, k))?;
+                let share = share(cfg.avalanches, cfg.replicas, k);
+                let restored = if opts.resume { checkpoint::load(out, &cfg, k)? } else { None };
+                let (mut replica, wall_before) = match restored {
+                    Some((state, wall)) => (Replica::restore(&cfg, state)?, wall),
+                    None => (Replica::new(&cfg, k, share)?, 0.0),
+                };
                 replica.keep_clogs = opts.snapshot_clogs;
+                let (mut log, repair) = AvalancheLog::open(out, k, &replica.records)?;
+                if repair.torn_line || repair.extra_rows > 0 {
+                    eprintln!(
+                        "replica {k}: repaired its avalanche log (torn last line: {}, rows after the checkpoint dropped: {})",
+                        repair.torn_line, repair.extra_rows
+                    );
+                }
+                bar.inc(replica.counted());
                 let mut vtk = opts
                     .vtk_every
                     .map(|n| VtkOutput::new(out, k, n))
                     .transpose()?;
-                let (mut last_steps, mut last_passed) = (0, 0);
+                let (mut last_steps, mut last_passed) = (replica.silo.world.steps, replica.total_passages);
+                let started_here = Instant::now();
+                let mut last_checkpoint = Instant::now();
+                let wall = || wall_before + started_here.elapsed().as_secs_f64();
                 replica.run(|r, event| {
                     if let Some(v) = vtk.as_mut() {
                         v.on_step(r)?;
                     }
                     if let Some(Event::Avalanche(a)) = event {
+                        log.append(a)?;
+                        checkpoint::save(out, &cfg, r.state(), wall())?;
+                        last_checkpoint = Instant::now();
                         if !a.transient || cfg.protocol.include_transient {
                             bar.inc(1);
                             on_avalanche();
@@ -256,6 +301,14 @@ pub fn run_series_observed(
                     if event.is_none() && !steps.is_multiple_of(report_every) {
                         return Ok(());
                     }
+                    if opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+                        checkpoint::save(out, &cfg, r.state(), wall())?;
+                        return Err(Interrupted.into());
+                    }
+                    if last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_every_s {
+                        checkpoint::save(out, &cfg, r.state(), wall())?;
+                        last_checkpoint = Instant::now();
+                    }
                     sim_steps.fetch_add(steps - last_steps, Ordering::Relaxed);
                     passed.fetch_add(r.total_passages - last_passed, Ordering::Relaxed);
                     (last_steps, last_passed) = (steps, r.total_passages);
@@ -266,13 +319,16 @@ pub fn run_series_observed(
                     ));
                     Ok(())
                 })?;
-                Ok(replica)
+                Ok((replica, wall_before))
             })
             .collect()
     });
     bar.finish_and_clear();
     let replicas = replicas.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let wall = started.elapsed().as_secs_f64();
+    // Wall time of the series: this session plus the longest earlier one.
+    let before = replicas.iter().map(|r| r.1).fold(0.0, f64::max);
+    let replicas: Vec<Replica> = replicas.into_iter().map(|r| r.0).collect();
+    let wall = before + started.elapsed().as_secs_f64();
 
     let records: Vec<Avalanche> = replicas
         .iter()
@@ -314,6 +370,29 @@ pub fn run_series_observed(
         (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
     )?;
     Ok(SeriesResult { records, summary })
+}
+
+/// `provenance.json`: the version and commit of `silo` that wrote the
+/// folder, and the command line (appended to on each resume).
+fn write_provenance(out: &Path) -> Result<()> {
+    let path = out.join("provenance.json");
+    let mut runs: Vec<serde_json::Value> = std::fs::read(&path)
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok())
+        .unwrap_or_default();
+    let (version, commit) = provenance();
+    runs.push(serde_json::json!({
+        "silo_version": version,
+        "git_commit": commit,
+        "command": std::env::args().collect::<Vec<_>>(),
+        "started_unix_s": std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs()),
+    }));
+    write_atomic(
+        &path,
+        (serde_json::to_string_pretty(&runs)? + "\n").as_bytes(),
+    )
 }
 
 /// A default output directory under `./runs/` that does not exist yet.

@@ -570,7 +570,7 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
             scope.spawn(|| {
                 while let Some(&i) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
                     let (folder, partial) = paths(&specs[i]);
-                    let r = run_one(&specs[i].config, &folder, &partial, &|| bar.inc(1));
+                    let r = run_one(&specs[i].config, &folder, &partial, 1, &|| bar.inc(1));
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));
                     results.lock().expect("no job panicked").push((i, r));
@@ -637,16 +637,58 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     Ok(report)
 }
 
+/// Validate `plan` and create or check its sweep folder `dir` (writing
+/// `sweep.toml` if new), exactly as [`run_sweep`] does before running
+/// anything: a folder holding another plan is refused. Returns the plan's
+/// warnings.
+pub fn prepare_dir(plan: &SweepPlan, dir: &Path) -> Result<Vec<String>> {
+    let warnings = plan.validate()?;
+    prepare_sweep_dir(plan, dir)?;
+    Ok(warnings)
+}
+
+/// Run only the series `index` (in the order of [`SweepPlan::series`]) of
+/// `plan` into the sweep folder `dir`, as [`run_sweep`] runs each: skipped if
+/// finished, otherwise what an unfinished attempt left is removed and the
+/// series is run into its `.partial` folder, renamed when finished. Its
+/// results are those of a local sweep for any `threads` (>= 1). The caller
+/// makes sure no other process runs the same series at the same time.
+pub fn run_series_at(
+    plan: &SweepPlan,
+    dir: &Path,
+    index: usize,
+    threads: usize,
+) -> Result<Outcome> {
+    let specs = plan.series();
+    let Some(spec) = specs.get(index) else {
+        bail!(
+            "series index {index} is out of range: the plan has {} series (0 to {})",
+            specs.len(),
+            specs.len().saturating_sub(1)
+        );
+    };
+    let folder = dir.join(&spec.folder);
+    let partial = dir.join(format!("{}{PARTIAL_SUFFIX}", spec.folder));
+    match prepare_series(&folder, &partial, &spec.config)? {
+        State::Finished => Ok(Outcome::Skipped),
+        State::ToRun => {
+            run_one(&spec.config, &folder, &partial, threads.max(1), &|| {})?;
+            Ok(Outcome::Ran)
+        }
+    }
+}
+
 /// Run one series into `partial`, then rename it to `folder`. Returns its grain-steps.
 fn run_one(
     cfg: &Config,
     folder: &Path,
     partial: &Path,
+    threads: usize,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<u64> {
     std::fs::create_dir_all(partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
-    let opts = RunOptions::quiet(1);
+    let opts = RunOptions::quiet(threads);
     let result = series::run_series_observed(cfg, partial, &opts, on_avalanche)?;
     std::fs::rename(partial, folder).with_context(|| {
         format!(

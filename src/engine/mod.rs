@@ -57,7 +57,7 @@ pub struct Walls {
 }
 
 /// The whole dynamical state: grains, fixed grains, contact histories, clock.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct World {
     pub pos: Vec<[f64; 2]>,
     pub vel: Vec<[f64; 2]>,

@@ -12,7 +12,7 @@
 use super::contact::RADIUS;
 
 /// One candidate pair and its contact history.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 pub struct Pair {
     /// Mobile grain.
@@ -24,7 +24,7 @@ pub struct Pair {
 }
 
 /// Candidate pairs: mobile–mobile and mobile–fixed, with their histories.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct NeighbourList {
     /// Mobile–mobile pairs, `i < j`, sorted.
     pub pairs: Vec<Pair>,
@@ -63,7 +63,9 @@ struct Grid {
 impl Grid {
     fn cover(points: impl Iterator<Item = [f64; 2]>, cell: f64) -> Grid {
         let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-        for p in points {
+        // Non-finite positions (a broken integration, caught by the caller's
+        // guards) must not size the grid; they fall into edge cells.
+        for p in points.filter(|p| p[0].is_finite() && p[1].is_finite()) {
             xmin = xmin.min(p[0]);
             ymin = ymin.min(p[1]);
             xmax = xmax.max(p[0]);
@@ -72,8 +74,12 @@ impl Grid {
         if xmin > xmax {
             (xmin, ymin, xmax, ymax) = (0.0, 0.0, 0.0, 0.0);
         }
-        let nx = ((xmax - xmin) / cell).floor() as usize + 1;
-        let ny = ((ymax - ymin) / cell).floor() as usize + 1;
+        // Capped so that a runaway grain cannot make the grid huge; clamping
+        // coordinates into the edge cells keeps every pair within reach in
+        // neighbouring cells (the map to cells stays monotone).
+        const MAX_CELLS: usize = 1 << 12;
+        let nx = (((xmax - xmin) / cell).floor() as usize + 1).min(MAX_CELLS);
+        let ny = (((ymax - ymin) / cell).floor() as usize + 1).min(MAX_CELLS);
         Grid {
             x0: xmin,
             y0: ymin,

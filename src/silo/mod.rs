@@ -79,6 +79,7 @@ pub struct Tracker {
     pub to_relocate: Vec<usize>,
     outlet: (f64, f64),
     relocate_below: f64,
+    // Sums of the step in progress (reset at every step).
     sums: StepEnergies,
     passages: u32,
 }
@@ -162,7 +163,19 @@ pub enum SiloError {
         x: f64,
         y: f64,
     },
+    #[error("numerical failure at step {step}: grain {grain} has {quantity} = {value:e} ({why}); the last checkpoint is the last good state")]
+    Numerical {
+        step: u64,
+        grain: usize,
+        quantity: &'static str,
+        value: f64,
+        why: &'static str,
+    },
 }
+
+/// Overlap beyond which a contact is numerically broken (a fraction of the
+/// diameter; piles at Gamma = 10 overlap by ~0.005).
+pub const MAX_OVERLAP: f64 = 0.1;
 
 /// A silo with its grains: the geometry, the engine state and the bookkeeping.
 pub struct Silo {
@@ -379,6 +392,66 @@ impl Silo {
         idx.sort_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)));
         idx.truncate(k);
         idx
+    }
+
+    /// Guard against a broken integration: non-finite values, overlaps far
+    /// beyond any physical one, grains outside the silo. Costs one pass over
+    /// the grains and the contacts: call it every so many steps.
+    pub fn check_sanity(&self) -> Result<(), SiloError> {
+        let w = &self.world;
+        let fail = |grain, quantity, value, why| SiloError::Numerical {
+            step: w.steps,
+            grain,
+            quantity,
+            value,
+            why,
+        };
+        for k in 0..w.len() {
+            for (quantity, value) in [
+                ("x", w.pos[k][0]),
+                ("y", w.pos[k][1]),
+                ("v_x", w.vel[k][0]),
+                ("v_y", w.vel[k][1]),
+                ("omega", w.omega[k]),
+            ] {
+                if !value.is_finite() {
+                    return Err(fail(k, quantity, value, "not a finite number"));
+                }
+            }
+            let [x, y] = w.pos[k];
+            if x < -RADIUS || x > self.geometry.width + RADIUS {
+                return Err(fail(k, "x", x, "outside the side walls"));
+            }
+            if y < self.tracker.relocate_below - 10.0 {
+                return Err(fail(k, "y", y, "far below the outlet, never relocated"));
+            }
+        }
+        let overlap = |a: [f64; 2], b: [f64; 2]| {
+            2.0 * RADIUS - ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+        };
+        for p in &w.neighbours.pairs {
+            let xi = overlap(w.pos[p.i as usize], w.pos[p.j as usize]);
+            if xi > MAX_OVERLAP {
+                return Err(fail(
+                    p.i as usize,
+                    "overlap",
+                    xi,
+                    "deeper than 0.1 d with another grain",
+                ));
+            }
+        }
+        for p in &w.neighbours.anchored {
+            let xi = overlap(w.pos[p.i as usize], w.fixed[p.j as usize]);
+            if xi > MAX_OVERLAP {
+                return Err(fail(
+                    p.i as usize,
+                    "overlap",
+                    xi,
+                    "deeper than 0.1 d with a base grain",
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Number of mobile grains whose centre is above the base.

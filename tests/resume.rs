@@ -1,0 +1,321 @@
+//! Long runs that survive anything: SIGKILL at arbitrary moments, SIGTERM,
+//! a torn log line, a full disk, a checkpoint of another version, and a
+//! broken integration.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
+
+fn silo() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_silo"))
+}
+
+fn spawn(args: &[&str]) -> Child {
+    silo()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn finish(args: &[&str]) -> (bool, String) {
+    let out = silo().args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The uninterrupted run of the tiny series, into `dir/full`.
+fn reference(dir: &Path) -> std::path::PathBuf {
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let full = dir.join("full");
+    let (ok, err) = finish(&[
+        "run",
+        "--quiet",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        full.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    full
+}
+
+/// `summary.json` without the fields that measure the machine, not the physics.
+fn physics_of_summary(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    for k in ["wall_seconds", "grain_steps_per_second", "git_commit"] {
+        v.as_object_mut().unwrap().remove(k);
+    }
+    v
+}
+
+#[test]
+fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = reference(tmp.path());
+    let run = tmp.path().join("killed");
+    let cfg = tmp.path().join("tiny.toml");
+    let mut child = spawn(&[
+        "run",
+        "--quiet",
+        "--checkpoint-every",
+        "0.05",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    // Pseudo-random delays from a fixed seed (an LCG): 100-350 ms.
+    let mut seed: u64 = 2026;
+    let mut delay = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        Duration::from_millis(100 + (seed >> 33) % 250)
+    };
+    let mut kills = 0;
+    loop {
+        std::thread::sleep(delay());
+        if child.try_wait().unwrap().is_some() {
+            break; // finished before this kill
+        }
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        kills += 1;
+        child = spawn(&[
+            "run",
+            "--quiet",
+            "--checkpoint-every",
+            "0.05",
+            "--resume",
+            run.to_str().unwrap(),
+        ]);
+    }
+    assert!(child.wait().unwrap().success());
+    assert!(
+        kills >= 5,
+        "only {kills} kills landed before the run finished"
+    );
+    assert_eq!(
+        std::fs::read(run.join("avalanches.csv")).unwrap(),
+        std::fs::read(full.join("avalanches.csv")).unwrap(),
+        "avalanches.csv after {kills} kills"
+    );
+    assert_eq!(physics_of_summary(&run), physics_of_summary(&full));
+}
+
+#[test]
+fn sigterm_checkpoints_and_says_how_to_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = reference(tmp.path());
+    let run = tmp.path().join("terminated");
+    let cfg = tmp.path().join("tiny.toml");
+    let child = spawn(&[
+        "run",
+        "--quiet",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    std::thread::sleep(Duration::from_millis(400));
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains(&format!("silo run --resume {}", run.display())),
+        "{err}"
+    );
+    assert!(
+        !run.join("summary.json").exists(),
+        "an interrupted run claims nothing complete"
+    );
+    assert!(run.join("checkpoint/replica-000.bin").exists());
+    let (ok, err) = finish(&["run", "--quiet", "--resume", run.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        std::fs::read(run.join("avalanches.csv")).unwrap(),
+        std::fs::read(full.join("avalanches.csv")).unwrap()
+    );
+}
+
+#[test]
+fn a_torn_log_line_is_repaired_on_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = reference(tmp.path());
+    let run = tmp.path().join("torn");
+    let cfg = tmp.path().join("tiny.toml");
+    let mut child = spawn(&[
+        "run",
+        "--quiet",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    // Wait for some avalanches in replica 0's log, then kill.
+    let log = run.join("replicas/replica-000.csv");
+    for _ in 0..200 {
+        std::thread::sleep(Duration::from_millis(20));
+        if std::fs::read_to_string(&log).is_ok_and(|t| t.lines().count() >= 3) {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let mut text = std::fs::read(&log).unwrap();
+    text.extend_from_slice(b"0,99,12,false,tr"); // killed halfway through a row
+    std::fs::write(&log, text).unwrap();
+    let (ok, err) = finish(&["run", "--quiet", "--resume", run.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("repaired its avalanche log (torn last line: true"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(run.join("avalanches.csv")).unwrap(),
+        std::fs::read(full.join("avalanches.csv")).unwrap()
+    );
+    // The per-replica logs hold exactly the final records.
+    let pooled = std::fs::read_to_string(run.join("avalanches.csv")).unwrap();
+    let r0 = std::fs::read_to_string(&log).unwrap();
+    assert!(r0.lines().skip(1).all(|l| pooled.contains(l)));
+}
+
+#[test]
+fn a_full_disk_gives_a_clear_error_and_no_file_that_claims_completion() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = reference(tmp.path());
+    // The results go to a full device: the temporary file of summary.json is /dev/full.
+    std::fs::remove_file(full.join("summary.json")).unwrap();
+    std::os::unix::fs::symlink("/dev/full", full.join("summary.tmp")).unwrap();
+    let (ok, err) = finish(&["run", "--quiet", "--resume", full.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("cannot write")
+            && err.contains("summary.json")
+            && err.contains("No space left"),
+        "{err}"
+    );
+    assert!(!full.join("summary.json").exists());
+    // A checkpoint that cannot be written stops the run at once, and names it.
+    let cfg = tmp.path().join("tiny.toml");
+    let run = tmp.path().join("nospace");
+    std::fs::create_dir_all(run.join("checkpoint")).unwrap();
+    std::os::unix::fs::symlink("/dev/full", run.join("checkpoint/replica-000.tmp")).unwrap();
+    let (ok, err) = finish(&[
+        "run",
+        "--quiet",
+        "--overwrite",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("replica-000.bin") && err.contains("No space left"),
+        "{err}"
+    );
+    assert!(!run.join("summary.json").exists() && !run.join("avalanches.csv").exists());
+}
+
+#[test]
+fn a_checkpoint_of_another_version_or_configuration_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = reference(tmp.path());
+    std::fs::remove_file(full.join("summary.json")).unwrap();
+    let ck = full.join("checkpoint/replica-000.bin");
+    let good = std::fs::read(&ck).unwrap();
+    let mut other = good.clone();
+    other[..4].copy_from_slice(&999u32.to_le_bytes()); // the format number leads the file
+    std::fs::write(&ck, &other).unwrap();
+    let (ok, err) = finish(&["run", "--quiet", "--resume", full.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("cannot be resumed by this version") && err.contains("format 999"),
+        "{err}"
+    );
+    // Another configuration beside the checkpoint.
+    std::fs::write(&ck, &good).unwrap();
+    let cfg = std::fs::read_to_string(full.join("config.toml")).unwrap();
+    std::fs::write(
+        full.join("config.toml"),
+        cfg.replace("mu = 0.5", "mu = 0.4"),
+    )
+    .unwrap();
+    let (ok, err) = finish(&["run", "--quiet", "--resume", full.to_str().unwrap()]);
+    assert!(!ok && err.contains("another configuration"), "{err}");
+    // Nothing to resume in a finished run.
+    let done = tmp.path().join("done");
+    let (ok, _) = finish(&[
+        "run",
+        "--quiet",
+        "--config",
+        tmp.path().join("tiny.toml").to_str().unwrap(),
+        "--out",
+        done.to_str().unwrap(),
+    ]);
+    assert!(ok);
+    let (ok, err) = finish(&["run", "--quiet", "--resume", done.to_str().unwrap()]);
+    assert!(!ok && err.contains("nothing to resume"), "{err}");
+}
+
+#[test]
+fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
+    use silo::config::Config;
+    use silo::protocol::Replica;
+    let mut cfg = Config::default();
+    cfg.silo.width = 8.0;
+    cfg.silo.grains = 40;
+    let mut r = Replica::new(&cfg, 0, 1).unwrap();
+    for _ in 0..10 {
+        r.advance().unwrap();
+    }
+    assert!(r.silo.check_sanity().is_ok());
+    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
+    bad.silo.world.vel[7][1] = f64::NAN;
+    let e = bad.silo.check_sanity().unwrap_err().to_string();
+    assert!(
+        e.contains("step 10")
+            && e.contains("grain 7")
+            && e.contains("v_y")
+            && e.contains("not a finite"),
+        "{e}"
+    );
+    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
+    bad.silo.world.pos[3] = [-2.0, 5.0];
+    let e = bad.silo.check_sanity().unwrap_err().to_string();
+    assert!(
+        e.contains("grain 3") && e.contains("outside the side walls"),
+        "{e}"
+    );
+    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
+    let p = bad.silo.world.pos[0];
+    bad.silo.world.pos[1] = [p[0] + 0.5, p[1]];
+    bad.silo.world.rebuild_requested = true;
+    bad.silo
+        .world
+        .refresh_neighbours(&bad.silo.params, &mut bad.silo.scratch);
+    let e = bad.silo.check_sanity().unwrap_err().to_string();
+    assert!(e.contains("overlap") && e.contains("0.1 d"), "{e}");
+    // The protocol stops on it: a NaN met at the next check is an error, not a record.
+    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
+    bad.silo.world.pos[5][0] = f64::INFINITY;
+    let err = (0..2000)
+        .find_map(|_| bad.advance().err())
+        .expect("the guard fires");
+    assert!(err.to_string().contains("numerical failure"), "{err}");
+    assert!(bad.records.is_empty());
+}
