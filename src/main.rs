@@ -28,8 +28,12 @@ enum Command {
     /// D = 5, Gamma = 1 (630 grains, dt = 1e-4), in the rest phase, and
     /// avalanches per hour of a short D = 3 series.
     Bench(BenchArgs),
-    /// Run a grid of series (outlets x gravities), in parallel, resumable.
+    /// Run a grid of series (outlets x gravities), in parallel, resumable;
+    /// or write it as a SLURM job array (--slurm, --submit); `sweep status DIR`.
     Sweep(SweepArgs),
+    /// Run one task of a sweep's SLURM job array (the command of DIR/sweep.sbatch).
+    #[command(hide = true)]
+    SweepTask(silo::slurm::TaskArgs),
     /// Analyse a sweep (or any folder of series): tables, figures 2-13, report.html.
     Analyze(AnalyzeArgs),
     /// Snapshots of clogged silos side by side, arch highlighted (the study's Fig. 1).
@@ -45,7 +49,10 @@ fn list(s: &str) -> Result<Vec<f64>, String> {
 }
 
 #[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
     /// Outlet widths D, comma-separated.
     #[arg(long, value_parser = list, allow_hyphen_values = true)]
     outlets: Option<std::vec::Vec<f64>>,
@@ -65,14 +72,22 @@ struct SweepArgs {
     #[arg(long)]
     config: Option<PathBuf>,
     /// Sweep directory (results go to DIR/series/...).
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required = true)]
+    out: Option<PathBuf>,
     /// Series run at once [default: one per core].
     #[arg(long, default_value_t = 0)]
     jobs: usize,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    #[command(flatten)]
+    slurm: silo::slurm::SlurmFlags,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Where a sweep stands: series done, running, failed (with the log to read), to do.
+    Status(silo::slurm::StatusArgs),
 }
 
 #[derive(Args)]
@@ -157,15 +172,25 @@ fn base_config(path: &Option<PathBuf>) -> Result<Config> {
 
 fn sweep(a: SweepArgs) -> Result<()> {
     use silo::sweep::{SweepOptions, SweepPlan};
-    let mut plan = match &a.grid {
-        Some(p) => SweepPlan::from_toml_file(p)?.0,
-        None => SweepPlan {
-            outlets: vec![],
-            gravities: vec![],
-            avalanches: 100,
-            seed: 1,
-            base: Config::default(),
-        },
+    if let Some(SweepAction::Status(s)) = &a.action {
+        return silo::slurm::status_main(s);
+    }
+    let out = a.out.clone().expect("clap requires --out");
+    let (mut plan, grid_slurm) = match &a.grid {
+        Some(p) => {
+            let (plan, _, slurm) = silo::slurm::read_grid(p)?;
+            (plan, slurm)
+        }
+        None => (
+            SweepPlan {
+                outlets: vec![],
+                gravities: vec![],
+                avalanches: 100,
+                seed: 1,
+                base: Config::default(),
+            },
+            Default::default(),
+        ),
     };
     if let Some(p) = &a.config {
         plan.base = Config::from_file(p)?;
@@ -185,13 +210,16 @@ fn sweep(a: SweepArgs) -> Result<()> {
     for w in plan.validate()? {
         eprintln!("warning: {w}");
     }
+    if a.slurm.enabled() {
+        return silo::slurm::sweep_main(&plan, &out, &grid_slurm, &a.slurm);
+    }
     let opts = SweepOptions {
         jobs: a.jobs,
         progress: !a.quiet && std::io::stderr().is_terminal(),
     };
-    let report = silo::sweep::run_sweep(&plan, &a.out, &opts)?;
+    let report = silo::sweep::run_sweep(&plan, &out, &opts)?;
     print!("{}", report.table());
-    println!("analyse with: silo analyze {}", a.out.display());
+    println!("analyse with: silo analyze {}", out.display());
     Ok(())
 }
 
@@ -522,6 +550,7 @@ fn main() {
         Command::Run(args) => run(args),
         Command::Bench(args) => bench(args),
         Command::Sweep(args) => sweep(args),
+        Command::SweepTask(args) => silo::slurm::task_main(&args),
         Command::Analyze(args) => analyze(args),
         Command::Snapshot(args) => snapshot(args),
         Command::Movie(args) => movie(args),

@@ -22,6 +22,12 @@ use std::time::Instant;
 pub const CONFIG_FILE: &str = "config.toml";
 pub const AVALANCHES_FILE: &str = "avalanches.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
+pub const PROVENANCE_FILE: &str = "provenance.json";
+/// Every file a series writes into its folder.
+pub const SERIES_FILES: [&str; 4] = [CONFIG_FILE, AVALANCHES_FILE, SUMMARY_FILE, PROVENANCE_FILE];
+/// Every folder a series writes into its folder (checkpoints, per-replica
+/// logs, pictures).
+pub const SERIES_DIRS: [&str; 4] = ["checkpoint", "replicas", "snapshots", "vtk"];
 
 /// The version of `silo` and the commit it was built from.
 pub fn provenance() -> (&'static str, &'static str) {
@@ -369,13 +375,15 @@ pub fn run_series_observed(
         &out.join(SUMMARY_FILE),
         (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
     )?;
+    // The series is complete: its checkpoints have served.
+    let _ = std::fs::remove_dir_all(out.join("checkpoint"));
     Ok(SeriesResult { records, summary })
 }
 
 /// `provenance.json`: the version and commit of `silo` that wrote the
 /// folder, and the command line (appended to on each resume).
 fn write_provenance(out: &Path) -> Result<()> {
-    let path = out.join("provenance.json");
+    let path = out.join(PROVENANCE_FILE);
     let mut runs: Vec<serde_json::Value> = std::fs::read(&path)
         .ok()
         .and_then(|b| serde_json::from_slice(&b).ok())

@@ -745,13 +745,12 @@ impl Status {
                     },
                 ),
             };
-            s += &format!(
-                "  {:>4}  {:<width$}  {:<7}  {}\n",
-                r.index,
-                r.folder,
-                state,
-                detail.trim_end()
+            let line = format!(
+                "  {:>4}  {:<width$}  {:<7}  {detail}",
+                r.index, r.folder, state
             );
+            s += line.trim_end();
+            s.push('\n');
         }
         if failed + todo > 0 && self.dir.join(SBATCH_FILE).is_file() {
             s += &format!(
@@ -938,6 +937,7 @@ pub fn status_main(a: &StatusArgs) -> Result<()> {
 /// `silo sweep ... --slurm [--submit]`: write the job array of `plan` into
 /// `out` with the options of `grid` (a grid file's `[slurm]` table)
 /// overlaid by the flags, and submit it if asked. The job runs this binary.
+/// (The plan's warnings are the caller's to print.)
 pub fn sweep_main(
     plan: &SweepPlan,
     out: &Path,
@@ -946,9 +946,6 @@ pub fn sweep_main(
 ) -> Result<()> {
     let exe = std::env::current_exe().context("cannot find the silo binary's path")?;
     let job = write_job(plan, out, &grid.overlaid(&flags.options()), &exe)?;
-    for w in &job.warnings {
-        eprintln!("warning: {w}");
-    }
     println!(
         "wrote {} ({} tasks, at most {} at once) and {}",
         job.script.display(),

@@ -20,7 +20,7 @@
 //! repeats it exactly.
 
 use crate::config::Config;
-use crate::series::{self, RunOptions, AVALANCHES_FILE, CONFIG_FILE, SUMMARY_FILE};
+use crate::series::{self, RunOptions, CONFIG_FILE, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -443,8 +443,8 @@ fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -> Result<St
             folder.display()
         );
     }
-    // Unfinished (no summary): remove only the files a series writes.
-    for name in [CONFIG_FILE, AVALANCHES_FILE] {
+    // Unfinished (no summary): remove only what a series writes.
+    for name in series::SERIES_FILES {
         for f in [folder.join(name), folder.join(name).with_extension("tmp")] {
             if f.exists() {
                 std::fs::remove_file(&f)
@@ -452,10 +452,12 @@ fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -> Result<St
             }
         }
     }
-    let summary_tmp = folder.join(SUMMARY_FILE).with_extension("tmp");
-    if summary_tmp.exists() {
-        std::fs::remove_file(&summary_tmp)
-            .with_context(|| format!("cannot remove {}", summary_tmp.display()))?;
+    for name in series::SERIES_DIRS {
+        let d = folder.join(name);
+        if d.is_dir() {
+            std::fs::remove_dir_all(&d)
+                .with_context(|| format!("cannot remove {}", d.display()))?;
+        }
     }
     std::fs::remove_dir(folder).with_context(|| {
         format!(

@@ -145,6 +145,10 @@ fn sigterm_checkpoints_and_says_how_to_resume() {
     assert!(run.join("checkpoint/replica-000.bin").exists());
     let (ok, err) = finish(&["run", "--quiet", "--resume", run.to_str().unwrap()]);
     assert!(ok, "{err}");
+    assert!(
+        !run.join("checkpoint").exists(),
+        "a finished series drops its checkpoints"
+    );
     assert_eq!(
         std::fs::read(run.join("avalanches.csv")).unwrap(),
         std::fs::read(full.join("avalanches.csv")).unwrap()
@@ -235,9 +239,24 @@ fn a_full_disk_gives_a_clear_error_and_no_file_that_claims_completion() {
 #[test]
 fn a_checkpoint_of_another_version_or_configuration_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
-    let full = reference(tmp.path());
-    std::fs::remove_file(full.join("summary.json")).unwrap();
+    reference(tmp.path());
+    // A run killed once it has a checkpoint (a finished run removes its own).
+    let full = tmp.path().join("killed");
+    let cfg = tmp.path().join("tiny.toml");
+    let mut child = spawn(&[
+        "run",
+        "--quiet",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        full.to_str().unwrap(),
+    ]);
     let ck = full.join("checkpoint/replica-000.bin");
+    while !ck.exists() {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
     let good = std::fs::read(&ck).unwrap();
     let mut other = good.clone();
     other[..4].copy_from_slice(&999u32.to_le_bytes()); // the format number leads the file

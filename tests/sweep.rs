@@ -186,6 +186,10 @@ fn one_job_and_two_jobs_give_identical_results() {
         two.keys().collect::<Vec<_>>()
     );
     for (rel, bytes) in &one {
+        if rel.ends_with("provenance.json") {
+            // When and how it ran (timestamps, command line), not what it found.
+            continue;
+        }
         if rel.ends_with("summary.json") {
             assert_eq!(
                 summary_sans_timing(&dir.join(rel)),
