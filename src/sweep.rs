@@ -420,7 +420,9 @@ enum State {
 /// removing what an unfinished one left. A finished series is never removed:
 /// one whose `config.toml` is not the expected one is refused.
 fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -> Result<State> {
-    if partial.exists() {
+    // An interrupted run of this very series continues from its checkpoints
+    // (run_one checks them); anything else in `.partial` is started over.
+    if partial.exists() && !resumable(partial, expected) {
         std::fs::remove_dir_all(partial).with_context(|| {
             format!("cannot remove the unfinished series {}", partial.display())
         })?;
@@ -680,7 +682,19 @@ pub fn run_series_at(
     }
 }
 
-/// Run one series into `partial`, then rename it to `folder`. Returns its grain-steps.
+/// Whether `partial` holds an interrupted run of `cfg` whose checkpoints
+/// this `silo` can continue (same configuration, same version): then the
+/// series goes on from them instead of starting over, with the same result.
+fn resumable(partial: &Path, cfg: &Config) -> bool {
+    let resolved = cfg.resolved();
+    let same_config = Config::from_file(&partial.join(CONFIG_FILE)).is_ok_and(|c| c == resolved);
+    same_config
+        && partial.join("checkpoint").is_dir()
+        && (0..resolved.replicas).all(|k| crate::checkpoint::load(partial, &resolved, k).is_ok())
+}
+
+/// Run one series into `partial` (continuing its checkpoints if it was
+/// interrupted), then rename it to `folder`. Returns its grain-steps.
 fn run_one(
     cfg: &Config,
     folder: &Path,
@@ -688,9 +702,18 @@ fn run_one(
     threads: usize,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<u64> {
+    let resume = partial.exists() && resumable(partial, cfg);
+    if !resume && partial.exists() {
+        std::fs::remove_dir_all(partial).with_context(|| {
+            format!("cannot remove the unfinished series {}", partial.display())
+        })?;
+    }
     std::fs::create_dir_all(partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
-    let opts = RunOptions::quiet(threads);
+    let opts = RunOptions {
+        resume,
+        ..RunOptions::quiet(threads)
+    };
     let result = series::run_series_observed(cfg, partial, &opts, on_avalanche)?;
     std::fs::rename(partial, folder).with_context(|| {
         format!(

@@ -302,3 +302,41 @@ fn a_grid_file_and_sweep_toml_give_the_same_plan() {
     );
     assert!(e.contains("sed"), "{e}");
 }
+
+#[test]
+fn an_interrupted_series_continues_from_its_checkpoints() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let (_tmp, dir) = copy_of(shared());
+    let spec = plan().series().remove(0);
+    let folder = dir.join(&spec.folder);
+    std::fs::remove_dir_all(&folder).unwrap();
+    // The series as a killed task leaves it: stopped early, checkpointed.
+    let partial = PathBuf::from(format!(
+        "{}{}",
+        folder.display(),
+        silo::sweep::PARTIAL_SUFFIX
+    ));
+    std::fs::create_dir_all(&partial).unwrap();
+    let stop = RunOptions {
+        interrupt: Some(Arc::new(AtomicBool::new(true))),
+        ..RunOptions::quiet(1)
+    };
+    let err = series::run_series(&spec.config, &partial, &stop)
+        .err()
+        .unwrap();
+    assert!(err.downcast_ref::<series::Interrupted>().is_some(), "{err}");
+    assert!(partial.join("checkpoint/replica-000.bin").is_file());
+
+    let report = run_sweep(&plan(), &dir, &opts(1)).unwrap();
+    assert_eq!((report.run, report.skipped), (1, 3));
+    assert!(!partial.exists());
+    assert_eq!(
+        std::fs::read(folder.join("avalanches.csv")).unwrap(),
+        std::fs::read(shared().join(&spec.folder).join("avalanches.csv")).unwrap()
+    );
+    // Two sessions wrote it: the interrupted one and the one that continued.
+    let sessions: Vec<serde_json::Value> =
+        serde_json::from_slice(&std::fs::read(folder.join("provenance.json")).unwrap()).unwrap();
+    assert_eq!(sessions.len(), 2, "continued, not started over");
+}
