@@ -396,7 +396,17 @@ pub fn build(frames: &[Frame], opts: &RenderOptions) -> Result<Scene> {
             shapes.push(Shape::Text {
                 x: px + 0.5 * pw,
                 y: panel_y - 0.45 * fs,
-                size: fit_size(&text, fs, pw + panel_gap),
+                // Side by side, captions stay within their panels so that
+                // neighbours never touch.
+                size: fit_size(
+                    &text,
+                    fs,
+                    if frames.len() > 1 {
+                        0.96 * pw
+                    } else {
+                        pw + panel_gap
+                    },
+                ),
                 text,
                 colour: opaque(TEXT_COLOUR),
                 anchor: Anchor::Middle,
