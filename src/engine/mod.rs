@@ -83,17 +83,33 @@ pub struct Scratch {
     pub grid: GridScratch,
 }
 
-/// What the caller sees of the grains at the end of each step.
+/// What the caller sees of each grain at the end of each step, inside the
+/// engine's last loop (so observing costs no pass of its own).
 pub trait Observer {
-    /// Called once per step with the new state. `force` holds the contact
-    /// forces: a grain with a non-zero one is touching something.
-    fn observe(&mut self, pos: &[[f64; 2]], vel: &[[f64; 2]], omega: &[f64], force: &[[f64; 2]]);
+    /// Running sums of one step, kept in registers across the grains.
+    type Sums: Default;
+    /// Grain `k` at the end of the step; `force` holds its contact forces
+    /// (non-zero: it is touching something).
+    fn grain(
+        &mut self,
+        sums: &mut Self::Sums,
+        k: usize,
+        pos: [f64; 2],
+        vel: [f64; 2],
+        omega: f64,
+        force: [f64; 2],
+    );
+    /// After the last grain of the step.
+    fn finish(&mut self, sums: Self::Sums);
 }
 
 /// An observer that looks at nothing.
 impl Observer for () {
+    type Sums = ();
     #[inline(always)]
-    fn observe(&mut self, _: &[[f64; 2]], _: &[[f64; 2]], _: &[f64], _: &[[f64; 2]]) {}
+    fn grain(&mut self, _: &mut (), _: usize, _: [f64; 2], _: [f64; 2], _: f64, _: [f64; 2]) {}
+    #[inline(always)]
+    fn finish(&mut self, _: ()) {}
 }
 
 /// A contact between mobile grain `.0` and grain `.1` (mobile or fixed, by list).
@@ -473,37 +489,47 @@ fn wall_force(law: &PairLaw, walls: Walls, x: f64, vx: f64) -> f64 {
     }
 }
 
-/// Phase 4: second half kick, energy, displacement check, observation.
+/// Phase 4: second half kick and kinetic energy, each grain handed to the observer.
 fn kick_observe<O: Observer>(p: &Params, w: &mut World, obs: &mut O) -> StepReport {
-    let ke = kick_loop(p, &mut w.vel, &mut w.omega, &w.force, &w.torque);
-    obs.observe(&w.pos, &w.vel, &w.omega, &w.force);
+    let ke = kick_loop(
+        p,
+        &w.pos,
+        &mut w.vel,
+        &mut w.omega,
+        &w.force,
+        &w.torque,
+        obs,
+    );
     StepReport { kinetic_energy: ke }
 }
 
-/// The loop of phase 4: returns the translational kinetic energy.
+/// The loop of phase 4, over separate slices (no aliasing): returns the
+/// translational kinetic energy.
 #[inline(never)]
-fn kick_loop(
+fn kick_loop<O: Observer>(
     p: &Params,
+    pos: &[[f64; 2]],
     vel: &mut [[f64; 2]],
     omega: &mut [f64],
     force: &[[f64; 2]],
     torque: &[f64],
+    obs: &mut O,
 ) -> f64 {
     let h = 0.5 * p.dt;
     let hg = h * p.gravity;
     let hi = h / INERTIA;
     let mut ke = 0.0;
-    for ((v, w), (f, t)) in vel
-        .iter_mut()
-        .zip(omega.iter_mut())
-        .zip(force.iter().zip(torque))
-    {
+    let mut sums = O::Sums::default();
+    let grains = pos.iter().zip(vel.iter_mut().zip(omega.iter_mut()));
+    for (k, ((x, (v, w)), (f, t))) in grains.zip(force.iter().zip(torque)).enumerate() {
         let vx = v[0] + h * f[0];
         let vy = v[1] + h * f[1] - hg;
         *v = [vx, vy];
         *w += hi * *t;
         ke += vx * vx + vy * vy;
+        obs.grain(&mut sums, k, *x, [vx, vy], *w, *f);
     }
+    obs.finish(sums);
     0.5 * ke
 }
 

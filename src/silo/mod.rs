@@ -96,39 +96,43 @@ pub struct StepEnergies {
 }
 
 impl Observer for Tracker {
-    /// Energies of the grains inside, passages, and grains to relocate: one
-    /// pass with its sums in locals.
-    fn observe(&mut self, pos: &[[f64; 2]], vel: &[[f64; 2]], omega: &[f64], force: &[[f64; 2]]) {
-        let n = pos.len();
-        let (vel, omega, force) = (&vel[..n], &omega[..n], &force[..n]);
-        let (passed, in_flight) = (&mut self.passed[..n], &mut self.in_flight[..n]);
-        let (mut inside_e, mut rot_e, mut pile_e) = (0.0, 0.0, 0.0);
-        let (lo, hi) = self.outlet;
-        for k in 0..n {
-            let [x, y] = pos[k];
-            let inside = (y > 0.0) as u8 as f64;
-            let e = 0.5 * (vel[k][0] * vel[k][0] + vel[k][1] * vel[k][1]);
-            let touching = force[k][0] != 0.0 || force[k][1] != 0.0;
-            in_flight[k] &= !touching;
-            inside_e += inside * e;
-            rot_e += inside * 0.5 * INERTIA * omega[k] * omega[k];
-            pile_e += inside * (!in_flight[k]) as u8 as f64 * e;
-            if y < 0.0 {
-                // Below the base: a passage, the first time, and a relocation once clear.
-                if !passed[k] && x > lo && x < hi {
-                    passed[k] = true;
-                    self.passages += 1;
-                }
-                if y < self.relocate_below {
-                    self.to_relocate.push(k);
-                }
+    type Sums = StepEnergies;
+
+    /// Energies of the grains inside the silo and of the pile, passages,
+    /// and grains to relocate.
+    #[inline(always)]
+    fn grain(
+        &mut self,
+        sums: &mut StepEnergies,
+        k: usize,
+        pos: [f64; 2],
+        vel: [f64; 2],
+        omega: f64,
+        force: [f64; 2],
+    ) {
+        let [x, y] = pos;
+        let inside = (y > 0.0) as u8 as f64;
+        let e = 0.5 * (vel[0] * vel[0] + vel[1] * vel[1]);
+        let touching = force[0] != 0.0 || force[1] != 0.0;
+        let in_flight = &mut self.in_flight[k];
+        *in_flight &= !touching;
+        sums.inside += inside * e;
+        sums.rotational += inside * 0.5 * INERTIA * omega * omega;
+        sums.pile += inside * (!*in_flight) as u8 as f64 * e;
+        if y < 0.0 {
+            // Below the base: a passage, the first time, and a relocation once clear.
+            if !self.passed[k] && x > self.outlet.0 && x < self.outlet.1 {
+                self.passed[k] = true;
+                self.passages += 1;
+            }
+            if y < self.relocate_below {
+                self.to_relocate.push(k);
             }
         }
-        self.sums = StepEnergies {
-            inside: inside_e,
-            rotational: rot_e,
-            pile: pile_e,
-        };
+    }
+
+    fn finish(&mut self, sums: StepEnergies) {
+        self.sums = sums;
     }
 }
 
