@@ -132,8 +132,8 @@ struct SnapshotArgs {
 
 #[derive(Args)]
 struct MovieArgs {
-    /// Gravities, one silo each, side by side.
-    #[arg(long, value_parser = list, default_value = "0.01,10")]
+    /// Gravities, one silo each, side by side on the same clock (alias: --compare).
+    #[arg(long, alias = "compare", value_parser = list, default_value = "0.01,10")]
     gravities: std::vec::Vec<f64>,
     #[arg(long, default_value_t = 4.0)]
     outlet: f64,
