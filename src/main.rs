@@ -507,7 +507,6 @@ fn run(args: RunArgs) -> Result<()> {
             .context("cannot install signal handlers")?;
     }
     let opts = RunOptions {
-        overwrite: args.overwrite,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         threads: args.threads,
         vtk_every: args.vtk_every,

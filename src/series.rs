@@ -37,8 +37,6 @@ pub fn provenance() -> (&'static str, &'static str) {
 /// How to run a series (what does not change its results).
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    /// Write into a non-empty output directory.
-    pub overwrite: bool,
     /// Draw a progress bar on a terminal.
     pub progress: bool,
     /// Worker threads (0: one per replica, up to the cores).
@@ -64,7 +62,6 @@ impl RunOptions {
     /// Results only: no progress bar, no pictures.
     pub fn quiet(threads: usize) -> Self {
         Self {
-            overwrite: true,
             progress: false,
             threads,
             vtk_every: None,

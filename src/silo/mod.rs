@@ -79,7 +79,7 @@ pub struct Tracker {
     pub to_relocate: Vec<usize>,
     outlet: (f64, f64),
     relocate_below: f64,
-    // Sums of the step in progress (reset at every step).
+    // Sums of the last step (written by `finish` at every step).
     sums: StepEnergies,
     passages: u32,
 }
@@ -295,7 +295,6 @@ impl Silo {
 
     /// One time step, then relocation of the grains that have cleared the base.
     pub fn step(&mut self, rng: &mut ChaCha8Rng) -> Result<SiloStep, SiloError> {
-        self.tracker.sums = StepEnergies::default();
         self.tracker.passages = 0;
         self.tracker.to_relocate.clear();
         let report = engine::step(
