@@ -24,6 +24,8 @@ pub struct BenchOptions {
     pub gravity: f64,
     pub dt: f64,
     pub seed: u64,
+    /// Verlet skin (grain diameters); `None`: the configuration's default.
+    pub skin: Option<f64>,
 }
 
 impl Default for BenchOptions {
@@ -37,6 +39,7 @@ impl Default for BenchOptions {
             gravity: 1.0,
             dt: 1e-4,
             seed: 1,
+            skin: None,
         }
     }
 }
@@ -47,6 +50,7 @@ pub struct BenchReport {
     pub outlet: f64,
     pub gravity: f64,
     pub dt: f64,
+    pub skin: f64,
     pub steps: u64,
     pub threads: usize,
     pub seconds: f64,
@@ -74,6 +78,9 @@ fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
     c.silo.outlet = outlet;
     c.protocol.gravity = o.gravity;
     c.numerics.dt = Some(o.dt);
+    if let Some(skin) = o.skin {
+        c.numerics.skin = skin;
+    }
     c
 }
 
@@ -136,6 +143,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         outlet: o.outlet,
         gravity: o.gravity,
         dt: o.dt,
+        skin: cfg.numerics.skin,
         steps: o.steps,
         threads: 1,
         seconds: secs,

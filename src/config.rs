@@ -61,6 +61,10 @@ pub struct ProtocolConfig {
     pub max_zero_run: u32,
     /// Count each replica's first avalanche (a transient) in the statistics.
     pub include_transient: bool,
+    /// Sample the energies of an avalanche (E_k and its parts) every this
+    /// many steps (MODEL.md §5: "every step (or every few)"). The clog
+    /// criterion and passages see every step.
+    pub energy_every: u64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,6 +74,9 @@ pub struct Numerics {
     pub dt: Option<f64>,
     /// Verlet skin (grain diameters).
     pub skin: f64,
+    /// Instructions of the step: `"auto"` (AVX2 encodings where the CPU has
+    /// them) or `"portable"`; the results are bit-identical either way.
+    pub isa: crate::engine::Isa,
 }
 
 impl Default for Config {
@@ -109,6 +116,7 @@ impl Default for ProtocolConfig {
             settle_max_tau: None,
             max_zero_run: 10,
             include_transient: false,
+            energy_every: 10,
         }
     }
 }
@@ -118,6 +126,7 @@ impl Default for Numerics {
         Self {
             dt: None,
             skin: 0.2,
+            isa: crate::engine::Isa::Auto,
         }
     }
 }
@@ -328,6 +337,13 @@ impl Config {
                 "protocol.clog_window",
                 0,
                 "must be at least one step",
+            ));
+        }
+        if p.energy_every == 0 || p.energy_every > 1000 {
+            return Err(invalid(
+                "protocol.energy_every",
+                p.energy_every,
+                "must be between 1 and 1000 steps (a sample every 0.1 tau at dt = 1e-4)",
             ));
         }
         if let Some(t) = p.settle_max_tau {

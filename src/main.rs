@@ -338,6 +338,9 @@ struct BenchArgs {
     dt: f64,
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Verlet skin in grain diameters [default: the configuration's, 0.2].
+    #[arg(long)]
+    skin: Option<f64>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -353,6 +356,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         gravity: a.gravity,
         dt: a.dt,
         seed: a.seed,
+        skin: a.skin,
     })?;
     if a.json {
         println!("{}", serde_json::to_string(&report)?);

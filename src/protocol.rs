@@ -238,13 +238,15 @@ impl Replica {
             base_spacing: cfg.silo.base_spacing,
         };
         let dt = cfg.dt();
-        let params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin);
-        let silo = Silo::new(
+        let mut params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin);
+        params.isa = cfg.numerics.isa;
+        let mut silo = Silo::new(
             geometry,
             params,
             cfg.silo.reinjection_gap,
             cfg.silo.relocate_below,
         );
+        silo.energy_every = cfg.protocol.energy_every;
         Self {
             index,
             silo,

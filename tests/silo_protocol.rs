@@ -339,3 +339,41 @@ fn same_seed_gives_byte_identical_avalanches_for_any_thread_count() {
     series::run_series(&other, d.path(), &opts).unwrap();
     assert_ne!(first, read(&d), "another seed, another series");
 }
+
+/// `numerics.isa = "auto"` runs the AVX2 twins of the hot loops where the CPU
+/// has AVX2; they must give the portable code's bits exactly (no fused
+/// multiply-add, no reordered sums), through fill, flow, clogs and arches.
+#[test]
+fn avx2_and_portable_steps_give_identical_bits() {
+    use silo::engine::Isa;
+    let mut cfg = small_config(3.0, 150);
+    cfg.avalanches = 3;
+    cfg.seed = 4;
+    let run = |isa: Isa| {
+        let mut c = cfg.clone();
+        c.numerics.isa = isa;
+        let mut r = Replica::new(&c, 0, c.avalanches).unwrap();
+        let mut steps = 0u64;
+        while !r.is_finished() {
+            r.advance().unwrap();
+            steps += 1;
+        }
+        let w = &r.silo.world;
+        let bits: Vec<u64> = w
+            .pos
+            .iter()
+            .chain(&w.vel)
+            .flat_map(|p| [p[0].to_bits(), p[1].to_bits()])
+            .chain(w.omega.iter().chain(&w.angle).map(|x| x.to_bits()))
+            .collect();
+        let sizes: Vec<u64> = r.records.iter().map(|a| a.size).collect();
+        (steps, sizes, bits)
+    };
+    let portable = run(Isa::Portable);
+    assert!(portable.0 > 10_000 && portable.1.len() == 4);
+    assert_eq!(run(Isa::Auto), portable);
+    #[cfg(target_arch = "x86_64")]
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("note: this CPU has no AVX2, so both runs used the portable code");
+    }
+}

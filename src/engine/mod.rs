@@ -35,6 +35,23 @@ pub struct Params {
     pub skin: f64,
     pub grain_grain: PairLaw,
     pub grain_fixed: PairLaw,
+    /// Which instructions the step may use (the bits are the same either way).
+    pub isa: Isa,
+}
+
+/// The instruction set of the step. Both give bit-identical trajectories:
+/// the arithmetic is the same IEEE operations in the same order (Rust never
+/// fuses `a * b + c`, FMA is not enabled, sums are not reordered); AVX2 only
+/// changes their encoding (three-operand forms, fewer register copies).
+/// Tested in `tests/contact_physics.rs`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Isa {
+    /// AVX2 encodings where the CPU has them (x86-64), the portable code otherwise.
+    #[default]
+    Auto,
+    /// The baseline x86-64 (SSE2) code, or whatever the build targets elsewhere.
+    Portable,
 }
 
 impl Params {
@@ -45,6 +62,7 @@ impl Params {
             skin,
             grain_grain: law.grain_grain(),
             grain_fixed: law.grain_fixed(),
+            isa: Isa::Auto,
         }
     }
 }
@@ -239,29 +257,124 @@ impl World {
 
 /// Advance the world by one time step `p.dt`. See the module docs for the phases.
 pub fn step<O: Observer>(p: &Params, w: &mut World, s: &mut Scratch, obs: &mut O) -> StepReport {
+    let avx2 = avx2(p.isa);
     if !w.forces_valid {
         // First step: the forces of the initial positions, histories untouched.
         w.rebuild(p, s);
         wall_forces(&p.grain_fixed, w.walls, &w.pos, &w.vel, &mut w.force);
-        contact_forces(p, w, 0.0);
+        contact_forces(p, w, avx2, 0.0);
         w.forces_valid = true;
     }
-    kick_drift(p, w);
+    kick_drift(p, w, avx2);
     if w.rebuild_requested {
         w.rebuild(p, s);
     }
-    contact_forces(p, w, p.dt);
-    let report = kick_observe(p, w, obs);
+    contact_forces(p, w, avx2, p.dt);
+    let report = kick_observe(p, w, avx2, obs);
     w.steps += 1;
     report
 }
+
+/// Whether the hot loops run their AVX2 twins (see [`Isa`]).
+#[inline]
+fn avx2(isa: Isa) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // Cached by std after the first call: one load per step.
+        isa == Isa::Auto && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = isa;
+        false
+    }
+}
+
+/// `twins!(fn name(args) -> R = body;)` defines `name(avx2, args)`, which
+/// runs `body(args)` compiled either for the build's baseline or with AVX2
+/// encodings: two out-of-line copies of one `#[inline(always)]` body, so each
+/// keeps its own registers and the profile names the loop.
+macro_rules! twins {
+    ($(#[$m:meta])* fn $name:ident $(<$g:ident: $bound:path>)? ($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $body:ident;) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments)]
+        #[inline(always)]
+        fn $name $(<$g: $bound>)? (avx2: bool, $($arg: $ty),*) -> $ret {
+            #[allow(clippy::too_many_arguments)]
+            #[inline(never)]
+            fn on_portable $(<$g: $bound>)? ($($arg: $ty),*) -> $ret {
+                $body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx,avx2")]
+            #[allow(clippy::too_many_arguments)]
+            #[inline(never)]
+            unsafe fn on_avx2 $(<$g: $bound>)? ($($arg: $ty),*) -> $ret {
+                $body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: `avx2` is only set when the CPU has AVX2 (see `avx2()`).
+                return unsafe { on_avx2($($arg),*) };
+            }
+            let _ = avx2;
+            on_portable($($arg),*)
+        }
+    };
+}
+
+twins!(fn drift_loop(
+    p: &Params,
+    walls: Walls,
+    pos: &mut [[f64; 2]],
+    vel: &mut [[f64; 2]],
+    angle: &mut [f64],
+    omega: &mut [f64],
+    force: &mut [[f64; 2]],
+    torque: &mut [f64],
+) -> f64 = drift_loop_body;);
+
+twins!(fn mobile_pairs(
+    law: &PairLaw,
+    dt: f64,
+    pairs: &mut [Pair],
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    omega: &[f64],
+    force: &mut [[f64; 2]],
+    torque: &mut [f64],
+) -> () = mobile_pairs_body;);
+
+twins!(fn fixed_pairs(
+    law: &PairLaw,
+    dt: f64,
+    pairs: &mut [Pair],
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    omega: &[f64],
+    fixed: &[[f64; 2]],
+    force: &mut [[f64; 2]],
+    torque: &mut [f64],
+) -> () = fixed_pairs_body;);
+
+twins!(fn kick_loop<O: Observer>(
+    p: &Params,
+    pos: &[[f64; 2]],
+    vel: &mut [[f64; 2]],
+    omega: &mut [f64],
+    force: &[[f64; 2]],
+    torque: &[f64],
+    obs: &mut O,
+) -> f64 = kick_loop_body;);
 
 /// Phase 1: half kick with the forces of the present, then drift; the
 /// forces are reset on the way for phase 3 to accumulate into, starting
 /// with the walls' (a wall needs only the grain itself: it is cheaper to
 /// compute it here than in a pass of its own).
-fn kick_drift(p: &Params, w: &mut World) {
+#[inline(always)]
+fn kick_drift(p: &Params, w: &mut World, avx2: bool) {
     let vmax2 = drift_loop(
+        avx2,
         p,
         w.walls,
         &mut w.pos,
@@ -280,8 +393,8 @@ fn kick_drift(p: &Params, w: &mut World) {
 /// The loop of phase 1, over separate slices so the compiler knows they do
 /// not alias and keeps each grain's values in registers.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn drift_loop(
+#[inline(always)]
+fn drift_loop_body(
     p: &Params,
     walls: Walls,
     pos: &mut [[f64; 2]],
@@ -316,7 +429,8 @@ fn drift_loop(
 
 /// Phase 3: contact forces and torques at the new positions; the spring
 /// histories advance by `dt_history` (0 when only priming the forces).
-fn contact_forces(p: &Params, w: &mut World, dt_history: f64) {
+#[inline(always)]
+fn contact_forces(p: &Params, w: &mut World, avx2: bool, dt_history: f64) {
     let World {
         pos,
         vel,
@@ -333,6 +447,7 @@ fn contact_forces(p: &Params, w: &mut World, dt_history: f64) {
         "neighbour list built for another set of grains"
     );
     mobile_pairs(
+        avx2,
         &p.grain_grain,
         dt_history,
         &mut neighbours.pairs,
@@ -343,6 +458,7 @@ fn contact_forces(p: &Params, w: &mut World, dt_history: f64) {
         torque,
     );
     fixed_pairs(
+        avx2,
         &p.grain_fixed,
         dt_history,
         &mut neighbours.anchored,
@@ -359,11 +475,15 @@ fn contact_forces(p: &Params, w: &mut World, dt_history: f64) {
 /// (`d = r_i - r_j`, `r2 = |d|^2 < 1`).
 #[inline(always)]
 fn kinematics(d: [f64; 2], r2: f64, dv: [f64; 2], omega_sum: f64) -> ([f64; 2], f64, f64, f64) {
+    // `1 / r2` runs in parallel with the square root instead of after it
+    // (one division's latency off the chain of every contact).
     let r = r2.sqrt();
-    let inv = 1.0 / r;
+    let inv = r * (1.0 / r2);
     let n = [d[0] * inv, d[1] * inv];
-    let vn = dv[0] * n[0] + dv[1] * n[1];
-    let vt = -dv[0] * n[1] + dv[1] * n[0] - RADIUS * omega_sum;
+    // Projections on the unnormalised `d`, scaled afterwards: computed while
+    // the division runs, not after it.
+    let vn = (dv[0] * d[0] + dv[1] * d[1]) * inv;
+    let vt = (dv[1] * d[0] - dv[0] * d[1]) * inv - RADIUS * omega_sum;
     (n, 2.0 * RADIUS - r, vn, vt)
 }
 
@@ -372,8 +492,8 @@ fn kinematics(d: [f64; 2], r2: f64, dv: [f64; 2], omega_sum: f64) -> ([f64; 2], 
 /// its run of pairs; only `j` is gathered and scattered per pair. (Packing
 /// the pairs in contact first, to avoid the branch, measured 11 % slower.)
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn mobile_pairs(
+#[inline(always)]
+fn mobile_pairs_body(
     law: &PairLaw,
     dt: f64,
     pairs: &mut [Pair],
@@ -426,8 +546,8 @@ fn mobile_pairs(
 }
 
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn fixed_pairs(
+#[inline(always)]
+fn fixed_pairs_body(
     law: &PairLaw,
     dt: f64,
     pairs: &mut [Pair],
@@ -456,7 +576,7 @@ fn fixed_pairs(
 }
 
 /// Smooth walls: normal spring–dashpot only, no history (MODEL.md §3).
-#[inline(never)]
+#[inline(always)]
 fn wall_forces(
     law: &PairLaw,
     walls: Walls,
@@ -490,8 +610,10 @@ fn wall_force(law: &PairLaw, walls: Walls, x: f64, vx: f64) -> f64 {
 }
 
 /// Phase 4: second half kick and kinetic energy, each grain handed to the observer.
-fn kick_observe<O: Observer>(p: &Params, w: &mut World, obs: &mut O) -> StepReport {
+#[inline(always)]
+fn kick_observe<O: Observer>(p: &Params, w: &mut World, avx2: bool, obs: &mut O) -> StepReport {
     let ke = kick_loop(
+        avx2,
         p,
         &w.pos,
         &mut w.vel,
@@ -505,8 +627,8 @@ fn kick_observe<O: Observer>(p: &Params, w: &mut World, obs: &mut O) -> StepRepo
 
 /// The loop of phase 4, over separate slices (no aliasing): returns the
 /// translational kinetic energy.
-#[inline(never)]
-fn kick_loop<O: Observer>(
+#[inline(always)]
+fn kick_loop_body<O: Observer>(
     p: &Params,
     pos: &[[f64; 2]],
     vel: &mut [[f64; 2]],

@@ -95,30 +95,10 @@ pub struct StepEnergies {
     pub pile: f64,
 }
 
-impl Observer for Tracker {
-    type Sums = StepEnergies;
-
-    /// Energies of the grains inside the silo and of the pile, passages,
-    /// and grains to relocate.
+impl Tracker {
+    /// Passage and relocation of grain `k`, at every step.
     #[inline(always)]
-    fn grain(
-        &mut self,
-        sums: &mut StepEnergies,
-        k: usize,
-        pos: [f64; 2],
-        vel: [f64; 2],
-        omega: f64,
-        force: [f64; 2],
-    ) {
-        let [x, y] = pos;
-        let inside = (y > 0.0) as u8 as f64;
-        let e = 0.5 * (vel[0] * vel[0] + vel[1] * vel[1]);
-        let touching = force[0] != 0.0 || force[1] != 0.0;
-        let in_flight = &mut self.in_flight[k];
-        *in_flight &= !touching;
-        sums.inside += inside * e;
-        sums.rotational += inside * 0.5 * INERTIA * omega * omega;
-        sums.pile += inside * (!*in_flight) as u8 as f64 * e;
+    fn passage(&mut self, k: usize, [x, y]: [f64; 2]) {
         if y < 0.0 {
             // Below the base: a passage, the first time, and a relocation once clear.
             if !self.passed[k] && x > self.outlet.0 && x < self.outlet.1 {
@@ -130,10 +110,51 @@ impl Observer for Tracker {
             }
         }
     }
+}
+
+impl Observer for Tracker {
+    type Sums = StepEnergies;
+
+    /// Energies of the grains inside the silo and of the pile, whether a
+    /// relocated grain has landed, passages, and grains to relocate.
+    #[inline(always)]
+    fn grain(
+        &mut self,
+        sums: &mut StepEnergies,
+        k: usize,
+        pos: [f64; 2],
+        vel: [f64; 2],
+        omega: f64,
+        force: [f64; 2],
+    ) {
+        let inside = (pos[1] > 0.0) as u8 as f64;
+        let e = 0.5 * (vel[0] * vel[0] + vel[1] * vel[1]);
+        let touching = force[0] != 0.0 || force[1] != 0.0;
+        let in_flight = &mut self.in_flight[k];
+        *in_flight &= !touching;
+        sums.inside += inside * e;
+        sums.rotational += inside * 0.5 * INERTIA * omega * omega;
+        sums.pile += inside * (!*in_flight) as u8 as f64 * e;
+        self.passage(k, pos);
+    }
 
     fn finish(&mut self, sums: StepEnergies) {
         self.sums = sums;
     }
+}
+
+/// The tracker between energy samples: passages and relocations only.
+struct PassagesOnly<'a>(&'a mut Tracker);
+
+impl Observer for PassagesOnly<'_> {
+    type Sums = ();
+
+    #[inline(always)]
+    fn grain(&mut self, _: &mut (), k: usize, pos: [f64; 2], _: [f64; 2], _: f64, _: [f64; 2]) {
+        self.0.passage(k, pos);
+    }
+
+    fn finish(&mut self, _: ()) {}
 }
 
 /// What one step of the silo did.
@@ -141,6 +162,9 @@ impl Observer for Tracker {
 pub struct SiloStep {
     /// Translational kinetic energy of all mobile grains (the clog criterion).
     pub kinetic_energy: f64,
+    /// Energies of this step times the steps the sample stands for
+    /// (`energy_every`), or zero between samples: summed over steps they
+    /// integrate the energies over time (in units of the step).
     pub energies: StepEnergies,
     /// Grains that passed the outlet during this step.
     pub passages: u32,
@@ -190,6 +214,9 @@ pub struct Silo {
     pub tracker: Tracker,
     pub reinjection_gap: f64,
     pub open: bool,
+    /// Sample the energies (and whether relocated grains have landed) every
+    /// this many steps; passages and relocations are seen at every step.
+    pub energy_every: u64,
 }
 
 impl Silo {
@@ -222,6 +249,7 @@ impl Silo {
             },
             reinjection_gap,
             open: false,
+            energy_every: 1,
         }
     }
 
@@ -297,15 +325,26 @@ impl Silo {
     pub fn step(&mut self, rng: &mut ChaCha8Rng) -> Result<SiloStep, SiloError> {
         self.tracker.passages = 0;
         self.tracker.to_relocate.clear();
-        let report = engine::step(
-            &self.params,
-            &mut self.world,
-            &mut self.scratch,
-            &mut self.tracker,
-        );
+        let every = self.energy_every.max(1);
+        let sample = self.world.steps.is_multiple_of(every);
+        let (p, w, s) = (&self.params, &mut self.world, &mut self.scratch);
+        let (report, energies) = if sample {
+            let r = engine::step(p, w, s, &mut self.tracker);
+            let e = self.tracker.sums;
+            let k = every as f64;
+            let weighted = StepEnergies {
+                inside: k * e.inside,
+                rotational: k * e.rotational,
+                pile: k * e.pile,
+            };
+            (r, weighted)
+        } else {
+            let r = engine::step(p, w, s, &mut PassagesOnly(&mut self.tracker));
+            (r, StepEnergies::default())
+        };
         let out = SiloStep {
             kinetic_energy: report.kinetic_energy,
-            energies: self.tracker.sums,
+            energies,
             passages: self.tracker.passages,
         };
         for k in 0..self.tracker.to_relocate.len() {
