@@ -26,6 +26,8 @@ pub struct BenchOptions {
     pub seed: u64,
     /// Verlet skin (grain diameters); `None`: the configuration's default.
     pub skin: Option<f64>,
+    /// Instructions of the step (bit-identical either way).
+    pub isa: crate::engine::Isa,
 }
 
 impl Default for BenchOptions {
@@ -40,6 +42,7 @@ impl Default for BenchOptions {
             dt: 1e-4,
             seed: 1,
             skin: None,
+            isa: crate::engine::Isa::Auto,
         }
     }
 }
@@ -51,6 +54,9 @@ pub struct BenchReport {
     pub gravity: f64,
     pub dt: f64,
     pub skin: f64,
+    pub isa: crate::engine::Isa,
+    /// Whether the AVX2 twins of the hot loops ran.
+    pub avx2: bool,
     pub steps: u64,
     pub threads: usize,
     pub seconds: f64,
@@ -81,6 +87,7 @@ fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
     if let Some(skin) = o.skin {
         c.numerics.skin = skin;
     }
+    c.numerics.isa = o.isa;
     c
 }
 
@@ -144,6 +151,8 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         gravity: o.gravity,
         dt: o.dt,
         skin: cfg.numerics.skin,
+        isa: o.isa,
+        avx2: crate::engine::uses_avx2(o.isa),
         steps: o.steps,
         threads: 1,
         seconds: secs,
@@ -166,11 +175,12 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
 impl BenchReport {
     pub fn table(&self) -> String {
         format!(
-            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({} steps)\n  series     {}\n",
+            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread, {} code\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({} steps)\n  series     {}\n",
             self.grains,
             self.outlet,
             self.gravity,
             self.dt,
+            if self.avx2 { "AVX2" } else { "portable" },
             self.grain_steps_per_second,
             self.grain_steps_per_cpu_second,
             self.steps,

@@ -341,9 +341,18 @@ struct BenchArgs {
     /// Verlet skin in grain diameters [default: the configuration's, 0.2].
     #[arg(long)]
     skin: Option<f64>,
+    /// Instructions of the step: auto (AVX2 where the CPU has it) or portable; same bits.
+    #[arg(long, value_enum, default_value_t = IsaArg::Auto)]
+    isa: IsaArg,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum IsaArg {
+    Auto,
+    Portable,
 }
 
 fn bench(a: BenchArgs) -> Result<()> {
@@ -357,6 +366,10 @@ fn bench(a: BenchArgs) -> Result<()> {
         dt: a.dt,
         seed: a.seed,
         skin: a.skin,
+        isa: match a.isa {
+            IsaArg::Auto => silo::engine::Isa::Auto,
+            IsaArg::Portable => silo::engine::Isa::Portable,
+        },
     })?;
     if a.json {
         println!("{}", serde_json::to_string(&report)?);

@@ -257,7 +257,7 @@ impl World {
 
 /// Advance the world by one time step `p.dt`. See the module docs for the phases.
 pub fn step<O: Observer>(p: &Params, w: &mut World, s: &mut Scratch, obs: &mut O) -> StepReport {
-    let avx2 = avx2(p.isa);
+    let avx2 = uses_avx2(p.isa);
     if !w.forces_valid {
         // First step: the forces of the initial positions, histories untouched.
         w.rebuild(p, s);
@@ -277,7 +277,7 @@ pub fn step<O: Observer>(p: &Params, w: &mut World, s: &mut Scratch, obs: &mut O
 
 /// Whether the hot loops run their AVX2 twins (see [`Isa`]).
 #[inline]
-fn avx2(isa: Isa) -> bool {
+pub fn uses_avx2(isa: Isa) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         // Cached by std after the first call: one load per step.
@@ -314,7 +314,7 @@ macro_rules! twins {
             }
             #[cfg(target_arch = "x86_64")]
             if avx2 {
-                // SAFETY: `avx2` is only set when the CPU has AVX2 (see `avx2()`).
+                // SAFETY: `avx2` is only set when the CPU has AVX2 (see `uses_avx2`).
                 return unsafe { on_avx2($($arg),*) };
             }
             let _ = avx2;
