@@ -43,7 +43,7 @@ pub struct Params {
 /// the arithmetic is the same IEEE operations in the same order (Rust never
 /// fuses `a * b + c`, FMA is not enabled, sums are not reordered); AVX2 only
 /// changes their encoding (three-operand forms, fewer register copies).
-/// Tested in `tests/contact_physics.rs`.
+/// Tested: `avx2_and_portable_steps_give_identical_bits` in `tests/silo_protocol.rs`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Isa {
