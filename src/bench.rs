@@ -107,7 +107,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     // Rest phase: the pile once it has first come to rest on the closed
     // outlet, contacts persisting, almost nothing moving.
     let mut r = Replica::new(&cfg, 0, u64::MAX)?;
-    while !matches!(r.phase, Phase::Settling { quiet } if quiet > 0) {
+    while !matches!(r.phase, Phase::Settling { quiet, .. } if quiet > 0) {
         r.advance()?;
     }
     let t = Instant::now();

@@ -6,6 +6,8 @@
 //! folder repeats the run exactly.
 
 use crate::engine::contact::ContactLaw;
+use crate::silo::arch::Removal;
+use crate::silo::{OutletConvention, Reinjection};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -44,6 +46,18 @@ pub struct SiloConfig {
     pub reinjection_gap: f64,
     /// A passed grain is relocated once its centre is below this height.
     pub relocate_below: f64,
+    /// What `outlet` measures: `"gap"` (free span `D`) or `"centres"` (rim
+    /// centres `D` apart, free span `D - 1`).
+    pub outlet_convention: OutletConvention,
+    /// Where relocated grains go: `"surface"` (`reinjection_gap` above the
+    /// local surface) or `"top"` (`reinjection_height` above the settled
+    /// pile's top, falling onto it).
+    pub reinjection: Reinjection,
+    /// Release height above the settled pile's top for `reinjection = "top"`.
+    pub reinjection_height: f64,
+    /// Friction coefficient of the side walls (tangential spring and dashpot
+    /// as for grains); 0: smooth walls.
+    pub wall_friction: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -65,6 +79,27 @@ pub struct ProtocolConfig {
     /// many steps (MODEL.md §5: "every step (or every few)"). The clog
     /// criterion and passages see every step.
     pub energy_every: u64,
+    /// The clog threshold: `"per_grain"` (`E_rest = epsilon N Gamma`) or
+    /// `"opening"` (each replica's kinetic energy before its outlet opened:
+    /// the mean over the settling's last quiet window).
+    pub rest_energy: RestEnergy,
+    /// Which three arch grains are removed: `"keystone"`, `"nearest"` or `"random"`.
+    pub removal: Removal,
+}
+
+/// The clog threshold (MODEL.md §4.5, §9).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RestEnergy {
+    /// Default: `E_rest = epsilon N Gamma`, the same for settling and clogs.
+    #[default]
+    PerGrain,
+    /// The source's words, "the value it had before opening the hole": the
+    /// fill settles by `epsilon N Gamma` as usual; each replica's clogs are
+    /// then detected against the mean translational kinetic energy of its
+    /// last `clog_window` settling steps (the quiet window that opened the
+    /// outlet), so no single noisy step sets it.
+    Opening,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,6 +138,10 @@ impl Default for SiloConfig {
             fill_packing: 0.35,
             reinjection_gap: 1.0,
             relocate_below: -1.0,
+            outlet_convention: OutletConvention::Gap,
+            reinjection: Reinjection::Surface,
+            reinjection_height: 20.0,
+            wall_friction: 0.0,
         }
     }
 }
@@ -117,6 +156,8 @@ impl Default for ProtocolConfig {
             max_zero_run: 10,
             include_transient: false,
             energy_every: 10,
+            rest_energy: RestEnergy::PerGrain,
+            removal: Removal::Keystone,
         }
     }
 }
@@ -259,14 +300,21 @@ impl Config {
 
         let s = &self.silo;
         finite_pos("silo.width", s.width)?;
-        if !s.outlet.is_finite() || s.outlet <= 1.0 {
+        let rim_centres = match s.outlet_convention {
+            OutletConvention::Gap => 1.0,
+            OutletConvention::Centres => 0.0,
+        };
+        if !s.outlet.is_finite() || s.outlet + rim_centres <= 2.0 {
             return Err(invalid(
                 "silo.outlet",
                 s.outlet,
-                "the outlet must be wider than one grain diameter (D > 1)",
+                match s.outlet_convention {
+                    OutletConvention::Gap => "the outlet must be wider than one grain diameter (D > 1)",
+                    OutletConvention::Centres => "with outlet_convention = \"centres\" the free span D - 1 must be wider than one grain diameter (D > 2)",
+                },
             ));
         }
-        if s.outlet + 2.0 > s.width {
+        if s.outlet + 1.0 + rim_centres > s.width {
             return Err(invalid(
                 "silo.outlet",
                 s.outlet,
@@ -280,11 +328,11 @@ impl Config {
             return Err(invalid("silo.grains", 0, "at least one grain is needed"));
         }
         finite_pos("silo.base_spacing", s.base_spacing)?;
-        if s.base_spacing > 1.0 {
+        if s.base_spacing > 1.5 {
             return Err(invalid(
                 "silo.base_spacing",
                 s.base_spacing,
-                "base grains more than one diameter apart let grains fall through the base",
+                "base grains' surfaces more than 0.5 diameter apart let grains sink into or through the base (at most 1.5)",
             ));
         }
         if !(s.fill_packing > 0.0 && s.fill_packing <= 0.5) {
@@ -306,6 +354,20 @@ impl Config {
                 "silo.reinjection_gap",
                 s.reinjection_gap,
                 "must be finite and >= 0",
+            ));
+        }
+        if !(s.reinjection_height.is_finite() && s.reinjection_height >= 0.0) {
+            return Err(invalid(
+                "silo.reinjection_height",
+                s.reinjection_height,
+                "must be finite and >= 0",
+            ));
+        }
+        if !(s.wall_friction.is_finite() && s.wall_friction >= 0.0) {
+            return Err(invalid(
+                "silo.wall_friction",
+                s.wall_friction,
+                "must be a finite number >= 0",
             ));
         }
         if !(s.relocate_below.is_finite() && s.relocate_below < -0.5) {
@@ -363,7 +425,7 @@ impl Config {
         }
         let dt = self.dt();
         finite_pos("numerics.dt", dt)?;
-        let Some(tc) = c.contact_time() else {
+        let Some(tc) = c.at_gravity(p.gravity).contact_time() else {
             return Err(invalid(
                 "contact.gamma_n",
                 c.gamma_n,
@@ -375,19 +437,31 @@ impl Config {
                 "numerics.dt",
                 dt,
                 format!(
-                    "unstable time step: above t_c/9 = {:.3e} (contact time t_c = {:.3e} tau)",
+                    "unstable time step: above t_c/9 = {:.3e} (contact time t_c = {:.3e} tau{})",
                     tc / 9.0,
-                    tc
+                    tc,
+                    scaled_note(c, p.gravity)
                 ),
             ));
         }
         if dt > tc / 50.0 {
             warnings.push(format!(
-                "numerics.dt = {dt:.3e} is above t_c/50 = {:.3e} (t_c = {tc:.3e} tau): collisions are resolved in fewer than 50 steps and the restitution drifts from its analytic value",
-                tc / 50.0
+                "numerics.dt = {dt:.3e} is above t_c/50 = {:.3e} (t_c = {tc:.3e} tau{}): collisions are resolved in fewer than 50 steps and the restitution drifts from its analytic value",
+                tc / 50.0,
+                scaled_note(c, p.gravity)
             ));
         }
         Ok(warnings)
+    }
+}
+
+/// How `t_c` was scaled, for messages that quote it.
+fn scaled_note(c: &ContactLaw, gravity: f64) -> String {
+    match c.scaling {
+        crate::engine::contact::Scaling::Reference => String::new(),
+        crate::engine::contact::Scaling::Weight => {
+            format!(", contact.scaling = \"weight\" at Gamma = {gravity}: t_c ~ Gamma^-0.5")
+        }
     }
 }
 

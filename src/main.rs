@@ -71,6 +71,19 @@ struct SweepArgs {
     /// Base configuration of every series (any key of a run's config.toml).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Vary a configuration key: KEY=V1,V2,... (repeatable; e.g.
+    /// contact.damping=reduced_mass or silo.wall_friction=0.3,0.6). Each
+    /// variant's series go to DIR/series/<KEY=V>/D.._G../; adds to the grid's [vary].
+    #[arg(long = "vary", value_name = "KEY=V1,V2")]
+    vary: Vec<String>,
+    /// Add one variant that sets several keys at once: 'KEY=V KEY2=V2'
+    /// (repeatable; e.g. 'silo.width=30 silo.grains=1050'); adds to the grid's [[variant]].
+    #[arg(long = "variant", value_name = "'KEY=V KEY2=V2'")]
+    variant: Vec<String>,
+    /// How --vary keys combine: one factor at a time (the baseline plus each
+    /// value alone) or the full product [default: ofat, or the grid's].
+    #[arg(long, value_enum)]
+    design: Option<silo::sweep::Design>,
     /// Sweep directory (results go to DIR/series/...).
     #[arg(long, required = true)]
     out: Option<PathBuf>,
@@ -80,6 +93,10 @@ struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Start series in plan order (variant by variant) rather than slowest
+    /// first, so a long campaign finishes whole variants early.
+    #[arg(long)]
+    in_plan_order: bool,
     #[command(flatten)]
     slurm: silo::slurm::SlurmFlags,
 }
@@ -188,6 +205,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
                 avalanches: 100,
                 seed: 1,
                 base: Config::default(),
+                ..SweepPlan::default()
             },
             Default::default(),
         ),
@@ -207,6 +225,16 @@ fn sweep(a: SweepArgs) -> Result<()> {
     if let Some(v) = a.seed {
         plan.seed = v;
     }
+    for arg in &a.vary {
+        let (key, values) = silo::sweep::parse_vary(arg)?;
+        plan.vary.entry(key).or_default().extend(values);
+    }
+    for arg in &a.variant {
+        plan.variants.push(silo::sweep::parse_variant(arg)?);
+    }
+    if let Some(d) = a.design {
+        plan.design = d;
+    }
     for w in plan.validate()? {
         eprintln!("warning: {w}");
     }
@@ -216,6 +244,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
     let opts = SweepOptions {
         jobs: a.jobs,
         progress: !a.quiet && std::io::stderr().is_terminal(),
+        in_plan_order: a.in_plan_order,
     };
     let report = silo::sweep::run_sweep(&plan, &out, &opts)?;
     print!("{}", report.table());

@@ -11,7 +11,7 @@
 //! relocations and the energy sums of the avalanche in progress are updated
 //! as they happen.
 
-use crate::config::Config;
+use crate::config::{Config, RestEnergy};
 use crate::engine::Params;
 use crate::silo::{arch, Geometry, Silo, SiloError};
 use rand::SeedableRng;
@@ -71,8 +71,9 @@ pub struct Avalanche {
 /// Where the protocol of one silo stands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Phase {
-    /// Grains falling onto the closed outlet; `quiet` steps at or below `E_rest` so far.
-    Settling { quiet: u64 },
+    /// Grains falling onto the closed outlet; `quiet` steps at or below
+    /// `E_rest` so far, and the sum of their kinetic energies.
+    Settling { quiet: u64, quiet_sum: f64 },
     /// The outlet is open and an avalanche is in progress (or the silo is
     /// quiet and about to be declared clogged).
     Flowing(Flow),
@@ -130,6 +131,11 @@ pub struct Replica {
     pub target: u64,
     pub records: Vec<Avalanche>,
     e_rest: f64,
+    rest_energy: RestEnergy,
+    removal: arch::Removal,
+    /// The threshold of the clog criterion: `e_rest`, or under
+    /// [`RestEnergy::Opening`] the opening energy once the outlet is open.
+    clog_threshold: f64,
     window: u64,
     settle_max_steps: u64,
     max_zero_run: u32,
@@ -137,6 +143,8 @@ pub struct Replica {
     include_transient: bool,
     /// Kinetic energy measured when the outlet was opened.
     pub opening_energy: Option<f64>,
+    /// Mean kinetic energy over the quiet window that opened the outlet.
+    pub opening_mean: Option<f64>,
     pub total_passages: u64,
     /// Keep the state of the silo at each clog, before the arch is broken
     /// (for snapshots).
@@ -159,6 +167,8 @@ pub struct ReplicaState {
     pub records: Vec<Avalanche>,
     pub zero_run: u32,
     pub opening_energy: Option<f64>,
+    pub opening_mean: Option<f64>,
+    pub settled_top: Option<f64>,
     pub total_passages: u64,
 }
 
@@ -177,6 +187,8 @@ impl Replica {
             records: self.records.clone(),
             zero_run: self.zero_run,
             opening_energy: self.opening_energy,
+            opening_mean: self.opening_mean,
+            settled_top: self.silo.settled_top,
             total_passages: self.total_passages,
         }
     }
@@ -193,7 +205,10 @@ impl Replica {
         r.records = state.records;
         r.zero_run = state.zero_run;
         r.opening_energy = state.opening_energy;
+        r.opening_mean = state.opening_mean;
+        r.silo.settled_top = state.settled_top;
         r.total_passages = state.total_passages;
+        r.clog_threshold = r.threshold_after_opening();
         Ok(r)
     }
 }
@@ -236,31 +251,38 @@ impl Replica {
             width: cfg.silo.width,
             outlet: cfg.silo.outlet,
             base_spacing: cfg.silo.base_spacing,
+            convention: cfg.silo.outlet_convention,
         };
         let dt = cfg.dt();
-        let mut params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin);
+        let mut params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin)
+            .with_wall_friction(cfg.silo.wall_friction);
         params.isa = cfg.numerics.isa;
-        let mut silo = Silo::new(
-            geometry,
-            params,
-            cfg.silo.reinjection_gap,
-            cfg.silo.relocate_below,
-        );
+        let mut silo = Silo::new(geometry, params, cfg.silo.relocate_below);
+        silo.reinjection = cfg.silo.reinjection;
+        silo.reinjection_gap = cfg.silo.reinjection_gap;
+        silo.reinjection_height = cfg.silo.reinjection_height;
         silo.energy_every = cfg.protocol.energy_every;
         Self {
             index,
             silo,
             rng: ChaCha8Rng::seed_from_u64(replica_seed(cfg.seed, index)),
-            phase: Phase::Settling { quiet: 0 },
+            phase: Phase::Settling {
+                quiet: 0,
+                quiet_sum: 0.0,
+            },
             target,
             records: vec![],
             e_rest: cfg.rest_energy(),
+            rest_energy: cfg.protocol.rest_energy,
+            removal: cfg.protocol.removal,
+            clog_threshold: cfg.rest_energy(),
             window: cfg.protocol.clog_window,
             settle_max_steps: (cfg.settle_max_tau() / dt).ceil() as u64,
             max_zero_run: cfg.protocol.max_zero_run,
             zero_run: 0,
             include_transient: cfg.protocol.include_transient,
             opening_energy: None,
+            opening_mean: None,
             total_passages: 0,
             keep_clogs: false,
             last_clog: None,
@@ -269,6 +291,18 @@ impl Replica {
 
     pub fn e_rest(&self) -> f64 {
         self.e_rest
+    }
+
+    /// The threshold of the clog criterion (the settling uses `e_rest`).
+    pub fn clog_threshold(&self) -> f64 {
+        self.clog_threshold
+    }
+
+    fn threshold_after_opening(&self) -> f64 {
+        match (self.rest_energy, self.opening_mean) {
+            (RestEnergy::Opening, Some(mean)) => mean,
+            _ => self.e_rest,
+        }
     }
 
     /// Avalanches recorded that count towards the target.
@@ -303,11 +337,17 @@ impl Replica {
         if steps.is_multiple_of(SANITY_EVERY) {
             self.silo.check_sanity()?;
         }
-        let quiet_now = step.kinetic_energy <= self.e_rest;
         match &mut self.phase {
-            Phase::Settling { quiet } => {
-                *quiet = if quiet_now { *quiet + 1 } else { 0 };
+            Phase::Settling { quiet, quiet_sum } => {
+                if step.kinetic_energy <= self.e_rest {
+                    *quiet += 1;
+                    *quiet_sum += step.kinetic_energy;
+                } else {
+                    (*quiet, *quiet_sum) = (0, 0.0);
+                }
                 if *quiet >= self.window {
+                    self.opening_mean = Some(*quiet_sum / *quiet as f64);
+                    self.clog_threshold = self.threshold_after_opening();
                     self.silo.open_outlet();
                     self.opening_energy = Some(step.kinetic_energy);
                     self.phase = Phase::Flowing(Flow {
@@ -346,6 +386,7 @@ impl Replica {
                     flow.last_step = steps;
                     flow.at_last = flow.running;
                 }
+                let quiet_now = step.kinetic_energy <= self.clog_threshold;
                 flow.quiet = if quiet_now { flow.quiet + 1 } else { 0 };
                 if flow.quiet < self.window {
                     return Ok(None);
@@ -376,7 +417,13 @@ impl Replica {
             });
         }
         let removed = match &arch {
-            Some(a) => arch::keystone_and_neighbours(a, &self.silo.world.pos),
+            Some(a) => arch::grains_to_remove(
+                self.removal,
+                a,
+                &self.silo.world.pos,
+                [self.silo.geometry.centre(), 0.0],
+                &mut self.rng,
+            ),
             None => self.silo.nearest_outlet(3),
         };
         let record = self.record(

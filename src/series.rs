@@ -89,6 +89,11 @@ pub struct Summary {
     pub e_rest: f64,
     /// Kinetic energy measured when each replica's outlet opened (m g d).
     pub opening_kinetic_energy: Vec<f64>,
+    /// Each replica's mean kinetic energy over the quiet window that opened
+    /// its outlet (m g d): the clog threshold under `rest_energy = "opening"`.
+    pub opening_mean_kinetic_energy: Vec<f64>,
+    /// The threshold each replica's clogs were detected against (m g d).
+    pub clog_threshold: Vec<f64>,
     pub clog_window_steps: u64,
     pub clog_window_tau: f64,
     pub transients_excluded: bool,
@@ -356,6 +361,11 @@ pub fn run_series_observed(
             .iter()
             .map(|r| r.opening_energy.unwrap_or(f64::NAN))
             .collect(),
+        opening_mean_kinetic_energy: replicas
+            .iter()
+            .map(|r| r.opening_mean.unwrap_or(f64::NAN))
+            .collect(),
+        clog_threshold: replicas.iter().map(|r| r.clog_threshold()).collect(),
         clog_window_steps: cfg.protocol.clog_window,
         clog_window_tau: cfg.protocol.clog_window as f64 * dt,
         transients_excluded: !cfg.protocol.include_transient,

@@ -307,7 +307,7 @@ pub fn write_job(plan: &SweepPlan, dir: &Path, options: &SlurmOptions, exe: &Pat
     };
     let options = previous.overlaid(options);
     options.validate()?;
-    let tasks = plan.series().len();
+    let tasks = plan.series()?.len();
     for sub in [LOGS_DIR, TASKS_DIR] {
         let p = dir.join(sub);
         std::fs::create_dir_all(&p).with_context(|| format!("cannot create {}", p.display()))?;
@@ -504,7 +504,7 @@ pub fn run_task(dir: &Path, index: usize, threads: usize) -> Result<TaskOutcome>
         .canonicalize()
         .with_context(|| format!("sweep folder {} not found", dir.display()))?;
     let (plan, _) = SweepPlan::from_toml_file(&dir.join(PLAN_FILE))?;
-    let specs = plan.series();
+    let specs = plan.series()?;
     let Some(spec) = specs.get(index) else {
         bail!(
             "task index {index} is out of range: {} has {} series (0 to {})",
@@ -849,7 +849,7 @@ pub fn status(dir: &Path) -> Result<Status> {
     let (plan, _) = SweepPlan::from_toml_file(&dir.join(PLAN_FILE))?;
     let queued = queued_tasks(&dir);
     let mut series = vec![];
-    for (index, spec) in plan.series().into_iter().enumerate() {
+    for (index, spec) in plan.series()?.into_iter().enumerate() {
         let record = read_record(&dir, index);
         let log = Some(log_path(&dir, index)).filter(|l| l.is_file());
         let partial = dir.join(format!("{}{}", spec.folder, sweep::PARTIAL_SUFFIX));

@@ -7,6 +7,14 @@
 //! DIR/series/D3_G0.1.partial/ a series being run (renamed when finished)
 //! ```
 //!
+//! A plan with variants (`--vary`, `--variant`, `[vary]`, `[[variant]]`)
+//! runs every `(D, Gamma)` once per variant of the base configuration, each
+//! into `DIR/series/<variant>/D3_G0.1/`, where `<variant>` is `baseline` or
+//! the variant's difference from the base (`contact.damping=reduced_mass`,
+//! `silo.grains=1050,silo.width=30`). The same `(D, Gamma)` has the same seed
+//! in every variant, so variants start from the same random fill wherever
+//! the varied key does not change the fill.
+//!
 //! A series is written into `<name>.partial` and renamed to `<name>` when
 //! `summary.json` is written, so a folder `series/<name>` holding
 //! `summary.json` is always complete. A later run of the same plan skips the
@@ -24,6 +32,7 @@ use crate::series::{self, RunOptions, CONFIG_FILE, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -59,6 +68,172 @@ pub struct SweepPlan {
     pub seed: u64,
     #[serde(default)]
     pub base: Config,
+    /// Dotted configuration keys to vary, each with its values.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub vary: BTreeMap<String, Vec<toml::Value>>,
+    /// Variants that set several keys at once (tables of dotted keys).
+    #[serde(default, rename = "variant", skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<toml::Table>,
+    /// How `vary` combines its keys.
+    #[serde(default)]
+    pub design: Design,
+}
+
+impl Default for SweepPlan {
+    /// An empty grid on the default configuration.
+    fn default() -> Self {
+        Self {
+            outlets: vec![],
+            gravities: vec![],
+            avalanches: default_avalanches(),
+            seed: default_seed(),
+            base: Config::default(),
+            vary: BTreeMap::new(),
+            variants: vec![],
+            design: Design::Ofat,
+        }
+    }
+}
+
+/// How the values of `vary` are combined into variants.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Design {
+    /// One factor at a time: the baseline, plus each value of each key alone.
+    #[default]
+    Ofat,
+    /// The full product of every key's values, the base's value included.
+    Full,
+}
+
+/// Name of the variant that changes nothing.
+pub const BASELINE: &str = "baseline";
+
+/// Keys set per series by the grid: a variant may not set them.
+const PER_SERIES_KEYS: [&str; 4] = ["seed", "avalanches", "silo.outlet", "protocol.gravity"];
+
+/// One configuration of a sweep's base, with its name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    /// [`BASELINE`], or its difference from the base: `key=value` pairs in
+    /// key order, joined by commas.
+    pub name: String,
+    /// The base with the variant's keys set.
+    pub config: Config,
+}
+
+/// A TOML value as it appears in a variant's name: strings bare, floats in
+/// Rust's shortest round-tripping form.
+fn value_name(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(f) => format!("{f:?}"),
+        other => other.to_string(),
+    }
+}
+
+/// Parse one value typed on the command line: a TOML value (`30`, `1e-8`,
+/// `true`, `"text"`) or, failing that, a bare string (`reduced_mass`).
+pub fn parse_value(text: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {text}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// `KEY=V1,V2,...` of `--vary`.
+pub fn parse_vary(arg: &str) -> Result<(String, Vec<toml::Value>)> {
+    let Some((key, values)) = arg.split_once('=') else {
+        bail!("--vary {arg:?}: expected KEY=V1,V2,... (e.g. contact.damping=reduced_mass)");
+    };
+    let values: Vec<toml::Value> = values
+        .split(',')
+        .filter(|v| !v.trim().is_empty())
+        .map(|v| parse_value(v.trim()))
+        .collect();
+    if values.is_empty() {
+        bail!("--vary {arg:?}: no value given for `{key}`");
+    }
+    Ok((key.trim().to_string(), values))
+}
+
+/// `KEY=V KEY2=V2 ...` of `--variant`.
+pub fn parse_variant(arg: &str) -> Result<toml::Table> {
+    let mut t = toml::Table::new();
+    for item in arg.split_whitespace() {
+        let Some((key, value)) = item.split_once('=') else {
+            bail!("--variant {arg:?}: expected KEY=VALUE pairs separated by spaces, got {item:?}");
+        };
+        if t.insert(key.to_string(), parse_value(value)).is_some() {
+            bail!("--variant {arg:?} sets `{key}` twice");
+        }
+    }
+    if t.is_empty() {
+        bail!("--variant {arg:?}: no KEY=VALUE given");
+    }
+    Ok(t)
+}
+
+/// Flatten a table of (possibly nested) keys into dotted keys.
+fn flatten(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in table {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(t) => flatten(t, &key, out),
+            v => out.push((key, v.clone())),
+        }
+    }
+}
+
+/// `base` with the dotted keys of `sets` replaced. Unknown keys, keys the
+/// grid sets per series, and values of the wrong type are refused by name.
+fn apply(base: &Config, sets: &[(String, toml::Value)]) -> Result<Config> {
+    let known = toml::Value::try_from(Config::default().resolved()).expect("a config serialises");
+    let mut value = toml::Value::try_from(base).expect("a config serialises");
+    for (key, v) in sets {
+        if PER_SERIES_KEYS.contains(&key.as_str()) {
+            bail!("`{key}` is set per series by the grid (outlets, gravities, avalanches, seed): it cannot be varied");
+        }
+        let path: Vec<&str> = key.split('.').collect();
+        let mut k = &known;
+        for p in &path {
+            k = match k.as_table().and_then(|t| t.get(*p)) {
+                Some(k) => k,
+                None => bail!("unknown configuration key `{key}` (see the config.toml a run writes for every key)"),
+            };
+        }
+        if k.is_table() {
+            bail!("`{key}` is a table, not a configuration key: name one of its keys (`{key}.<name>`)");
+        }
+        // An integer typed for a real-valued key (`silo.width=30`) is that real.
+        let v = match (k, v) {
+            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+            _ => v.clone(),
+        };
+        if let toml::Value::String(s) = &v {
+            if s.contains('/') || s.contains('\\') {
+                bail!(
+                    "`{key}` = {s:?}: a value may not contain a path separator (it names a folder)"
+                );
+            }
+        }
+        let mut t = value.as_table_mut().expect("a config is a table");
+        for p in &path[..path.len() - 1] {
+            t = t
+                .entry(p.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .expect("known keys have tables where the defaults do");
+        }
+        t.insert(path[path.len() - 1].to_string(), v);
+    }
+    value
+        .try_into::<Config>()
+        .map_err(|e| anyhow::anyhow!("{}", e.message()))
 }
 
 fn default_avalanches() -> u64 {
@@ -82,12 +257,20 @@ struct GridFile {
     seed: u64,
     #[serde(default)]
     base: Config,
+    #[serde(default)]
+    vary: BTreeMap<String, Vec<toml::Value>>,
+    #[serde(default)]
+    variant: Vec<toml::Table>,
+    #[serde(default)]
+    design: Design,
     jobs: Option<usize>,
 }
 
 /// One series of a sweep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SeriesSpec {
+    /// Name of its variant ([`BASELINE`] in a plan without variants).
+    pub variant: String,
     /// Outlet width `D`.
     pub outlet: f64,
     /// Gravity `Gamma`.
@@ -140,6 +323,9 @@ impl SweepPlan {
             avalanches: g.avalanches,
             seed: g.seed,
             base: g.base,
+            vary: g.vary,
+            variants: g.variant,
+            design: g.design,
         };
         Ok((plan, g.jobs))
     }
@@ -169,7 +355,7 @@ impl SweepPlan {
             );
         }
         let mut warnings: Vec<String> = vec![];
-        for spec in self.series() {
+        for spec in self.series()? {
             let w = spec.config.validate().with_context(|| {
                 format!(
                     "invalid grid: the series outlet D = {}, gravity Gamma = {} ({}) is rejected",
@@ -190,25 +376,99 @@ impl SweepPlan {
         Ok(warnings)
     }
 
-    /// The series, outlets outer and gravities inner.
-    pub fn series(&self) -> Vec<SeriesSpec> {
-        let mut out = vec![];
-        for &outlet in &self.outlets {
-            for &gravity in &self.gravities {
-                let mut c = self.base.clone();
-                c.silo.outlet = outlet;
-                c.protocol.gravity = gravity;
-                c.avalanches = self.avalanches;
-                c.seed = series_seed(self.seed, outlet, gravity);
-                out.push(SeriesSpec {
-                    outlet,
-                    gravity,
-                    folder: series_folder(outlet, gravity),
-                    config: c.resolved(),
-                });
+    /// Whether the plan has variants (and so a folder level for them).
+    pub fn has_variants(&self) -> bool {
+        !self.vary.is_empty() || !self.variants.is_empty()
+    }
+
+    /// The variants of the base, baseline first: under [`Design::Ofat`] each
+    /// value of each `vary` key alone, under [`Design::Full`] the product of
+    /// every key's values with the base's; then each `[[variant]]`. Variants
+    /// that come out equal to an earlier one are dropped.
+    pub fn variants(&self) -> Result<Vec<Variant>> {
+        let mut sets: Vec<Vec<(String, toml::Value)>> = vec![vec![]];
+        for (key, values) in &self.vary {
+            if values.is_empty() {
+                bail!("invalid grid: `vary.{key}` lists no value");
+            }
+            let one = |v: &toml::Value| vec![(key.clone(), v.clone())];
+            match self.design {
+                Design::Ofat => sets.extend(values.iter().map(one)),
+                Design::Full => {
+                    let mut next = vec![];
+                    for set in &sets {
+                        next.push(set.clone());
+                        for v in values {
+                            let mut s = set.clone();
+                            s.extend(one(v));
+                            next.push(s);
+                        }
+                    }
+                    sets = next;
+                }
             }
         }
-        out
+        for table in &self.variants {
+            let mut set = vec![];
+            flatten(table, "", &mut set);
+            if set.is_empty() {
+                bail!("invalid grid: a [[variant]] sets no key");
+            }
+            sets.push(set);
+        }
+        let base = toml::Value::try_from(&self.base).expect("a config serialises");
+        let mut out: Vec<Variant> = vec![];
+        for set in sets {
+            let config = apply(&self.base, &set).with_context(|| {
+                let keys: Vec<String> = set
+                    .iter()
+                    .map(|(k, v)| format!("{k}={}", value_name(v)))
+                    .collect();
+                format!("invalid variant {}", keys.join(" "))
+            })?;
+            let mut diffs = vec![];
+            let value = toml::Value::try_from(&config).expect("a config serialises");
+            named_differences(&base, &value, "", &mut diffs);
+            let name = if diffs.is_empty() {
+                BASELINE.to_string()
+            } else {
+                diffs.join(",")
+            };
+            if !out.iter().any(|v| v.config == config) {
+                out.push(Variant { name, config });
+            }
+        }
+        Ok(out)
+    }
+
+    /// The series: variants outer (baseline first), then outlets, then gravities.
+    pub fn series(&self) -> Result<Vec<SeriesSpec>> {
+        let nested = self.has_variants();
+        let mut out = vec![];
+        for variant in self.variants()? {
+            for &outlet in &self.outlets {
+                for &gravity in &self.gravities {
+                    let mut c = variant.config.clone();
+                    c.silo.outlet = outlet;
+                    c.protocol.gravity = gravity;
+                    c.avalanches = self.avalanches;
+                    c.seed = series_seed(self.seed, outlet, gravity);
+                    let folder = if nested {
+                        format!("{SERIES_DIR}/{}/D{outlet}_G{gravity}", variant.name)
+                    } else {
+                        series_folder(outlet, gravity)
+                    };
+                    out.push(SeriesSpec {
+                        variant: variant.name.clone(),
+                        outlet,
+                        gravity,
+                        folder,
+                        config: c.resolved(),
+                    });
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// The plan as written to `sweep.toml`: the base keys replaced per series
@@ -229,7 +489,10 @@ impl SweepPlan {
             gravities: &self.gravities,
             avalanches: self.avalanches,
             seed: self.seed,
+            design: self.has_variants().then_some(self.design),
+            vary: &self.vary,
             base,
+            variant: &self.variants,
         }
     }
 
@@ -254,7 +517,34 @@ struct Written<'a> {
     gravities: &'a [f64],
     avalanches: u64,
     seed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    design: Option<Design>,
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    vary: &'a BTreeMap<String, Vec<toml::Value>>,
     base: toml::Value,
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    variant: &'a [toml::Table],
+}
+
+/// `key=value` for each key whose value in `b` differs from `a`'s, in key order.
+fn named_differences(a: &toml::Value, b: &toml::Value, key: &str, out: &mut Vec<String>) {
+    match (a.as_table(), b.as_table()) {
+        (Some(ta), Some(tb)) => {
+            for (k, vb) in tb {
+                let sub = if key.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{key}.{k}")
+                };
+                match ta.get(k) {
+                    Some(va) => named_differences(va, vb, &sub, out),
+                    None => out.push(format!("{sub}={}", value_name(vb))),
+                }
+            }
+        }
+        _ if a != b => out.push(format!("{key}={}", value_name(b))),
+        _ => {}
+    }
 }
 
 /// Keys (dotted) whose values differ between `a` and `b`, with both values.
@@ -292,6 +582,10 @@ pub struct SweepOptions {
     pub jobs: usize,
     /// Draw a progress bar when stderr is a terminal.
     pub progress: bool,
+    /// Start the series in plan order (variant by variant) instead of the
+    /// slowest first: a campaign that spans sessions then finishes whole
+    /// variants early. Changes no result.
+    pub in_plan_order: bool,
 }
 
 /// What became of one series.
@@ -521,7 +815,7 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     let warnings = plan.validate()?;
     prepare_sweep_dir(plan, dir)?;
 
-    let specs = plan.series();
+    let specs = plan.series()?;
     let paths = |s: &SeriesSpec| -> (PathBuf, PathBuf) {
         let folder = dir.join(&s.folder);
         let partial = dir.join(format!("{}{PARTIAL_SUFFIX}", s.folder));
@@ -537,11 +831,13 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
             State::ToRun => todo.push(i),
         }
     }
-    todo.sort_by(|&a, &b| {
-        estimated_cost(&specs[b])
-            .total_cmp(&estimated_cost(&specs[a]))
-            .then(a.cmp(&b))
-    });
+    if !opts.in_plan_order {
+        todo.sort_by(|&a, &b| {
+            estimated_cost(&specs[b])
+                .total_cmp(&estimated_cost(&specs[a]))
+                .then(a.cmp(&b))
+        });
+    }
 
     let jobs = match opts.jobs {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -663,7 +959,7 @@ pub fn run_series_at(
     index: usize,
     threads: usize,
 ) -> Result<Outcome> {
-    let specs = plan.series();
+    let specs = plan.series()?;
     let Some(spec) = specs.get(index) else {
         bail!(
             "series index {index} is out of range: the plan has {} series (0 to {})",
@@ -736,12 +1032,13 @@ mod tests {
             avalanches: 10,
             seed: 7,
             base: Config::default(),
+            ..SweepPlan::default()
         }
     }
 
     #[test]
     fn names_seeds_and_schedule() {
-        let s = plan().series();
+        let s = plan().series().unwrap();
         let names: Vec<&str> = s.iter().map(|s| s.folder.as_str()).collect();
         assert_eq!(
             names,

@@ -25,6 +25,7 @@ fn small_silo(cfg: &Config, seed: u64) -> (Silo, ChaCha8Rng) {
         width: cfg.silo.width,
         outlet: cfg.silo.outlet,
         base_spacing: cfg.silo.base_spacing,
+        convention: cfg.silo.outlet_convention,
     };
     let p = Params::new(
         &cfg.contact,
@@ -32,7 +33,8 @@ fn small_silo(cfg: &Config, seed: u64) -> (Silo, ChaCha8Rng) {
         cfg.protocol.gravity,
         cfg.numerics.skin,
     );
-    let mut silo = Silo::new(g, p, cfg.silo.reinjection_gap, cfg.silo.relocate_below);
+    let mut silo = Silo::new(g, p, cfg.silo.relocate_below);
+    silo.reinjection_gap = cfg.silo.reinjection_gap;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng)
         .unwrap();
@@ -168,6 +170,7 @@ fn hand_built() -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<usize>) {
         width: 18.0,
         outlet: 3.0,
         base_spacing: 0.5,
+        convention: silo::silo::OutletConvention::Gap,
     }
     .base();
     let (c, rho, phi0, chords) = ([9.0, 0.6], 1.7, 0.15, 5);

@@ -30,6 +30,7 @@ fn plan() -> SweepPlan {
         avalanches: 2,
         seed: 11,
         base,
+        ..SweepPlan::default()
     }
 }
 
@@ -56,6 +57,7 @@ fn local() -> &'static Path {
         let opts = SweepOptions {
             jobs: 2,
             progress: false,
+            ..SweepOptions::default()
         };
         let report = run_sweep(&plan(), &dir, &opts).unwrap();
         assert_eq!(report.run, 4, "{}", report.table());
@@ -252,7 +254,7 @@ fn the_job_script_has_the_array_throttle_log_and_options() {
     assert!(bash.success(), "the script is not valid bash");
     // The plan is written, the folders exist, nothing ran.
     let (back, _) = SweepPlan::from_toml_file(&abs.join("sweep.toml")).unwrap();
-    assert_eq!(back.series(), plan().series());
+    assert_eq!(back.series().unwrap(), plan().series().unwrap());
     assert!(logs.is_dir() && abs.join("tasks").is_dir());
     assert_eq!(std::fs::read_dir(abs.join("series")).unwrap().count(), 0);
 

@@ -22,6 +22,7 @@ fn plan() -> SweepPlan {
         avalanches: 2,
         seed: 11,
         base,
+        ..SweepPlan::default()
     }
 }
 
@@ -29,6 +30,7 @@ fn opts(jobs: usize) -> SweepOptions {
     SweepOptions {
         jobs,
         progress: false,
+        ..SweepOptions::default()
     }
 }
 
@@ -295,7 +297,7 @@ fn a_grid_file_and_sweep_toml_give_the_same_plan() {
     let (p, jobs) = SweepPlan::from_toml_str(grid).unwrap();
     assert_eq!((&p, jobs), (&plan(), Some(2)));
     let (back, _) = SweepPlan::from_toml_file(&shared().join("sweep.toml")).unwrap();
-    assert_eq!(back.series(), plan().series());
+    assert_eq!(back.series().unwrap(), plan().series().unwrap());
     let e = format!(
         "{:#}",
         SweepPlan::from_toml_str("outlets = [3]\ngravities = [1]\n[base]\nsed = 1\n").unwrap_err()
@@ -308,7 +310,7 @@ fn an_interrupted_series_continues_from_its_checkpoints() {
     use std::sync::atomic::AtomicBool;
     use std::sync::Arc;
     let (_tmp, dir) = copy_of(shared());
-    let spec = plan().series().remove(0);
+    let spec = plan().series().unwrap().remove(0);
     let folder = dir.join(&spec.folder);
     std::fs::remove_dir_all(&folder).unwrap();
     // The series as a killed task leaves it: stopped early, checkpointed.

@@ -57,6 +57,20 @@ pub enum SlidingSpring {
     SpringPlusDashpot,
 }
 
+/// In which units the contact constants are fixed (MODEL.md §9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scaling {
+    /// Default (MODEL.md §1): `k` and `gamma` are fixed in units of the
+    /// reference `g`, so a contact gets softer relative to a grain's weight as
+    /// `Gamma` grows.
+    Reference,
+    /// The constants are fixed in units of the actual gravity `Gamma g`:
+    /// `k ~ Gamma`, `gamma ~ Gamma^0.5`, so overlaps under a grain's weight,
+    /// the restitution and `t_c sqrt(Gamma)` are the same at every `Gamma`.
+    Weight,
+}
+
 /// Material constants of the contact law, in units of m, g, d.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -78,6 +92,8 @@ pub struct ContactLaw {
     /// Clamp the normal force to non-negative values (no attraction while the
     /// dashpot pulls during separation). Off by default, as in LAMMPS.
     pub clamp_normal: bool,
+    /// Units the constants above are fixed in (see [`ContactLaw::at_gravity`]).
+    pub scaling: Scaling,
 }
 
 impl Default for ContactLaw {
@@ -91,6 +107,7 @@ impl Default for ContactLaw {
             damping: Damping::Direct,
             sliding_spring: SlidingSpring::Capped,
             clamp_normal: false,
+            scaling: Scaling::Reference,
         }
     }
 }
@@ -101,6 +118,26 @@ const GRAIN_GRAIN_REDUCED_MASS: f64 = 0.5;
 const GRAIN_FIXED_REDUCED_MASS: f64 = 1.0;
 
 impl ContactLaw {
+    /// The constants in force at gravity `Gamma`: unchanged under
+    /// [`Scaling::Reference`]; under [`Scaling::Weight`] the stiffnesses
+    /// times `Gamma` and the dampings times `Gamma^0.5` (a contact equally
+    /// stiff relative to a grain's weight at every gravity).
+    pub fn at_gravity(&self, gravity: f64) -> ContactLaw {
+        match self.scaling {
+            Scaling::Reference => self.clone(),
+            Scaling::Weight => {
+                let root = gravity.sqrt();
+                ContactLaw {
+                    kn: self.kn * gravity,
+                    kt: self.kt * gravity,
+                    gamma_n: self.gamma_n * root,
+                    gamma_t: self.gamma_t * root,
+                    ..self.clone()
+                }
+            }
+        }
+    }
+
     /// Coefficients for a pair of mobile grains.
     pub fn grain_grain(&self) -> PairLaw {
         self.pair(GRAIN_GRAIN_REDUCED_MASS)

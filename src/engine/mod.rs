@@ -37,6 +37,10 @@ pub struct Params {
     pub grain_fixed: PairLaw,
     /// Which instructions the step may use (the bits are the same either way).
     pub isa: Isa,
+    /// Friction of the side walls: the grain–fixed law with the walls' own
+    /// `mu` (tangential spring and dashpot as for grains). `None`: smooth
+    /// walls, and the step runs no wall-friction pass at all.
+    pub rough_walls: Option<PairLaw>,
 }
 
 /// The instruction set of the step. Both give bit-identical trajectories:
@@ -55,7 +59,11 @@ pub enum Isa {
 }
 
 impl Params {
+    /// The step's constants; `law` is taken at `gravity` (see
+    /// [`ContactLaw::at_gravity`]). Side walls start smooth
+    /// ([`Params::with_wall_friction`] roughens them).
     pub fn new(law: &ContactLaw, dt: f64, gravity: f64, skin: f64) -> Self {
+        let law = &law.at_gravity(gravity);
         Self {
             dt,
             gravity,
@@ -63,11 +71,21 @@ impl Params {
             grain_grain: law.grain_grain(),
             grain_fixed: law.grain_fixed(),
             isa: Isa::Auto,
+            rough_walls: None,
         }
+    }
+
+    /// Side walls with friction coefficient `mu` (0 keeps them smooth).
+    pub fn with_wall_friction(mut self, mu: f64) -> Self {
+        self.rough_walls = (mu > 0.0).then(|| PairLaw {
+            mu,
+            ..self.grain_fixed
+        });
+        self
     }
 }
 
-/// Two smooth, frictionless vertical walls.
+/// Two vertical walls (smooth unless [`Params::rough_walls`]).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Walls {
     pub left: f64,
@@ -87,6 +105,10 @@ pub struct World {
     /// Centres of the fixed grains (diameter 1, infinitely heavy).
     pub fixed: Vec<[f64; 2]>,
     pub walls: Walls,
+    /// Elongation of each grain's tangential spring against the wall it
+    /// touches (a grain touches at most one wall: `W >= 2`); 0 when clear
+    /// or when the walls are smooth.
+    pub wall_zeta: Vec<f64>,
     pub neighbours: NeighbourList,
     /// Steps taken; the time is `steps * dt`.
     pub steps: u64,
@@ -151,6 +173,7 @@ impl World {
             torque: vec![],
             fixed,
             walls,
+            wall_zeta: vec![],
             neighbours: NeighbourList::default(),
             steps: 0,
             rebuild_requested: true,
@@ -174,6 +197,7 @@ impl World {
         self.omega.push(0.0);
         self.force.push([0.0; 2]);
         self.torque.push(0.0);
+        self.wall_zeta.push(0.0);
         self.rebuild_requested = true;
         self.forces_valid = false;
         self.pos.len() - 1
@@ -186,6 +210,7 @@ impl World {
         self.omega[g] = 0.0;
         self.force[g] = [0.0; 2];
         self.torque[g] = 0.0;
+        self.wall_zeta[g] = 0.0;
         self.neighbours.forget(g);
         self.rebuild_requested = true;
     }
@@ -438,9 +463,16 @@ fn contact_forces(p: &Params, w: &mut World, avx2: bool, dt_history: f64) {
         force,
         torque,
         fixed,
+        walls,
+        wall_zeta,
         neighbours,
         ..
     } = w;
+    if let Some(law) = &p.rough_walls {
+        wall_friction(
+            law, *walls, dt_history, pos, vel, omega, wall_zeta, force, torque,
+        );
+    }
     assert_eq!(
         neighbours.reference.len(),
         pos.len(),
@@ -575,7 +607,41 @@ fn fixed_pairs_body(
     }
 }
 
-/// Smooth walls: normal spring–dashpot only, no history (MODEL.md §3).
+/// The tangential part of rough walls (the normal part is [`wall_force`]'s):
+/// the contact law against a fixed, flat surface. For the left wall
+/// `n = +x`, `t = +y`; for the right wall `n = -x`, `t = -y`; the slip of
+/// the grain's surface is `v . t - R omega`.
+#[allow(clippy::too_many_arguments)]
+fn wall_friction(
+    law: &PairLaw,
+    walls: Walls,
+    dt: f64,
+    pos: &[[f64; 2]],
+    vel: &[[f64; 2]],
+    omega: &[f64],
+    zeta: &mut [f64],
+    force: &mut [[f64; 2]],
+    torque: &mut [f64],
+) {
+    let (lo, hi) = (walls.left + RADIUS, walls.right - RADIUS);
+    for k in 0..pos.len() {
+        let (x, v) = (pos[k][0], vel[k]);
+        let (xi, vn, side) = if x < lo {
+            (lo - x, v[0], 1.0)
+        } else if x > hi {
+            (x - hi, -v[0], -1.0)
+        } else {
+            zeta[k] = 0.0;
+            continue;
+        };
+        let vt = side * v[1] - RADIUS * omega[k];
+        let f = law.force(xi, vn, vt, &mut zeta[k], dt);
+        force[k][1] += side * f.tangential;
+        torque[k] += -RADIUS * f.tangential;
+    }
+}
+
+/// Normal force of the walls: spring–dashpot, no history (MODEL.md §3).
 #[inline(always)]
 fn wall_forces(
     law: &PairLaw,

@@ -9,6 +9,7 @@
 //! anticlockwise from the direction we came from), and stop at the first
 //! grain that touches the base right of the gap.
 
+use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// The geometry the arch detection needs, and nothing else.
@@ -107,6 +108,49 @@ fn walk(
     None
 }
 
+/// Which three grains of the blocking arch are removed to restart the flow
+/// (MODEL.md §4.6, §9). An arch of three or fewer is removed whole.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Removal {
+    /// Default: the keystone (the middle of the chain) and its two neighbours.
+    #[default]
+    Keystone,
+    /// The three arch grains nearest the outlet centre (often a tall arch's feet).
+    Nearest,
+    /// Three consecutive arch grains at a place drawn from the replica's generator.
+    Random,
+}
+
+/// The grains of `arch` to remove under `rule`; `outlet` is the outlet's
+/// centre. Only [`Removal::Random`] draws from `rng`, once per arch longer
+/// than three.
+pub fn grains_to_remove(
+    rule: Removal,
+    arch: &[usize],
+    pos: &[[f64; 2]],
+    outlet: [f64; 2],
+    rng: &mut impl rand::Rng,
+) -> Vec<usize> {
+    if arch.len() <= 3 {
+        return arch.to_vec();
+    }
+    match rule {
+        Removal::Keystone => keystone_and_neighbours(arch, pos),
+        Removal::Nearest => {
+            let d2 = |g: usize| (pos[g][0] - outlet[0]).powi(2) + (pos[g][1] - outlet[1]).powi(2);
+            let mut near = arch.to_vec();
+            near.sort_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)));
+            near.truncate(3);
+            near
+        }
+        Removal::Random => {
+            let start = rng.gen_range(0..=arch.len() - 3);
+            arch[start..start + 3].to_vec()
+        }
+    }
+}
+
 /// The grains to remove from an arch: the keystone (the middle of the chain;
 /// of two middles, the higher) and its two neighbours, or all of a short arch.
 pub fn keystone_and_neighbours(arch: &[usize], pos: &[[f64; 2]]) -> Vec<usize> {
@@ -129,6 +173,45 @@ mod tests {
         assert!((anticlockwise([0.0, -1.0], [1.0, 0.0]) - TAU / 4.0).abs() < 1e-12);
         assert!((anticlockwise([0.0, -1.0], [0.0, -1.0]) - TAU).abs() < 1e-12);
         assert!((anticlockwise([0.0, -1.0], [-1.0, 0.0]) - 3.0 * TAU / 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn removal_rules_pick_their_grains() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        // A tall arch: feet on the rims near the outlet, keystone high above.
+        let pos = vec![
+            [7.5, 0.5],
+            [7.3, 1.4],
+            [8.0, 2.2],
+            [9.0, 2.6],
+            [10.0, 2.2],
+            [10.8, 1.4],
+            [10.5, 0.5],
+        ];
+        let arch: Vec<usize> = (0..7).collect();
+        let c = [9.0, 0.0];
+        assert_eq!(
+            grains_to_remove(Removal::Keystone, &arch, &pos, c, &mut rng),
+            vec![2, 3, 4]
+        );
+        let mut near = grains_to_remove(Removal::Nearest, &arch, &pos, c, &mut rng);
+        near.sort();
+        assert_eq!(near, vec![0, 1, 6], "the feet and the nearer leg grain");
+        let mut starts = std::collections::BTreeSet::new();
+        for _ in 0..200 {
+            let r = grains_to_remove(Removal::Random, &arch, &pos, c, &mut rng);
+            assert!(r.windows(2).all(|w| w[1] == w[0] + 1), "consecutive: {r:?}");
+            starts.insert(r[0]);
+        }
+        assert_eq!(starts.len(), 5, "every place of the chain is drawn");
+        // Short arches go whole, whatever the rule, and draw nothing.
+        for rule in [Removal::Keystone, Removal::Nearest, Removal::Random] {
+            assert_eq!(
+                grains_to_remove(rule, &arch[..3], &pos, c, &mut rng),
+                vec![0, 1, 2]
+            );
+        }
     }
 
     #[test]

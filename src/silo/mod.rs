@@ -9,16 +9,44 @@ use crate::engine::contact::{INERTIA, RADIUS};
 use crate::engine::{self, Observer, Params, Scratch, World};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// What the outlet width `D` measures (MODEL.md §9).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutletConvention {
+    /// Default (MODEL.md §3): `D` is the free span between the rim grains'
+    /// surfaces; their centres sit at `W/2 +- (D + 1)/2`.
+    #[default]
+    Gap,
+    /// `D` is the distance of the rim grains' centres, at `W/2 +- D/2`: the
+    /// free span is `D - 1`.
+    Centres,
+}
+
+/// Where a passed or removed grain is put back (MODEL.md §4.4, §9).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reinjection {
+    /// Default: at rest, `reinjection_gap` above the local surface of the pile.
+    #[default]
+    Surface,
+    /// At rest, `reinjection_height` above the top of the pile as it settled
+    /// before the outlet opened: it falls onto the pile, as from a feed at the
+    /// top of a tall silo.
+    Top,
+}
 
 /// Geometry of the container.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geometry {
     /// Width `W` (walls at `x = 0` and `x = W`).
     pub width: f64,
-    /// Free width `D` of the outlet between the rim grains' surfaces.
+    /// Outlet width `D`, read by `convention`.
     pub outlet: f64,
     /// Spacing of the base grains' centres.
     pub base_spacing: f64,
+    pub convention: OutletConvention,
 }
 
 impl Geometry {
@@ -26,14 +54,24 @@ impl Geometry {
         0.5 * self.width
     }
 
+    /// Free span of the outlet between the rim grains' surfaces.
+    pub fn free_span(&self) -> f64 {
+        match self.convention {
+            OutletConvention::Gap => self.outlet,
+            OutletConvention::Centres => self.outlet - 2.0 * RADIUS,
+        }
+    }
+
     /// Centres (x) of the two rim grains that flank the outlet.
     pub fn rims(&self) -> (f64, f64) {
-        let half = 0.5 * (self.outlet + 2.0 * RADIUS);
+        let half = 0.5 * (self.free_span() + 2.0 * RADIUS);
         (self.centre() - half, self.centre() + half)
     }
 
-    /// The base: rim grains at `W/2 +- (D + 1)/2`, continued outward at the
-    /// base spacing up to the walls.
+    /// The base: rim grains at the outlet's edges, continued outward at the
+    /// base spacing up to the walls. Where the last grain leaves a wider gap
+    /// to the wall than the gaps between base grains (spacings above 1), a
+    /// grain centred on the wall closes it, so no grain can fall through.
     pub fn base(&self) -> Vec<[f64; 2]> {
         let (l, r) = self.rims();
         let eps = 1e-9;
@@ -42,11 +80,22 @@ impl Geometry {
             .take_while(|&x| x >= -eps)
             .map(|x| [x, 0.0])
             .collect();
-        left.reverse();
-        let right = (0..)
+        let mut right: Vec<[f64; 2]> = (0..)
             .map(|k| r + k as f64 * self.base_spacing)
             .take_while(|&x| x <= self.width + eps)
-            .map(|x| [x, 0.0]);
+            .map(|x| [x, 0.0])
+            .collect();
+        let gap = (self.base_spacing - 2.0 * RADIUS).max(0.0);
+        if left.last().is_some_and(|p| p[0] - RADIUS > gap + eps) {
+            left.push([0.0, 0.0]);
+        }
+        if right
+            .last()
+            .is_some_and(|p| self.width - p[0] - RADIUS > gap + eps)
+        {
+            right.push([self.width, 0.0]);
+        }
+        left.reverse();
         left.into_iter().chain(right).collect()
     }
 
@@ -212,7 +261,15 @@ pub struct Silo {
     pub world: World,
     pub scratch: Scratch,
     pub tracker: Tracker,
+    pub reinjection: Reinjection,
+    /// [`Reinjection::Surface`]: gap between the local surface and a
+    /// relocated grain's bottom.
     pub reinjection_gap: f64,
+    /// [`Reinjection::Top`]: height of the release above the settled pile's top.
+    pub reinjection_height: f64,
+    /// [`Reinjection::Top`]: the settled pile's top (the highest grain's
+    /// top), measured when the outlet opened.
+    pub settled_top: Option<f64>,
     pub open: bool,
     /// Sample the energies (and whether relocated grains have landed) every
     /// this many steps; passages and relocations are seen at every step.
@@ -221,12 +278,7 @@ pub struct Silo {
 
 impl Silo {
     /// An empty silo with its outlet closed by the plug.
-    pub fn new(
-        geometry: Geometry,
-        params: Params,
-        reinjection_gap: f64,
-        relocate_below: f64,
-    ) -> Self {
+    pub fn new(geometry: Geometry, params: Params, relocate_below: f64) -> Self {
         let mut fixed = geometry.base();
         fixed.extend(geometry.plug());
         let world = World::new(
@@ -247,7 +299,10 @@ impl Silo {
                 relocate_below,
                 ..Tracker::default()
             },
-            reinjection_gap,
+            reinjection: Reinjection::Surface,
+            reinjection_gap: 1.0,
+            reinjection_height: 20.0,
+            settled_top: None,
             open: false,
             energy_every: 1,
         }
@@ -311,10 +366,12 @@ impl Silo {
         self.tracker.in_flight.resize(n, false);
     }
 
-    /// Open the outlet: remove the plug.
+    /// Open the outlet: remove the plug, and note the settled pile's top.
     pub fn open_outlet(&mut self) {
         self.world.set_fixed(self.geometry.base());
         self.open = true;
+        let top = self.world.pos.iter().map(|p| p[1]).fold(0.0, f64::max) + RADIUS;
+        self.settled_top = Some(top);
     }
 
     pub fn time(&self) -> f64 {
@@ -380,8 +437,9 @@ impl Silo {
         h
     }
 
-    /// Relocate grain `g` at rest about one gap above the pile's surface, at a
-    /// random `x` where it overlaps nothing (MODEL.md §4.4).
+    /// Relocate grain `g` at rest at a random `x` where it overlaps nothing:
+    /// about one gap above the pile's surface (MODEL.md §4.4), or at the
+    /// release height of [`Reinjection::Top`].
     pub fn relocate_on_top(&mut self, g: usize, rng: &mut ChaCha8Rng) {
         let (x0, x1) = (RADIUS, self.geometry.width - RADIUS);
         let mut lift = 0.0;
@@ -389,7 +447,11 @@ impl Silo {
             let mut found = None;
             for _ in 0..100 {
                 let x = rng.gen_range(x0..=x1);
-                let y = self.surface_at(x, g) + self.reinjection_gap + RADIUS + lift;
+                let base = match (self.reinjection, self.settled_top) {
+                    (Reinjection::Top, Some(top)) => top + self.reinjection_height,
+                    _ => self.surface_at(x, g) + self.reinjection_gap,
+                };
+                let y = base + RADIUS + lift;
                 let free = self.world.pos.iter().enumerate().all(|(k, q)| {
                     k == g || (q[0] - x).powi(2) + (q[1] - y).powi(2) >= 4.0 * RADIUS * RADIUS
                 });
@@ -513,6 +575,7 @@ mod tests {
                 width: 18.0,
                 outlet: d,
                 base_spacing: 0.5,
+                convention: OutletConvention::Gap,
             };
             let base = g.base();
             let (l, r) = g.rims();
