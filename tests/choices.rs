@@ -1,0 +1,432 @@
+//! The open modelling choices of MODEL.md §9, each tested against the
+//! physics it stands for, so that a choice ignored or wired wrong fails:
+//! stiffness relative to weight, the outlet convention, reinjection from a
+//! height, which arch grains are removed, the clog threshold read as "the
+//! value before opening", the base of spacing 1.5 and frictional side walls.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use silo::config::{Config, RestEnergy};
+use silo::engine::contact::{ContactLaw, Scaling, RADIUS};
+use silo::engine::{self, Params, Scratch, Walls, World};
+use silo::protocol::{Event, Replica};
+use silo::series::{self, RunOptions};
+use silo::silo::arch::Removal;
+use silo::silo::{Geometry, OutletConvention, Reinjection};
+
+fn small_config(grains: u32) -> Config {
+    let mut c = Config::default();
+    c.silo.width = 8.0;
+    c.silo.outlet = 2.5;
+    c.silo.grains = grains;
+    c.protocol.clog_window = 3000;
+    c
+}
+
+/// The replica of `cfg` advanced until its outlet opens.
+fn opened(cfg: &Config) -> Replica {
+    let mut r = Replica::new(cfg, 0, cfg.avalanches).unwrap();
+    loop {
+        if let Some(Event::Opened { .. }) = r.advance().unwrap() {
+            return r;
+        }
+    }
+}
+
+/// One grain dropped onto one fixed grain, left to come to rest: its overlap.
+fn resting_overlap(law: &ContactLaw, gravity: f64) -> f64 {
+    let p = Params::new(law, 1e-5, gravity, 0.2);
+    let mut w = World::new(
+        vec![[0.0, 0.0]],
+        Walls {
+            left: -50.0,
+            right: 50.0,
+        },
+    );
+    w.add_grain([0.0, 1.0], [0.0, 0.0]);
+    let mut s = Scratch::default();
+    for _ in 0..100_000 {
+        engine::step(&p, &mut w, &mut s, &mut ());
+    }
+    assert!(w.vel[0][1].abs() < 1e-9, "not at rest: v = {:?}", w.vel[0]);
+    1.0 - w.pos[0][1]
+}
+
+#[test]
+fn weight_scaling_keeps_a_grain_equally_sunk_under_its_weight_at_every_gravity() {
+    let reference = ContactLaw::default();
+    let weight = ContactLaw {
+        scaling: Scaling::Weight,
+        ..ContactLaw::default()
+    };
+    // Statics: k_n xi = m Gamma g, so xi = Gamma / k_n in units of d.
+    let xi_ref_4 = resting_overlap(&reference, 4.0);
+    assert!(
+        (xi_ref_4 - 4.0 / reference.kn).abs() < 1e-3 * xi_ref_4,
+        "{xi_ref_4}"
+    );
+    for gravity in [0.25, 4.0] {
+        let xi = resting_overlap(&weight, gravity);
+        assert!(
+            (xi - 1.0 / weight.kn).abs() < 1e-3 * xi,
+            "weight scaling at Gamma = {gravity}: overlap {xi}, expected {}",
+            1.0 / weight.kn
+        );
+    }
+    // Dynamics: the same restitution, a contact time shorter by Gamma^0.5.
+    let (e1, t1) = weight.at_gravity(1.0).head_on(0.5).unwrap();
+    let (e9, t9) = weight.at_gravity(9.0).head_on(0.5).unwrap();
+    assert!((e9 - e1).abs() < 1e-12 && (t9 - t1 / 3.0).abs() < 1e-12);
+    assert_eq!(reference.at_gravity(9.0), reference);
+}
+
+#[test]
+fn the_time_step_limit_follows_the_scaled_contact_time() {
+    let mut c = Config::default();
+    c.protocol.gravity = 10.0;
+    c.numerics.dt = Some(5e-4);
+    // Reference: t_c = 9.47e-3, the limit t_c/9 = 1.05e-3 admits 5e-4 (with a warning).
+    assert!(!c.validate().unwrap().is_empty());
+    c.contact.scaling = Scaling::Weight;
+    let err = c.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("numerics.dt") && err.contains("2.995e-3") && err.contains("weight"),
+        "{err}"
+    );
+    // The scheduled step at Gamma = 10 (1.67e-5) is fine either way.
+    c.numerics.dt = None;
+    assert!(c.validate().is_ok());
+}
+
+#[test]
+fn the_centres_convention_puts_the_rim_centres_d_apart() {
+    for (convention, free) in [
+        (OutletConvention::Gap, 3.0),
+        (OutletConvention::Centres, 2.0),
+    ] {
+        let g = Geometry {
+            width: 18.0,
+            outlet: 3.0,
+            base_spacing: 0.5,
+            convention,
+        };
+        let (l, r) = g.rims();
+        assert!(
+            ((r - l) - (free + 2.0 * RADIUS)).abs() < 1e-12,
+            "{convention:?}"
+        );
+        assert!((0.5 * (l + r) - 9.0).abs() < 1e-12);
+        assert_eq!(g.free_span(), free);
+    }
+    // Wired through the configuration into the silo the protocol builds.
+    let mut c = small_config(30);
+    c.silo.outlet = 3.0;
+    c.silo.outlet_convention = OutletConvention::Centres;
+    let r = Replica::new(&c, 0, 1).unwrap();
+    let (l, rr) = r.silo.geometry.rims();
+    assert!(((rr - l) - 3.0).abs() < 1e-12);
+    // D = 1.8 leaves a free span of 0.8 under "centres": nothing can pass.
+    c.silo.outlet = 1.8;
+    let err = c.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("silo.outlet") && err.contains("D > 2"),
+        "{err}"
+    );
+    c.silo.outlet_convention = OutletConvention::Gap;
+    assert!(c.validate().is_ok());
+}
+
+#[test]
+fn top_reinjection_releases_grains_at_a_fixed_height_above_the_settled_pile() {
+    let mut c = small_config(60);
+    c.silo.reinjection = Reinjection::Top;
+    c.silo.reinjection_height = 5.0;
+    let mut r = opened(&c);
+    let top = r
+        .silo
+        .world
+        .pos
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::MIN, f64::max)
+        + RADIUS;
+    assert_eq!(r.silo.settled_top, Some(top));
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for g in [0, 17, 42] {
+        r.silo.relocate_on_top(g, &mut rng);
+        let y = r.silo.world.pos[g][1];
+        // Released at rest, 5 d above the settled top (or a diameter higher
+        // per lift, if the place was taken by a grain released before).
+        let lifts = (y - (top + 5.0 + RADIUS)) / (2.0 * RADIUS);
+        assert!(
+            lifts > -1e-9 && (lifts - lifts.round()).abs() < 1e-9,
+            "y = {y}, top = {top}"
+        );
+        assert_eq!(r.silo.world.vel[g], [0.0, 0.0]);
+    }
+    // The surface rule puts a grain about one gap above the local surface.
+    let mut s = opened(&small_config(60));
+    s.silo.relocate_on_top(17, &mut rng);
+    let y = s.silo.world.pos[17][1];
+    assert!(
+        y < top + c.silo.reinjection_gap + 1.0 + 1e-9,
+        "y = {y}, top = {top}"
+    );
+}
+
+/// A tiny series' avalanches.csv under `cfg`.
+fn series_csv(cfg: &Config) -> Vec<u8> {
+    let d = tempfile::tempdir().unwrap();
+    series::run_series(cfg, d.path(), &RunOptions::quiet(1)).unwrap();
+    std::fs::read(d.path().join(series::AVALANCHES_FILE)).unwrap()
+}
+
+#[test]
+fn each_removal_rule_takes_its_own_grains_and_so_its_own_course() {
+    let mut c = small_config(60);
+    c.avalanches = 3;
+    c.seed = 4;
+    let runs: Vec<Vec<u8>> = [Removal::Keystone, Removal::Nearest, Removal::Random]
+        .into_iter()
+        .map(|rule| {
+            c.protocol.removal = rule;
+            series_csv(&c)
+        })
+        .collect();
+    // The same fill and the same first clog; the rules part at the first arch.
+    let first_row = |b: &[u8]| {
+        String::from_utf8_lossy(b)
+            .lines()
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(first_row(&runs[0]), first_row(&runs[1]));
+    assert_ne!(runs[0], runs[1], "keystone vs nearest");
+    assert_ne!(runs[0], runs[2], "keystone vs random");
+    assert_ne!(runs[1], runs[2], "nearest vs random");
+}
+
+#[test]
+fn the_opening_threshold_is_the_mean_kinetic_energy_of_the_quiet_window() {
+    let mut c = small_config(60);
+    c.protocol.rest_energy = RestEnergy::Opening;
+    let window = c.protocol.clog_window as usize;
+    let mut r = Replica::new(&c, 0, 1).unwrap();
+    let mut last: std::collections::VecDeque<f64> = Default::default();
+    loop {
+        let event = r.advance().unwrap();
+        last.push_back(r.silo.world.kinetic_energy());
+        if last.len() > window {
+            last.pop_front();
+        }
+        if let Some(Event::Opened { .. }) = event {
+            break;
+        }
+    }
+    let mean = last.iter().sum::<f64>() / window as f64;
+    let got = r.opening_mean.unwrap();
+    assert!((got - mean).abs() < 1e-9 * mean, "{got} vs {mean}");
+    assert!(got <= r.e_rest() && got > 0.0);
+    assert_eq!(r.clog_threshold(), got);
+    // The default keeps epsilon N Gamma for the clogs too.
+    let d = opened(&small_config(60));
+    assert_eq!(d.clog_threshold(), d.e_rest());
+    assert!(d.opening_mean.unwrap() < d.e_rest());
+}
+
+#[test]
+fn a_lower_clog_threshold_detects_the_first_clog_later() {
+    // Same fill, same flow: only the threshold differs, so the stricter one
+    // (the opening energy, below epsilon N Gamma) cannot declare a clog sooner.
+    let mut c = small_config(60);
+    c.avalanches = 1;
+    let clog_tau = |b: &[u8]| -> f64 {
+        let text = String::from_utf8_lossy(b).to_string();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let col = header.iter().position(|h| *h == "clog_tau").unwrap();
+        text.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(col)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let per_grain = clog_tau(&series_csv(&c));
+    c.protocol.rest_energy = RestEnergy::Opening;
+    let opening = clog_tau(&series_csv(&c));
+    assert!(
+        opening > per_grain,
+        "opening {opening} vs per grain {per_grain}"
+    );
+}
+
+#[test]
+fn a_base_of_spacing_one_and_a_half_holds_every_grain() {
+    let g = Geometry {
+        width: 8.0,
+        outlet: 2.5,
+        base_spacing: 1.5,
+        convention: OutletConvention::Gap,
+    };
+    let mut all = g.base();
+    all.extend(g.plug());
+    all.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    // Surfaces at most 0.5 apart everywhere, the walls included.
+    assert!(all[0][0] - RADIUS <= 0.5 + 1e-9, "{:?}", all[0]);
+    assert!(8.0 - all[all.len() - 1][0] - RADIUS <= 0.5 + 1e-9);
+    for w in all.windows(2) {
+        assert!(w[1][0] - w[0][0] - 2.0 * RADIUS <= 0.5 + 1e-9, "{w:?}");
+    }
+    // A heavy pile on it rests above the base, in its dimples...
+    let mut c = small_config(60);
+    c.silo.base_spacing = 1.5;
+    c.protocol.gravity = 3.0;
+    c.avalanches = 2;
+    let mut r = opened(&c);
+    let lowest = r
+        .silo
+        .world
+        .pos
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::MAX, f64::min);
+    // A grain between two base grains 1.5 apart sits sqrt(1 - 0.75^2) = 0.66 up.
+    assert!(lowest > 0.6, "lowest centre {lowest}");
+    // ...and once open, grains leave only through the outlet (a grain
+    // below the base elsewhere stops the run with an error).
+    while !r.is_finished() {
+        r.advance().unwrap();
+    }
+    assert!(r.total_passages > 0);
+}
+
+/// A grain thrown obliquely at a wall with no gravity: (v_y, omega) after.
+fn bounce_off_wall(mu: f64, left: bool) -> ([f64; 2], f64) {
+    let law = ContactLaw::default();
+    let p = Params::new(&law, 1e-5, 0.0, 0.2).with_wall_friction(mu);
+    let mut w = World::new(
+        vec![],
+        Walls {
+            left: 0.0,
+            right: 10.0,
+        },
+    );
+    let (x, vx) = if left { (0.6, -1.0) } else { (9.4, 1.0) };
+    w.add_grain([x, 5.0], [vx, -1.0]);
+    let mut s = Scratch::default();
+    for _ in 0..20_000 {
+        engine::step(&p, &mut w, &mut s, &mut ());
+    }
+    assert!(w.vel[0][0] * vx < 0.0, "bounced back");
+    assert_eq!(w.wall_zeta[0], 0.0, "the spring is forgotten once clear");
+    (w.vel[0], w.omega[0])
+}
+
+#[test]
+fn frictional_walls_brake_and_spin_a_grain_within_the_coulomb_limit() {
+    for left in [true, false] {
+        let (v, omega) = bounce_off_wall(0.0, left);
+        assert_eq!(
+            (v[1], omega),
+            (-1.0, 0.0),
+            "smooth walls: no tangential impulse"
+        );
+        let (v, omega) = bounce_off_wall(0.5, left);
+        // Friction opposes the downward slip: v_y rises, and the grain rolls
+        // down the wall (clockwise at the left wall, anticlockwise at the right).
+        let dvy = v[1] + 1.0;
+        let dvx = (v[0].abs() + 1.0) * 1.0; // |delta v_x|
+        assert!(dvy > 0.01, "left = {left}: delta v_y = {dvy}");
+        assert!(dvy <= 0.5 * dvx * (1.0 + 1e-6), "Coulomb: {dvy} > mu {dvx}");
+        assert!(
+            if left { omega < 0.0 } else { omega > 0.0 },
+            "omega = {omega}"
+        );
+        // Angular impulse is R times the tangential one: I delta omega = R m delta v_y.
+        assert!(
+            (0.125 * omega.abs() - RADIUS * dvy).abs() < 1e-6,
+            "{omega} {dvy}"
+        );
+    }
+}
+
+/// Two grains side by side, wedged between walls 1.99 apart, after `t` tau
+/// under gravity: how far they fell.  (A settled column of a loose fill in a
+/// narrow silo shows the same thing: its grains roll, the wall springs stay
+/// nearly unloaded, and the walls carry almost none of the weight.)
+fn wedged_pair_drop(mu: f64, t: f64) -> f64 {
+    let dt = 1e-5;
+    let p = Params::new(&ContactLaw::default(), dt, 1.0, 0.2).with_wall_friction(mu);
+    let mut w = World::new(
+        vec![],
+        Walls {
+            left: 0.0,
+            right: 1.99,
+        },
+    );
+    w.add_grain([0.4975, 5.0], [0.0, 0.0]);
+    w.add_grain([1.4925, 5.0], [0.0, 0.0]);
+    let mut s = Scratch::default();
+    for _ in 0..(t / dt).round() as usize {
+        engine::step(&p, &mut w, &mut s, &mut ());
+    }
+    5.0 - 0.5 * (w.pos[0][1] + w.pos[1][1])
+}
+
+#[test]
+fn a_wedged_pair_rolls_down_frictional_walls_at_two_thirds_of_g() {
+    // Each wall is pressed with ~k_n * 0.0033 = 330 m g, far more than the
+    // friction rolling needs, so the pair rolls without slipping: grain 0
+    // clockwise, grain 1 anticlockwise, their surfaces at rest against each
+    // other and against the walls. For a disk (I = m R^2 / 2) rolling down a
+    // wall, m a = m g - F_t and I a / R = F_t R, so a = 2 g / 3.
+    let fell = wedged_pair_drop(0.5, 0.5);
+    let rolling = 2.0 / 3.0 * 0.5 * 0.5 * 0.5;
+    assert!(
+        (fell - rolling).abs() < 1e-5,
+        "fell {fell}, rolling {rolling}"
+    );
+    // Smooth walls: free fall, g t^2 / 2.
+    let fell = wedged_pair_drop(0.0, 0.5);
+    assert!((fell - 0.125).abs() < 1e-6, "fell {fell}");
+}
+
+#[test]
+fn a_replica_with_every_new_choice_resumes_bit_for_bit() {
+    let mut c = small_config(60);
+    c.avalanches = 3;
+    c.contact.scaling = Scaling::Weight;
+    c.protocol.gravity = 2.0;
+    c.silo.wall_friction = 0.5;
+    c.silo.reinjection = Reinjection::Top;
+    c.protocol.rest_energy = RestEnergy::Opening;
+    c.protocol.removal = Removal::Random;
+    let c = c.resolved();
+    let mut a = opened(&c);
+    for _ in 0..30_000 {
+        a.advance().unwrap();
+    }
+    let mut b = Replica::restore(&c, a.state()).unwrap();
+    while !a.is_finished() {
+        a.advance().unwrap();
+        b.advance().unwrap();
+    }
+    assert!(b.is_finished());
+    assert_eq!(a.records, b.records);
+    let bits = |r: &Replica| -> Vec<u64> {
+        r.silo
+            .world
+            .pos
+            .iter()
+            .flat_map(|p| [p[0].to_bits(), p[1].to_bits()])
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert!(
+        a.silo.world.wall_zeta.iter().any(|&z| z != 0.0),
+        "walls in use"
+    );
+}
