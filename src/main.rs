@@ -245,6 +245,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         jobs: a.jobs,
         progress: !a.quiet && std::io::stderr().is_terminal(),
         in_plan_order: a.in_plan_order,
+        interrupt: Some(interrupt_flag()?),
     };
     let report = silo::sweep::run_sweep(&plan, &out, &opts)?;
     print!("{}", report.table());
@@ -547,11 +548,7 @@ fn run(args: RunArgs) -> Result<()> {
         "invalid --checkpoint-every {}: must be a number of seconds > 0",
         args.checkpoint_every
     );
-    let interrupt = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, Arc::clone(&interrupt))
-            .context("cannot install signal handlers")?;
-    }
+    let interrupt = interrupt_flag()?;
     let opts = RunOptions {
         progress: !args.quiet && std::io::stderr().is_terminal(),
         threads: args.threads,
@@ -587,6 +584,16 @@ fn run(args: RunArgs) -> Result<()> {
         }
         Err(e) => Err(e),
     }
+}
+
+/// A flag raised by SIGINT or SIGTERM: runs checkpoint and stop on it.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&interrupt))
+            .context("cannot install signal handlers")?;
+    }
+    Ok(interrupt)
 }
 
 fn main() {

@@ -586,6 +586,9 @@ pub struct SweepOptions {
     /// slowest first: a campaign that spans sessions then finishes whole
     /// variants early. Changes no result.
     pub in_plan_order: bool,
+    /// Set by a signal handler: every running series checkpoints and stops,
+    /// no new one starts; running the sweep again continues them.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// What became of one series.
@@ -864,13 +867,28 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
 
     // A shared queue in cost order: each job takes the next series when free.
     let next = AtomicUsize::new(0);
+    let interrupted = || {
+        opts.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    };
     let results: Mutex<Vec<(usize, Result<u64>)>> = Mutex::new(vec![]);
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 while let Some(&i) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    if interrupted() {
+                        break;
+                    }
                     let (folder, partial) = paths(&specs[i]);
-                    let r = run_one(&specs[i].config, &folder, &partial, 1, &|| bar.inc(1));
+                    let r = run_one(
+                        &specs[i].config,
+                        &folder,
+                        &partial,
+                        1,
+                        opts.interrupt.clone(),
+                        &|| bar.inc(1),
+                    );
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));
                     results.lock().expect("no job panicked").push((i, r));
@@ -879,6 +897,14 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
         }
     });
     bar.finish_and_clear();
+    if interrupted() {
+        let results = results.into_inner().expect("no job panicked");
+        let stopped = results.iter().filter(|(_, r)| r.is_err()).count();
+        bail!(
+            "interrupted: {stopped} running series checkpointed in their .partial folders; run the same sweep again to continue ({} finished in all)",
+            specs.len() - todo.len() + results.len() - stopped
+        );
+    }
 
     let mut grain_steps = 0;
     for (i, r) in results.into_inner().expect("no job panicked") {
@@ -972,7 +998,14 @@ pub fn run_series_at(
     match prepare_series(&folder, &partial, &spec.config)? {
         State::Finished => Ok(Outcome::Skipped),
         State::ToRun => {
-            run_one(&spec.config, &folder, &partial, threads.max(1), &|| {})?;
+            run_one(
+                &spec.config,
+                &folder,
+                &partial,
+                threads.max(1),
+                None,
+                &|| {},
+            )?;
             Ok(Outcome::Ran)
         }
     }
@@ -996,6 +1029,7 @@ fn run_one(
     folder: &Path,
     partial: &Path,
     threads: usize,
+    interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<u64> {
     let resume = partial.exists() && resumable(partial, cfg);
@@ -1008,6 +1042,7 @@ fn run_one(
         .with_context(|| format!("cannot create {}", partial.display()))?;
     let opts = RunOptions {
         resume,
+        interrupt,
         ..RunOptions::quiet(threads)
     };
     let result = series::run_series_observed(cfg, partial, &opts, on_avalanche)?;

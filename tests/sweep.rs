@@ -342,3 +342,158 @@ fn an_interrupted_series_continues_from_its_checkpoints() {
         serde_json::from_slice(&std::fs::read(folder.join("provenance.json")).unwrap()).unwrap();
     assert_eq!(sessions.len(), 2, "continued, not started over");
 }
+
+#[test]
+fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let flag = Arc::new(AtomicBool::new(false));
+    let raiser = {
+        let (flag, dir) = (Arc::clone(&flag), dir.clone());
+        std::thread::spawn(move || {
+            // Raise it as soon as a series is under way (as SIGINT would).
+            while !std::fs::read_dir(dir.join("series")).is_ok_and(|mut d| {
+                d.any(|e| {
+                    e.unwrap()
+                        .file_name()
+                        .to_string_lossy()
+                        .ends_with(".partial")
+                })
+            }) {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            flag.store(true, Ordering::Relaxed);
+        })
+    };
+    let stopping = SweepOptions {
+        interrupt: Some(Arc::clone(&flag)),
+        ..opts(1)
+    };
+    let err = format!("{:#}", run_sweep(&plan(), &dir, &stopping).unwrap_err());
+    raiser.join().unwrap();
+    assert!(
+        err.contains("interrupted") && err.contains("run the same sweep again"),
+        "{err}"
+    );
+    let partials: Vec<PathBuf> = std::fs::read_dir(dir.join("series"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert_eq!(partials.len(), 1, "one series was running: {partials:?}");
+    assert!(partials[0].join("checkpoint/replica-000.bin").is_file());
+    let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert_eq!(report.run + report.skipped, 4);
+    for (folder, _, _) in FOLDERS {
+        assert_eq!(
+            std::fs::read(dir.join(folder).join("avalanches.csv")).unwrap(),
+            std::fs::read(shared().join(folder).join("avalanches.csv")).unwrap(),
+            "{folder}"
+        );
+    }
+}
+
+/// [`plan`] on one point, with two varied keys and one multi-key variant.
+fn variant_plan() -> SweepPlan {
+    let (_, v) = silo::sweep::parse_vary("protocol.removal=nearest").unwrap();
+    let mut p = plan();
+    p.outlets = vec![2.5];
+    p.gravities = vec![1.0];
+    p.vary.insert("protocol.removal".into(), v);
+    p.vary.insert(
+        "silo.wall_friction".into(),
+        vec![silo::sweep::parse_value("0.5")],
+    );
+    p.variants
+        .push(silo::sweep::parse_variant("silo.width=9 silo.grains=70").unwrap());
+    p
+}
+
+#[test]
+fn a_variant_sweep_runs_each_variant_into_its_own_folder_with_the_same_seeds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("variants");
+    let report = run_sweep(&variant_plan(), &dir, &opts(2)).unwrap();
+    assert_eq!(report.run, 4, "{}", report.table());
+    let names = [
+        "baseline",
+        "protocol.removal=nearest",
+        "silo.wall_friction=0.5",
+        "silo.grains=70,silo.width=9.0",
+    ];
+    let mut seeds = vec![];
+    for name in names {
+        let f = dir.join("series").join(name).join("D2.5_G1");
+        let cfg = Config::from_file(&f.join("config.toml")).unwrap();
+        seeds.push(cfg.seed);
+        assert!(f.join("summary.json").is_file(), "{name}");
+        match name {
+            "protocol.removal=nearest" => {
+                assert_eq!(cfg.protocol.removal, silo::silo::arch::Removal::Nearest)
+            }
+            "silo.wall_friction=0.5" => assert_eq!(cfg.silo.wall_friction, 0.5),
+            "silo.grains=70,silo.width=9.0" => {
+                assert_eq!((cfg.silo.grains, cfg.silo.width), (70, 9.0))
+            }
+            _ => assert_eq!(cfg, plan().series().unwrap()[1].config),
+        }
+    }
+    assert!(
+        seeds.iter().all(|&s| s == seeds[0]),
+        "same (D, Gamma), same seed"
+    );
+    // The baseline is the flat sweep's series, bit for bit.
+    assert_eq!(
+        std::fs::read(dir.join("series/baseline/D2.5_G1/avalanches.csv")).unwrap(),
+        std::fs::read(shared().join("series/D2.5_G1/avalanches.csv")).unwrap()
+    );
+    // sweep.toml resumes it: nothing to do; another set of variants is refused.
+    let (back, _) = SweepPlan::from_toml_file(&dir.join("sweep.toml")).unwrap();
+    assert_eq!(back, variant_plan());
+    let again = run_sweep(&back, &dir, &opts(2)).unwrap();
+    assert_eq!((again.run, again.skipped), (0, 4));
+    let mut other = variant_plan();
+    other.vary.remove("silo.wall_friction");
+    let err = format!("{:#}", run_sweep(&other, &dir, &opts(1)).unwrap_err());
+    assert!(
+        err.contains("different sweep") && err.contains("vary"),
+        "{err}"
+    );
+}
+
+#[test]
+fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
+    let mut p = variant_plan();
+    assert_eq!(p.variants().unwrap().len(), 4);
+    p.design = silo::sweep::Design::Full;
+    // 2 x 2 products of (base, value) for the two keys, then the variant.
+    let names: Vec<String> = p.variants().unwrap().into_iter().map(|v| v.name).collect();
+    assert_eq!(
+        names,
+        [
+            "baseline",
+            "silo.wall_friction=0.5",
+            "protocol.removal=nearest",
+            "protocol.removal=nearest,silo.wall_friction=0.5",
+            "silo.grains=70,silo.width=9.0",
+        ]
+    );
+    for (arg, named) in [
+        ("silo.widht=30", "unknown configuration key `silo.widht`"),
+        ("silo.outlet=4", "`silo.outlet` is set per series"),
+        ("silo=3", "`silo` is a table"),
+        ("silo.grains=many", "silo.grains"),
+        ("protocol.removal=keystone/x", "path separator"),
+    ] {
+        let mut p = plan();
+        let (k, v) = silo::sweep::parse_vary(arg).unwrap();
+        p.vary.insert(k, v);
+        let err = format!("{:#}", p.validate().unwrap_err());
+        assert!(err.contains(named), "{arg}: {err}");
+    }
+    assert!(silo::sweep::parse_vary("contact.damping").is_err());
+    assert!(silo::sweep::parse_vary("contact.damping=").is_err());
+    assert!(silo::sweep::parse_variant("silo.width=30 silo.width=31").is_err());
+}
