@@ -13,7 +13,7 @@
 
 use crate::config::{Config, RestEnergy};
 use crate::engine::Params;
-use crate::silo::{arch, Geometry, Silo, SiloError};
+use crate::silo::{arch, BottomLoads, Geometry, Silo, SiloError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -145,6 +145,9 @@ pub struct Replica {
     pub opening_energy: Option<f64>,
     /// Mean kinetic energy over the quiet window that opened the outlet.
     pub opening_mean: Option<f64>,
+    /// Loads on the closed outlet and the bottom of the settled pile, just
+    /// before the outlet opened.
+    pub opening_loads: Option<BottomLoads>,
     pub total_passages: u64,
     /// Keep the state of the silo at each clog, before the arch is broken
     /// (for snapshots).
@@ -168,6 +171,7 @@ pub struct ReplicaState {
     pub zero_run: u32,
     pub opening_energy: Option<f64>,
     pub opening_mean: Option<f64>,
+    pub opening_loads: Option<BottomLoads>,
     pub settled_top: Option<f64>,
     pub total_passages: u64,
 }
@@ -188,6 +192,7 @@ impl Replica {
             zero_run: self.zero_run,
             opening_energy: self.opening_energy,
             opening_mean: self.opening_mean,
+            opening_loads: self.opening_loads,
             settled_top: self.silo.settled_top,
             total_passages: self.total_passages,
         }
@@ -206,6 +211,7 @@ impl Replica {
         r.zero_run = state.zero_run;
         r.opening_energy = state.opening_energy;
         r.opening_mean = state.opening_mean;
+        r.opening_loads = state.opening_loads;
         r.silo.settled_top = state.settled_top;
         r.total_passages = state.total_passages;
         r.clog_threshold = r.threshold_after_opening();
@@ -283,6 +289,7 @@ impl Replica {
             include_transient: cfg.protocol.include_transient,
             opening_energy: None,
             opening_mean: None,
+            opening_loads: None,
             total_passages: 0,
             keep_clogs: false,
             last_clog: None,
@@ -348,6 +355,7 @@ impl Replica {
                 if *quiet >= self.window {
                     self.opening_mean = Some(*quiet_sum / *quiet as f64);
                     self.clog_threshold = self.threshold_after_opening();
+                    self.opening_loads = Some(self.silo.bottom_loads());
                     self.silo.open_outlet();
                     self.opening_energy = Some(step.kinetic_energy);
                     self.phase = Phase::Flowing(Flow {

@@ -94,6 +94,15 @@ pub struct Summary {
     pub opening_mean_kinetic_energy: Vec<f64>,
     /// The threshold each replica's clogs were detected against (m g d).
     pub clog_threshold: Vec<f64>,
+    /// Pressure on the closed outlet of each replica's settled pile: the
+    /// vertical load on the plug over the outlet's free span (m g / d).
+    pub outlet_pressure: Vec<f64>,
+    /// Mean pressure on the bottom of each settled pile: the load on base
+    /// and plug over the width (m g / d).
+    pub bottom_pressure: Vec<f64>,
+    /// The weight of the grains over the width, `N Gamma / W` (m g / d): the
+    /// bottom pressure if the walls carry nothing.
+    pub weight_per_width: f64,
     pub clog_window_steps: u64,
     pub clog_window_tau: f64,
     pub transients_excluded: bool,
@@ -366,6 +375,21 @@ pub fn run_series_observed(
             .map(|r| r.opening_mean.unwrap_or(f64::NAN))
             .collect(),
         clog_threshold: replicas.iter().map(|r| r.clog_threshold()).collect(),
+        outlet_pressure: replicas
+            .iter()
+            .map(|r| {
+                r.opening_loads
+                    .map_or(f64::NAN, |l| l.plug / r.silo.geometry.free_span())
+            })
+            .collect(),
+        bottom_pressure: replicas
+            .iter()
+            .map(|r| {
+                r.opening_loads
+                    .map_or(f64::NAN, |l| l.bottom / cfg.silo.width)
+            })
+            .collect(),
+        weight_per_width: f64::from(cfg.silo.grains) * cfg.protocol.gravity / cfg.silo.width,
         clog_window_steps: cfg.protocol.clog_window,
         clog_window_tau: cfg.protocol.clog_window as f64 * dt,
         transients_excluded: !cfg.protocol.include_transient,

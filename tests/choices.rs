@@ -430,3 +430,28 @@ fn a_replica_with_every_new_choice_resumes_bit_for_bit() {
         "walls in use"
     );
 }
+
+#[test]
+fn the_bottom_of_a_settled_pile_between_smooth_walls_carries_its_whole_weight() {
+    let mut c = small_config(60);
+    c.protocol.gravity = 2.0;
+    let r = opened(&c);
+    let loads = r.opening_loads.unwrap();
+    let weight = 60.0 * 2.0;
+    assert!((loads.bottom - weight).abs() < 0.01 * weight, "{loads:?}");
+    // The plug spans 2.5 + 1 of the 8 d: a fair share of the load, not all.
+    assert!(
+        loads.plug > 0.1 * weight && loads.plug < 0.9 * weight,
+        "{loads:?}"
+    );
+    // summary.json reports them as pressures.
+    let d = tempfile::tempdir().unwrap();
+    c.avalanches = 1;
+    series::run_series(&c, d.path(), &RunOptions::quiet(1)).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("summary.json")).unwrap()).unwrap();
+    let bottom = s["bottom_pressure"][0].as_f64().unwrap();
+    assert!((bottom - weight / 8.0).abs() < 0.01 * weight / 8.0, "{s}");
+    assert_eq!(s["weight_per_width"].as_f64(), Some(weight / 8.0));
+    assert!(s["outlet_pressure"][0].as_f64().unwrap() > 0.0);
+}

@@ -206,6 +206,15 @@ impl Observer for PassagesOnly<'_> {
     fn finish(&mut self, _: ()) {}
 }
 
+/// Vertical loads on the bottom of the silo (m g), see [`Silo::bottom_loads`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BottomLoads {
+    /// On the plug grains that close the outlet.
+    pub plug: f64,
+    /// On every fixed grain: base and plug.
+    pub bottom: f64,
+}
+
 /// What one step of the silo did.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SiloStep {
@@ -364,6 +373,40 @@ impl Silo {
         let n = self.world.len();
         self.tracker.passed.resize(n, false);
         self.tracker.in_flight.resize(n, false);
+    }
+
+    /// Vertical loads the mobile grains put on the fixed grains: on the
+    /// plug (the closed outlet) and on the whole bottom (base and plug), in
+    /// m g. Valid between steps; the forces are those of the contact law at
+    /// the present state, springs as they stand.
+    pub fn bottom_loads(&self) -> BottomLoads {
+        let w = &self.world;
+        let law = &self.params.grain_fixed;
+        let base = self.geometry.base().len();
+        let mut loads = BottomLoads::default();
+        for pair in &w.neighbours.anchored {
+            let (i, k) = (pair.i as usize, pair.j as usize);
+            let (pi, pk) = (w.pos[i], w.fixed[k]);
+            let d = [pi[0] - pk[0], pi[1] - pk[1]];
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if r >= 2.0 * RADIUS {
+                continue;
+            }
+            let n = [d[0] / r, d[1] / r];
+            let v = w.vel[i];
+            let vn = v[0] * n[0] + v[1] * n[1];
+            let vt = v[1] * n[0] - v[0] * n[1] - RADIUS * w.omega[i];
+            let mut zeta = pair.zeta;
+            let f = law.force(2.0 * RADIUS - r, vn, vt, &mut zeta, 0.0);
+            // The load (downward, on the fixed grain) is the upward force
+            // on the mobile grain: `F_n n + F_t t` along y, with `t_y = n_x`.
+            let down = f.normal * n[1] + f.tangential * n[0];
+            loads.bottom += down;
+            if k >= base {
+                loads.plug += down;
+            }
+        }
+        loads
     }
 
     /// Open the outlet: remove the plug, and note the settled pile's top.
