@@ -6,6 +6,12 @@
 //! the trajectory is the same with or without checkpoints. Files are written
 //! atomically (temporary file, fsync, rename): a kill at any moment leaves
 //! the previous checkpoint intact.
+//!
+//! Format 4 (this one) ends with an 8-byte FNV-1a 64 checksum (little
+//! endian) of every byte before it; [`load`] verifies it and refuses a
+//! damaged file as damaged. Formats 3 (the same layout without the
+//! checksum), 2 and 1 (older layouts, upgraded field by field) are still
+//! resumed, with a warning that they cannot be verified.
 
 use crate::config::Config;
 use crate::protocol::{Avalanche, ReplicaState};
@@ -16,7 +22,25 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Version of the checkpoint layout; bump when [`ReplicaState`] changes.
-pub const FORMAT: u32 = 3;
+/// Format 4: the layout of format 3, then a checksum.
+pub const FORMAT: u32 = 4;
+/// The current layout without a checksum: resumed, unverified.
+pub const FORMAT_UNCHECKED: u32 = 3;
+/// The layout before the opening loads, no checksum: upgraded on resume
+/// (see [`legacy`]), unverified.
+pub const FORMAT_UNCHECKED_V2: u32 = 2;
+/// The layout of silo 0.2.0 (before wall friction and the opening mean),
+/// no checksum: upgraded on resume, unverified.
+pub const FORMAT_UNCHECKED_V1: u32 = 1;
+/// Bytes of the checksum at the end of a format-4 file.
+const CHECKSUM_BYTES: usize = 8;
+
+/// FNV-1a 64 of `bytes`: every change of a single byte changes it.
+pub fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
 
 #[derive(Serialize, Deserialize)]
 struct Checkpoint {
@@ -55,14 +79,29 @@ pub fn save(dir: &Path, cfg: &Config, state: ReplicaState, wall_seconds: f64) ->
         wall_seconds,
         state,
     };
-    let bytes = bincode::serialize(&ck).context("cannot encode checkpoint")?;
+    let mut bytes = bincode::serialize(&ck).context("cannot encode checkpoint")?;
+    let sum = checksum(&bytes);
+    bytes.extend_from_slice(&sum.to_le_bytes());
     write_atomic(&path, &bytes)?;
     Ok(bytes.len())
 }
 
-/// The last checkpoint of a replica, if any: its state and the wall time
-/// spent before it. Refuses a checkpoint of another version or configuration.
-pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<(ReplicaState, f64)>> {
+/// A checkpoint read back by [`load`].
+#[derive(Debug)]
+pub struct Loaded {
+    pub state: ReplicaState,
+    /// Wall time spent on the replica before the checkpoint.
+    pub wall_seconds: f64,
+    /// `Some(warning)` when the file could not be verified (format 1, no checksum).
+    pub unverified: Option<String>,
+}
+
+/// The last checkpoint of a replica, if any. Refuses a damaged checkpoint
+/// (checksum mismatch, undecodable), one of another version or layout, and
+/// one of another configuration (compared by value: the checkpoint's
+/// config text is parsed into the current [`Config`], keys it lacks taking
+/// their defaults).
+pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
     let path = checkpoint_path(dir, replica);
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
@@ -72,22 +111,114 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<(ReplicaSta
         }
     };
     let (version, _) = provenance();
+    let damaged = |why: &str| {
+        anyhow::anyhow!(
+            "checkpoint {} is damaged ({why}): refusing to resume from it. Delete it to run this replica again from its start (the same results, in more time), or start the run again in a new directory",
+            path.display()
+        )
+    };
+    let sum_ok = |bytes: &[u8]| {
+        bytes.len() > CHECKSUM_BYTES && {
+            let (body, tail) = bytes.split_at(bytes.len() - CHECKSUM_BYTES);
+            tail == checksum(body).to_le_bytes()
+        }
+    };
+    let intact = sum_ok(&bytes);
+    // A checksummed file whose format number was damaged into an older one.
+    let damaged_current = || {
+        let mut b = bytes.clone();
+        b[..4].copy_from_slice(&FORMAT.to_le_bytes());
+        sum_ok(&b)
+    };
     // The header fields come first: read them alone so that an incompatible
     // layout is reported as such, not as a decoding error.
-    let head: (u32, String) = bincode::deserialize(&bytes)
-        .with_context(|| format!("checkpoint {} is not a silo checkpoint", path.display()))?;
-    if head.0 != FORMAT || head.1 != version {
-        bail!(
-            "checkpoint {} was written by silo {} (checkpoint format {}); this is silo {version} (format {FORMAT}): it cannot be resumed by this version. Resume it with silo {}, or start the run again in a new directory",
+    let head: Option<(u32, String)> = bincode::deserialize(&bytes).ok();
+    let other_version = |format: u32, v: &str| {
+        anyhow::anyhow!(
+            "checkpoint {} was written by silo {v} (checkpoint format {format}); this is silo {version} (format {FORMAT}, or 1 to {FORMAT_UNCHECKED} unverified): it cannot be resumed by this version. Resume it with silo {v}, or start the run again in a new directory",
             path.display(),
-            head.1,
-            head.0,
-            head.1
-        );
-    }
-    let ck: Checkpoint = bincode::deserialize(&bytes)
-        .with_context(|| format!("checkpoint {} is damaged", path.display()))?;
-    if ck.config != cfg.to_toml() {
+        )
+    };
+    let unverified = |format: u32| {
+        format!(
+            "checkpoint {} predates checksums (format {format}): it cannot be verified, resuming it as it is",
+            path.display()
+        )
+    };
+    let plausible =
+        |v: &str| !v.is_empty() && v.len() <= 64 && v.bytes().all(|b| b.is_ascii_graphic());
+    let decode = |body: &[u8]| -> Result<Checkpoint> {
+        bincode::deserialize(body).map_err(|e| damaged(&format!("cannot decode it: {e}")))
+    };
+    let (ck, unverified) = match head {
+        Some((FORMAT, v)) if intact => {
+            if v != version {
+                return Err(other_version(FORMAT, &v));
+            }
+            (decode(&bytes[..bytes.len() - CHECKSUM_BYTES])?, None)
+        }
+        Some((FORMAT, _)) => return Err(damaged("its checksum does not match its contents")),
+        Some((FORMAT_UNCHECKED | FORMAT_UNCHECKED_V2 | FORMAT_UNCHECKED_V1, _))
+            if damaged_current() =>
+        {
+            return Err(damaged(&format!(
+                "its format number was changed from {FORMAT}; the rest is intact"
+            )))
+        }
+        Some((FORMAT_UNCHECKED, v)) if v == version => {
+            (decode(&bytes)?, Some(unverified(FORMAT_UNCHECKED)))
+        }
+        Some((FORMAT_UNCHECKED_V2, v)) if v == version => {
+            let old: legacy::V2Checkpoint = bincode::deserialize(&bytes)
+                .map_err(|e| damaged(&format!("cannot decode it: {e}")))?;
+            (old.upgrade(), Some(unverified(FORMAT_UNCHECKED_V2)))
+        }
+        Some((FORMAT_UNCHECKED_V1, v)) if v == version => {
+            let old: legacy::V1Checkpoint = bincode::deserialize(&bytes)
+                .map_err(|e| damaged(&format!("cannot decode it: {e}")))?;
+            let settling = matches!(old.state.phase, legacy::V1Phase::Settling { .. });
+            let mut warning = unverified(FORMAT_UNCHECKED_V1);
+            if settling {
+                warning += "; it was taken while the fill settled, so this replica's opening_mean_kinetic_energy (summary.json) counts only the quiet steps after it";
+            }
+            (
+                old.upgrade().map_err(|e| damaged(&format!("{e:#}")))?,
+                Some(warning),
+            )
+        }
+        Some((format, v)) => {
+            // One flipped bit away from a layout this version writes: damage.
+            let one_flip = [
+                FORMAT,
+                FORMAT_UNCHECKED,
+                FORMAT_UNCHECKED_V2,
+                FORMAT_UNCHECKED_V1,
+            ]
+            .iter()
+            .any(|k| (format ^ k).count_ones() == 1);
+            if one_flip || !plausible(&v) {
+                return Err(damaged(&format!(
+                    "its header names checkpoint format {format}, which no silo writes"
+                )));
+            }
+            if v != version {
+                return Err(other_version(format, &v));
+            }
+            bail!(
+                "checkpoint {} names checkpoint format {format}; this is silo {version} (format {FORMAT}, or 1 to {FORMAT_UNCHECKED} unverified): it cannot be resumed by this version. If no other build of silo {version} wrote it, it is damaged; start the run again in a new directory",
+                path.display()
+            );
+        }
+        None if bytes.len() < 16 => return Err(damaged("truncated")),
+        None => return Err(damaged("its header is unreadable")),
+    };
+    let theirs = Config::from_toml(&ck.config).map_err(|e| {
+        anyhow::anyhow!(
+            "checkpoint {} holds a configuration this version cannot read ({e}): refusing to resume",
+            path.display()
+        )
+    })?;
+    if theirs != *cfg {
         bail!(
             "checkpoint {} belongs to another configuration than {}/config.toml: refusing to resume",
             path.display(),
@@ -101,7 +232,212 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<(ReplicaSta
             ck.state.index
         );
     }
-    Ok(Some((ck.state, ck.wall_seconds)))
+    Ok(Some(Loaded {
+        state: ck.state,
+        wall_seconds: ck.wall_seconds,
+        unverified,
+    }))
+}
+
+/// The layouts of formats 1 (silo 0.2.0) and 2, read to resume their
+/// checkpoints: the same fields in the same order, less those added since
+/// (format 2: the opening loads; format 1 also the walls' spring
+/// elongations, zero for smooth walls, the settling's energy sum, the
+/// opening mean and the settled top), which the upgrades fill in. With the
+/// default choices (smooth walls, surface reinjection, per-grain threshold)
+/// none of them moves a trajectory.
+mod legacy {
+    use crate::engine::neighbours::NeighbourList;
+    use crate::engine::Walls;
+    use crate::protocol::{Avalanche, Flow, Phase, ReplicaState};
+    use anyhow::{Context, Result};
+    use rand_chacha::ChaCha8Rng;
+    use serde::{Deserialize, Serialize};
+
+    #[derive(Deserialize)]
+    pub struct V2Checkpoint {
+        format: u32,
+        silo_version: String,
+        git_commit: String,
+        config: String,
+        wall_seconds: f64,
+        state: V2State,
+    }
+
+    #[derive(Deserialize)]
+    struct V2State {
+        index: u32,
+        target: u64,
+        world: crate::engine::World,
+        passed: Vec<bool>,
+        in_flight: Vec<bool>,
+        open: bool,
+        rng: ChaCha8Rng,
+        phase: Phase,
+        records: Vec<Avalanche>,
+        zero_run: u32,
+        opening_energy: Option<f64>,
+        opening_mean: Option<f64>,
+        settled_top: Option<f64>,
+        total_passages: u64,
+    }
+
+    impl V2Checkpoint {
+        /// The checkpoint in the current layout (no opening loads).
+        pub fn upgrade(self) -> super::Checkpoint {
+            let s = self.state;
+            let _ = self.format;
+            super::Checkpoint {
+                format: super::FORMAT,
+                silo_version: self.silo_version,
+                git_commit: self.git_commit,
+                config: self.config,
+                wall_seconds: self.wall_seconds,
+                state: ReplicaState {
+                    index: s.index,
+                    target: s.target,
+                    world: s.world,
+                    passed: s.passed,
+                    in_flight: s.in_flight,
+                    open: s.open,
+                    rng: s.rng,
+                    phase: s.phase,
+                    records: s.records,
+                    zero_run: s.zero_run,
+                    opening_energy: s.opening_energy,
+                    opening_mean: s.opening_mean,
+                    opening_loads: None,
+                    settled_top: s.settled_top,
+                    total_passages: s.total_passages,
+                },
+            }
+        }
+    }
+
+    #[derive(Deserialize)]
+    pub struct V1Checkpoint {
+        format: u32,
+        silo_version: String,
+        git_commit: String,
+        config: String,
+        wall_seconds: f64,
+        pub state: V1State,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    struct V1World {
+        pos: Vec<[f64; 2]>,
+        vel: Vec<[f64; 2]>,
+        angle: Vec<f64>,
+        omega: Vec<f64>,
+        force: Vec<[f64; 2]>,
+        torque: Vec<f64>,
+        fixed: Vec<[f64; 2]>,
+        walls: Walls,
+        neighbours: NeighbourList,
+        steps: u64,
+        rebuild_requested: bool,
+        forces_valid: bool,
+    }
+
+    /// The world in the current layout (re-encoded, so that the engine's
+    /// private fields need no constructor here).
+    #[derive(Serialize)]
+    struct WorldNow<'a> {
+        pos: &'a Vec<[f64; 2]>,
+        vel: &'a Vec<[f64; 2]>,
+        angle: &'a Vec<f64>,
+        omega: &'a Vec<f64>,
+        force: &'a Vec<[f64; 2]>,
+        torque: &'a Vec<f64>,
+        fixed: &'a Vec<[f64; 2]>,
+        walls: Walls,
+        wall_zeta: Vec<f64>,
+        neighbours: &'a NeighbourList,
+        steps: u64,
+        rebuild_requested: bool,
+        forces_valid: bool,
+    }
+
+    #[derive(Deserialize)]
+    pub enum V1Phase {
+        Settling { quiet: u64 },
+        Flowing(Flow),
+        Finished,
+    }
+
+    #[derive(Deserialize)]
+    pub struct V1State {
+        index: u32,
+        target: u64,
+        world: V1World,
+        passed: Vec<bool>,
+        in_flight: Vec<bool>,
+        open: bool,
+        rng: ChaCha8Rng,
+        pub phase: V1Phase,
+        records: Vec<Avalanche>,
+        zero_run: u32,
+        opening_energy: Option<f64>,
+        total_passages: u64,
+    }
+
+    impl V1Checkpoint {
+        /// The checkpoint in the current layout.
+        pub fn upgrade(self) -> Result<super::Checkpoint> {
+            let s = self.state;
+            let w = &s.world;
+            let now = WorldNow {
+                pos: &w.pos,
+                vel: &w.vel,
+                angle: &w.angle,
+                omega: &w.omega,
+                force: &w.force,
+                torque: &w.torque,
+                fixed: &w.fixed,
+                walls: w.walls,
+                wall_zeta: vec![0.0; w.pos.len()],
+                neighbours: &w.neighbours,
+                steps: w.steps,
+                rebuild_requested: w.rebuild_requested,
+                forces_valid: w.forces_valid,
+            };
+            let world = bincode::deserialize(&bincode::serialize(&now)?)
+                .context("cannot upgrade the grains' state")?;
+            let _ = self.format;
+            Ok(super::Checkpoint {
+                format: super::FORMAT,
+                silo_version: self.silo_version,
+                git_commit: self.git_commit,
+                config: self.config,
+                wall_seconds: self.wall_seconds,
+                state: ReplicaState {
+                    index: s.index,
+                    target: s.target,
+                    world,
+                    passed: s.passed,
+                    in_flight: s.in_flight,
+                    open: s.open,
+                    rng: s.rng,
+                    phase: match s.phase {
+                        V1Phase::Settling { quiet } => Phase::Settling {
+                            quiet,
+                            quiet_sum: 0.0,
+                        },
+                        V1Phase::Flowing(f) => Phase::Flowing(f),
+                        V1Phase::Finished => Phase::Finished,
+                    },
+                    records: s.records,
+                    zero_run: s.zero_run,
+                    opening_energy: s.opening_energy,
+                    opening_mean: None,
+                    opening_loads: None,
+                    settled_top: None,
+                    total_passages: s.total_passages,
+                },
+            })
+        }
+    }
 }
 
 /// The append-only log of one replica's avalanches (CSV, a row per

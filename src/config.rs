@@ -71,6 +71,10 @@ pub struct ProtocolConfig {
     pub clog_window: u64,
     /// Give up settling the fill after this simulated time (tau); default `500 / sqrt(Gamma)`.
     pub settle_max_tau: Option<f64>,
+    /// Give up an avalanche that has not clogged after this simulated time
+    /// (tau, from its start); default `1e5 / sqrt(Gamma)`. Never written
+    /// when unset, so older `config.toml` files read the same.
+    pub avalanche_max_tau: Option<f64>,
     /// Consecutive avalanches of size 0 that mean the unclogging is broken.
     pub max_zero_run: u32,
     /// Count each replica's first avalanche (a transient) in the statistics.
@@ -153,6 +157,7 @@ impl Default for ProtocolConfig {
             rest_energy_per_grain: 1e-6,
             clog_window: 20_000,
             settle_max_tau: None,
+            avalanche_max_tau: None,
             max_zero_run: 10,
             include_transient: false,
             energy_every: 10,
@@ -239,7 +244,18 @@ impl Config {
             path: "<text>".into(),
             message: e.message().to_string()
                 + &e.span()
-                    .map(|s| format!(" (at byte {})", s.start))
+                    .map(|s| {
+                        // Name the line, hence the key, the error is on.
+                        let at = s.start.min(text.len());
+                        let line = text.as_bytes()[..at]
+                            .iter()
+                            .filter(|&&b| b == b'\n')
+                            .count()
+                            + 1;
+                        let shown = text.lines().nth(line - 1).unwrap_or("").trim();
+                        let shown: String = shown.chars().take(80).collect();
+                        format!(" (at byte {}, line {line}: `{shown}`)", s.start)
+                    })
                     .unwrap_or_default(),
         })
     }
@@ -273,23 +289,55 @@ impl Config {
         c
     }
 
-    /// Check every parameter against its range; returns warnings for values
-    /// that are allowed but suspicious.
+    /// The longest one avalanche may flow before the run gives up on a clog
+    /// (tau); default `1e5 / sqrt(Gamma)`.
+    pub fn avalanche_max_tau(&self) -> f64 {
+        self.protocol
+            .avalanche_max_tau
+            .unwrap_or_else(|| 1e5 / self.protocol.gravity.sqrt())
+    }
+
+    /// Check every parameter against its range, before anything is written;
+    /// returns warnings for values that are allowed but suspicious. The
+    /// checks go section by section ([`Config::validate_counts`], `silo`,
+    /// `contact`, `protocol`, `numerics`), then the combinations (time step
+    /// against contact time, memory): a new key goes into its section's
+    /// function.
     pub fn validate(&self) -> Result<Warnings, ConfigError> {
         let mut warnings = vec![];
-        let finite_pos = |key: &'static str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(key, v, "must be a finite number > 0"))
-            }
-        };
-        if self.avalanches == 0 {
-            return Err(invalid("avalanches", 0, "at least one avalanche is needed"));
-        }
-        if self.replicas == 0 {
-            return Err(invalid("replicas", 0, "at least one replica is needed"));
-        }
+        self.validate_counts()?;
+        self.validate_silo(&mut warnings)?;
+        self.validate_contact(&mut warnings)?;
+        self.validate_protocol(&mut warnings)?;
+        self.validate_numerics(&mut warnings)?;
+        self.validate_memory()?;
+        Ok(warnings)
+    }
+
+    /// `seed`, `avalanches`, `replicas`.
+    fn validate_counts(&self) -> Result<(), ConfigError> {
+        // TOML integers are signed 64-bit: `config.toml` must hold them.
+        int_range(
+            "seed",
+            self.seed,
+            0,
+            I64_MAX,
+            "TOML integers are signed 64-bit",
+        )?;
+        int_range(
+            "avalanches",
+            self.avalanches,
+            1,
+            I64_MAX,
+            "at least one avalanche is needed, and TOML integers are signed 64-bit",
+        )?;
+        int_range(
+            "replicas",
+            self.replicas.into(),
+            1,
+            MAX_REPLICAS,
+            "at least one replica is needed",
+        )?;
         if self.replicas as u64 > self.avalanches {
             return Err(invalid(
                 "replicas",
@@ -297,9 +345,19 @@ impl Config {
                 format!("more replicas than avalanches ({})", self.avalanches),
             ));
         }
+        Ok(())
+    }
 
+    /// `[silo]`: the geometry, the grains, the reinjection.
+    fn validate_silo(&self, warnings: &mut Warnings) -> Result<(), ConfigError> {
         let s = &self.silo;
-        finite_pos("silo.width", s.width)?;
+        range(
+            "silo.width",
+            s.width,
+            2.0,
+            MAX_WIDTH,
+            "grains cannot fit in a silo narrower than 2 diameters; wider ones do not fit in memory",
+        )?;
         let rim_centres = match s.outlet_convention {
             OutletConvention::Gap => 1.0,
             OutletConvention::Centres => 0.0,
@@ -307,7 +365,7 @@ impl Config {
         if !s.outlet.is_finite() || s.outlet + rim_centres <= 2.0 {
             return Err(invalid(
                 "silo.outlet",
-                s.outlet,
+                show_number(s.outlet),
                 match s.outlet_convention {
                     OutletConvention::Gap => "the outlet must be wider than one grain diameter (D > 1)",
                     OutletConvention::Centres => "with outlet_convention = \"centres\" the free span D - 1 must be wider than one grain diameter (D > 2)",
@@ -317,90 +375,159 @@ impl Config {
         if s.outlet + 1.0 + rim_centres > s.width {
             return Err(invalid(
                 "silo.outlet",
-                s.outlet,
+                show_number(s.outlet),
                 format!(
                     "too wide for a silo of width {}: the outlet and its two rim grains need D + 2 <= W",
                     s.width
                 ),
             ));
         }
-        if s.grains == 0 {
-            return Err(invalid("silo.grains", 0, "at least one grain is needed"));
-        }
-        finite_pos("silo.base_spacing", s.base_spacing)?;
-        if s.base_spacing > 1.5 {
-            return Err(invalid(
-                "silo.base_spacing",
-                s.base_spacing,
-                "base grains' surfaces more than 0.5 diameter apart let grains sink into or through the base (at most 1.5)",
+        if s.outlet > CLOG_RARE_OUTLET {
+            warnings.push(format!(
+                "silo.outlet = {} is above {CLOG_RARE_OUTLET}: clogs become exponentially rare with D, an avalanche may flow until protocol.avalanche_max_tau = {:.3e} tau and stop the run",
+                s.outlet,
+                self.avalanche_max_tau()
+            ));
+        } else if s.outlet > 0.5 * s.width {
+            warnings.push(format!(
+                "silo.outlet = {} spans more than half the silo (W = {}): an arch may never form, and the run stops at protocol.avalanche_max_tau = {:.3e} tau",
+                s.outlet,
+                s.width,
+                self.avalanche_max_tau()
             ));
         }
+        int_range(
+            "silo.grains",
+            s.grains.into(),
+            1,
+            MAX_GRAINS,
+            "at least one grain is needed",
+        )?;
+        range(
+            "silo.base_spacing",
+            s.base_spacing,
+            MIN_BASE_SPACING,
+            MAX_BASE_SPACING,
+            "base grains' surfaces more than 0.5 diameter apart let grains sink into or through the base; closer than 0.01 d they only slow the run",
+        )?;
         if !(s.fill_packing > 0.0 && s.fill_packing <= 0.5) {
             return Err(invalid(
                 "silo.fill_packing",
-                s.fill_packing,
+                show_number(s.fill_packing),
                 "grains cannot fit: a random non-overlapping start needs an area fraction in (0, 0.5]",
             ));
         }
-        if s.width < 2.0 {
+        if s.fill_packing < MIN_FILL_PACKING {
             return Err(invalid(
-                "silo.width",
-                s.width,
-                "grains cannot fit in a silo narrower than 2 diameters",
+                "silo.fill_packing",
+                show_number(s.fill_packing),
+                format!("must be at least {MIN_FILL_PACKING}: a sparser start only makes the grains fall for longer"),
             ));
         }
-        if !(s.reinjection_gap.is_finite() && s.reinjection_gap >= 0.0) {
-            return Err(invalid(
-                "silo.reinjection_gap",
-                s.reinjection_gap,
-                "must be finite and >= 0",
-            ));
-        }
-        if !(s.reinjection_height.is_finite() && s.reinjection_height >= 0.0) {
-            return Err(invalid(
-                "silo.reinjection_height",
-                s.reinjection_height,
-                "must be finite and >= 0",
-            ));
-        }
-        if !(s.wall_friction.is_finite() && s.wall_friction >= 0.0) {
-            return Err(invalid(
-                "silo.wall_friction",
-                s.wall_friction,
-                "must be a finite number >= 0",
-            ));
-        }
-        if !(s.relocate_below.is_finite() && s.relocate_below < -0.5) {
+        range(
+            "silo.reinjection_gap",
+            s.reinjection_gap,
+            0.0,
+            MAX_REINJECTION_GAP,
+            "a relocated grain must land on the pile: it starts this far above the surface",
+        )?;
+        range(
+            "silo.reinjection_height",
+            s.reinjection_height,
+            0.0,
+            MAX_REINJECTION_HEIGHT,
+            "release height above the settled pile's top for reinjection = \"top\"",
+        )?;
+        range(
+            "silo.wall_friction",
+            s.wall_friction,
+            0.0,
+            MAX_FRICTION,
+            "friction coefficient of the side walls",
+        )?;
+        if !(s.relocate_below.is_finite()
+            && s.relocate_below < -0.5
+            && s.relocate_below >= -MAX_RELOCATE_DEPTH)
+        {
             return Err(invalid(
                 "silo.relocate_below",
-                s.relocate_below,
-                "must be below -0.5, so that relocated grains have cleared the base",
+                show_number(s.relocate_below),
+                format!("must be below -0.5, so that relocated grains have cleared the base, and at least -{MAX_RELOCATE_DEPTH}, so that passed grains get there"),
             ));
         }
+        Ok(())
+    }
 
+    /// `[contact]`: the contact law.
+    fn validate_contact(&self, _warnings: &mut Warnings) -> Result<(), ConfigError> {
         let c = &self.contact;
-        finite_pos("contact.kn", c.kn)?;
-        finite_pos("contact.kt", c.kt)?;
-        for (key, v) in [
-            ("contact.gamma_n", c.gamma_n),
-            ("contact.gamma_t", c.gamma_t),
-            ("contact.mu", c.mu),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(key, v, "must be a finite number >= 0"));
-            }
-        }
-
-        let p = &self.protocol;
-        finite_pos("protocol.gravity", p.gravity)?;
-        finite_pos("protocol.rest_energy_per_grain", p.rest_energy_per_grain)?;
-        if p.clog_window == 0 {
+        range(
+            "contact.kn",
+            c.kn,
+            1.0,
+            MAX_STIFFNESS,
+            "normal stiffness (m g / d)",
+        )?;
+        positive_range(
+            "contact.kt",
+            c.kt,
+            MAX_STIFFNESS,
+            "tangential stiffness (m g / d)",
+        )?;
+        range(
+            "contact.gamma_n",
+            c.gamma_n,
+            0.0,
+            MAX_DAMPING,
+            "normal damping (m sqrt(g/d))",
+        )?;
+        range(
+            "contact.gamma_t",
+            c.gamma_t,
+            0.0,
+            MAX_DAMPING,
+            "tangential damping (m sqrt(g/d))",
+        )?;
+        range(
+            "contact.mu",
+            c.mu,
+            0.0,
+            MAX_FRICTION,
+            "friction coefficient",
+        )?;
+        if c.gamma_n == 0.0 {
             return Err(invalid(
-                "protocol.clog_window",
+                "contact.gamma_n",
                 0,
-                "must be at least one step",
+                "no normal damping: collisions are perfectly elastic, the fill never comes to rest and no clog is ever detected",
             ));
         }
+        Ok(())
+    }
+
+    /// `[protocol]`: gravity, the clog criterion, the limits.
+    fn validate_protocol(&self, warnings: &mut Warnings) -> Result<(), ConfigError> {
+        let p = &self.protocol;
+        range(
+            "protocol.gravity",
+            p.gravity,
+            MIN_GRAVITY,
+            MAX_GRAVITY,
+            "gravity in units of g",
+        )?;
+        positive_range(
+            "protocol.rest_energy_per_grain",
+            p.rest_energy_per_grain,
+            1.0,
+            "E_rest per grain (m g d): above one, every silo counts as at rest",
+        )?;
+        int_range(
+            "protocol.clog_window",
+            p.clog_window,
+            1,
+            MAX_WINDOW_STEPS,
+            "steps at rest that make a clog",
+        )?;
         if p.energy_every == 0 || p.energy_every > 1000 {
             return Err(invalid(
                 "protocol.energy_every",
@@ -409,22 +536,57 @@ impl Config {
             ));
         }
         if let Some(t) = p.settle_max_tau {
-            finite_pos("protocol.settle_max_tau", t)?;
+            positive_range(
+                "protocol.settle_max_tau",
+                t,
+                MAX_WAIT_TAU,
+                "simulated time allowed for the fill to settle (tau)",
+            )?;
         }
-        if p.max_zero_run == 0 {
-            return Err(invalid("protocol.max_zero_run", 0, "must be at least 1"));
+        if let Some(t) = p.avalanche_max_tau {
+            positive_range(
+                "protocol.avalanche_max_tau",
+                t,
+                MAX_WAIT_TAU,
+                "simulated time one avalanche may flow before the run gives up on a clog (tau)",
+            )?;
         }
+        int_range(
+            "protocol.max_zero_run",
+            p.max_zero_run.into(),
+            1,
+            u32::MAX.into(),
+            "avalanches of size 0 in a row",
+        )?;
+        if p.rest_energy_per_grain < 1e-12 {
+            warnings.push(format!(
+                "protocol.rest_energy_per_grain = {:e} is below 1e-12: the pile's creep may never fall that low, and the run stops at the settling or avalanche limit",
+                p.rest_energy_per_grain
+            ));
+        }
+        Ok(())
+    }
 
+    /// `[numerics]`, and the time step against the contact time.
+    fn validate_numerics(&self, warnings: &mut Warnings) -> Result<(), ConfigError> {
+        let (c, p) = (&self.contact, &self.protocol);
         finite_pos("numerics.skin", self.numerics.skin)?;
         if self.numerics.skin > 1.0 {
             return Err(invalid(
                 "numerics.skin",
-                self.numerics.skin,
+                show_number(self.numerics.skin),
                 "a skin above one diameter only slows the run",
             ));
         }
         let dt = self.dt();
         finite_pos("numerics.dt", dt)?;
+        if dt < MIN_DT {
+            return Err(invalid(
+                "numerics.dt",
+                show_number(dt),
+                format!("must be at least {MIN_DT:e} tau: smaller steps cannot reach a clog in any reasonable time"),
+            ));
+        }
         let Some(tc) = c.at_gravity(p.gravity).contact_time() else {
             return Err(invalid(
                 "contact.gamma_n",
@@ -451,7 +613,212 @@ impl Config {
                 scaled_note(c, p.gravity)
             ));
         }
-        Ok(warnings)
+        Ok(())
+    }
+
+    /// Refuse a run that cannot fit in this machine's memory (see
+    /// [`Config::memory_estimate`]), naming the key that weighs most.
+    fn validate_memory(&self) -> Result<(), ConfigError> {
+        let need = self.memory_estimate();
+        let have = physical_memory();
+        if need.total() <= have {
+            return Ok(());
+        }
+        let (key, value) = need.heaviest(self);
+        Err(invalid(
+            key,
+            value,
+            format!(
+                "the run needs about {} GiB of memory ({} replica(s) of {} grains, {} fixed grains, {} avalanches), more than this machine's {:.1} GiB",
+                show_number((need.total() as f64 / GIB * 10.0).round() / 10.0),
+                self.replicas,
+                self.silo.grains,
+                need.fixed_grains,
+                self.avalanches,
+                have as f64 / GIB
+            ),
+        ))
+    }
+
+    /// A generous estimate of the memory a run of this configuration holds
+    /// at once (every replica, its grains, its base, the fill's grid, its
+    /// records, and the copies a checkpoint makes). Valid values only.
+    pub fn memory_estimate(&self) -> MemoryEstimate {
+        let s = &self.silo;
+        let replicas = f64::from(self.replicas);
+        let grains = f64::from(s.grains);
+        let fixed = (s.width + s.outlet) / s.base_spacing + 4.0;
+        let fill_height =
+            grains * std::f64::consts::FRAC_PI_4 / (s.fill_packing * (s.width - 1.0).max(1.0));
+        let fill_cells = (s.width + 1.0) * (fill_height + 2.0);
+        let grid = (s.width / 1.2 + 2.0).min(4097.0) * (fill_height / 1.2 + 2.0).min(4097.0);
+        let per_avalanche = 3.0 * std::mem::size_of::<crate::protocol::Avalanche>() as f64 + 400.0;
+        let records = self.avalanches as f64 / replicas.max(1.0) + 1.0;
+        let bytes = |x: f64| {
+            if x.is_finite() && x < u64::MAX as f64 {
+                x as u64
+            } else {
+                u64::MAX
+            }
+        };
+        MemoryEstimate {
+            grains: bytes(replicas * grains * BYTES_PER_GRAIN),
+            fixed: bytes(replicas * fixed * BYTES_PER_FIXED),
+            grids: bytes(replicas * (fill_cells * 24.0 + grid * 8.0)),
+            records: bytes(replicas * records * per_avalanche),
+            fixed_grains: fixed as u64,
+            fill_height,
+        }
+    }
+}
+
+/// What [`Config::memory_estimate`] counts, in bytes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemoryEstimate {
+    pub grains: u64,
+    pub fixed: u64,
+    pub grids: u64,
+    pub records: u64,
+    /// Fixed grains of one replica (the base and the plug).
+    pub fixed_grains: u64,
+    /// Height of the fill region (diameters).
+    pub fill_height: f64,
+}
+
+impl MemoryEstimate {
+    pub fn total(&self) -> u64 {
+        self.grains
+            .saturating_add(self.fixed)
+            .saturating_add(self.grids)
+            .saturating_add(self.records)
+    }
+
+    /// The key whose term weighs most, with its value.
+    fn heaviest(&self, cfg: &Config) -> (&'static str, String) {
+        let terms = [
+            (self.grains, "silo.grains", cfg.silo.grains.to_string()),
+            (
+                self.fixed,
+                "silo.base_spacing",
+                cfg.silo.base_spacing.to_string(),
+            ),
+            if cfg.silo.width >= self.fill_height {
+                (self.grids, "silo.width", cfg.silo.width.to_string())
+            } else {
+                (
+                    self.grids,
+                    "silo.fill_packing",
+                    cfg.silo.fill_packing.to_string(),
+                )
+            },
+            (self.records, "avalanches", cfg.avalanches.to_string()),
+        ];
+        let (_, key, value) = terms.into_iter().max_by_key(|t| t.0).expect("four terms");
+        (key, value)
+    }
+}
+
+/// Bytes a mobile grain holds: its state, neighbour pairs, scratch, and the
+/// checkpoint's copies.
+const BYTES_PER_GRAIN: f64 = 2048.0;
+/// Bytes a fixed grain holds (position, cells, anchored pairs).
+const BYTES_PER_FIXED: f64 = 128.0;
+const GIB: f64 = (1u64 << 30) as f64;
+
+/// Physical memory of this machine (bytes): `MemTotal` of `/proc/meminfo`,
+/// or 64 GiB where it cannot be read.
+pub fn physical_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("MemTotal:"))
+                .and_then(|v| v.trim().strip_suffix("kB"))
+                .and_then(|v| v.trim().parse::<u64>().ok())
+        })
+        .map_or(64 << 30, |kb| kb.saturating_mul(1024))
+}
+
+/// The ranges of [`Config::validate`] (docs/physics.md lists them).
+pub const I64_MAX: u64 = i64::MAX as u64;
+pub const MAX_REPLICAS: u64 = 10_000;
+pub const MAX_WIDTH: f64 = 1e5;
+pub const MAX_GRAINS: u64 = 100_000_000;
+pub const MIN_BASE_SPACING: f64 = 0.01;
+pub const MIN_FILL_PACKING: f64 = 0.01;
+pub const MAX_BASE_SPACING: f64 = 1.5;
+pub const MAX_REINJECTION_GAP: f64 = 100.0;
+pub const MAX_REINJECTION_HEIGHT: f64 = 1000.0;
+pub const MAX_RELOCATE_DEPTH: f64 = 100.0;
+pub const MAX_STIFFNESS: f64 = 1e12;
+pub const MAX_DAMPING: f64 = 1e6;
+pub const MAX_FRICTION: f64 = 100.0;
+pub const MIN_GRAVITY: f64 = 1e-6;
+pub const MAX_GRAVITY: f64 = 1e3;
+pub const MAX_WINDOW_STEPS: u64 = 100_000_000;
+pub const MAX_WAIT_TAU: f64 = 1e9;
+pub const MIN_DT: f64 = 1e-7;
+/// Above this outlet width clogs are rare enough to warn.
+pub const CLOG_RARE_OUTLET: f64 = 10.0;
+
+/// A number as a reader wants it in a message: `1e300`, not 301 digits.
+pub fn show_number(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e6).contains(&a) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
+fn finite_pos(key: &'static str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(key, show_number(v), "must be a finite number > 0"))
+    }
+}
+
+/// `lo <= v <= hi`, finite.
+fn range(key: &'static str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(invalid(
+            key,
+            show_number(v),
+            format!(
+                "must be between {} and {} ({what})",
+                show_number(lo),
+                show_number(hi)
+            ),
+        ))
+    }
+}
+
+/// `0 < v <= hi`, finite.
+fn positive_range(key: &'static str, v: f64, hi: f64, what: &str) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 && v <= hi {
+        Ok(())
+    } else {
+        Err(invalid(
+            key,
+            show_number(v),
+            format!("must be > 0 and at most {} ({what})", show_number(hi)),
+        ))
+    }
+}
+
+/// `lo <= v <= hi` for an integer key.
+fn int_range(key: &'static str, v: u64, lo: u64, hi: u64, what: &str) -> Result<(), ConfigError> {
+    if v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(invalid(
+            key,
+            v,
+            format!("must be between {lo} and {hi} ({what})"),
+        ))
     }
 }
 

@@ -18,3 +18,13 @@ pub mod slurm;
 pub mod stats;
 pub mod sweep;
 pub mod visual;
+
+/// The message of a panic's payload (`&str` or `String`; otherwise a
+/// placeholder).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
+}

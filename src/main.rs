@@ -97,6 +97,11 @@ struct SweepArgs {
     /// first, so a long campaign finishes whole variants early.
     #[arg(long)]
     in_plan_order: bool,
+    /// Stop a series (with its checkpoints; a re-run resumes it) when one of
+    /// its replicas records no avalanche for this many seconds of wall time
+    /// [default: never].
+    #[arg(long, value_name = "SECONDS")]
+    stall_after: Option<f64>,
     #[command(flatten)]
     slurm: silo::slurm::SlurmFlags,
 }
@@ -180,6 +185,63 @@ struct MovieArgs {
     height_px: u32,
 }
 
+/// Most worker threads or jobs a flag may ask for.
+const MAX_THREADS: usize = 1024;
+
+fn check_threads(flag: &str, n: usize) -> Result<()> {
+    anyhow::ensure!(
+        n <= MAX_THREADS,
+        "invalid {flag} {n}: must be between 0 (one per core) and {MAX_THREADS}"
+    );
+    Ok(())
+}
+
+fn check_stall_after(v: Option<f64>) -> Result<()> {
+    if let Some(v) = v {
+        anyhow::ensure!(
+            v.is_finite() && v > 0.0,
+            "invalid --stall-after {v}: must be a number of seconds > 0"
+        );
+    }
+    Ok(())
+}
+
+/// Picture sizes the renderer accepts (pixels per side).
+const PX_RANGE: std::ops::RangeInclusive<u32> = 16..=16384;
+
+fn check_px(width: u32, height: u32) -> Result<()> {
+    for (flag, v) in [("--width-px", width), ("--height-px", height)] {
+        anyhow::ensure!(
+            PX_RANGE.contains(&v),
+            "invalid {flag} {v}: must be between {} and {} pixels",
+            PX_RANGE.start(),
+            PX_RANGE.end()
+        );
+    }
+    Ok(())
+}
+
+/// The folder a file is to be written into must exist (nothing is created
+/// for it), checked before any work.
+fn check_parent(flag: &str, path: &std::path::Path) -> Result<()> {
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    anyhow::ensure!(
+        parent.is_dir(),
+        "invalid {flag} {}: folder {} does not exist",
+        path.display(),
+        parent.display()
+    );
+    anyhow::ensure!(
+        !path.is_dir(),
+        "invalid {flag} {}: it is a folder, not a file name",
+        path.display()
+    );
+    Ok(())
+}
+
 fn base_config(path: &Option<PathBuf>) -> Result<Config> {
     Ok(match path {
         Some(p) => Config::from_file(p)?,
@@ -235,6 +297,8 @@ fn sweep(a: SweepArgs) -> Result<()> {
     if let Some(d) = a.design {
         plan.design = d;
     }
+    check_threads("--jobs", a.jobs)?;
+    check_stall_after(a.stall_after)?;
     for w in plan.validate()? {
         eprintln!("warning: {w}");
     }
@@ -246,6 +310,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         progress: !a.quiet && std::io::stderr().is_terminal(),
         in_plan_order: a.in_plan_order,
         interrupt: Some(interrupt_flag()?),
+        stall_after_s: a.stall_after,
     };
     let report = silo::sweep::run_sweep(&plan, &out, &opts)?;
     print!("{}", report.table());
@@ -268,20 +333,34 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
 
 fn snapshot(a: SnapshotArgs) -> Result<()> {
     let base = base_config(&a.config)?;
+    check_px(a.width_px, a.height_px)?;
+    anyhow::ensure!(
+        (1..=MAX_PANELS).contains(&a.outlets.len()),
+        "invalid --outlets: between 1 and {MAX_PANELS} values"
+    );
+    check_parent("--out", &a.out)?;
+    let cfgs = a
+        .outlets
+        .iter()
+        .map(|&d| {
+            let mut c = base.clone();
+            c.silo.outlet = d;
+            c.protocol.gravity = a.gravity;
+            c.seed = a.seed;
+            c.validate().map(|w| {
+                w.iter().for_each(|w| eprintln!("warning: {w}"));
+                c
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let mut frames = vec![];
-    for &d in &a.outlets {
-        let mut c = base.clone();
-        c.silo.outlet = d;
-        c.protocol.gravity = a.gravity;
-        c.seed = a.seed;
-        for w in c.validate()? {
-            eprintln!("warning: {w}");
-        }
+    for c in &cfgs {
+        let d = c.silo.outlet;
         eprintln!(
             "running D = {d}, Gamma = {} to its first clog...",
             a.gravity
         );
-        frames.push(silo::visual::first_clog(&c)?);
+        frames.push(silo::visual::first_clog(c)?);
     }
     let mut opts = if a.linear {
         silo_render::RenderOptions::sized(a.width_px, a.height_px)
@@ -295,8 +374,44 @@ fn snapshot(a: SnapshotArgs) -> Result<()> {
     Ok(())
 }
 
+/// Most silos side by side in one picture or movie.
+const MAX_PANELS: usize = 16;
+/// Most frames of a movie.
+const MAX_FRAMES: f64 = 100_000.0;
+
 fn movie(a: MovieArgs) -> Result<()> {
     let base = base_config(&a.config)?;
+    check_px(a.width_px, a.height_px)?;
+    anyhow::ensure!(
+        (1..=MAX_PANELS).contains(&a.gravities.len()),
+        "invalid --gravities: between 1 and {MAX_PANELS} values"
+    );
+    anyhow::ensure!(
+        a.duration.is_finite() && a.duration > 0.0,
+        "invalid --duration {}: must be a simulated time > 0 (tau)",
+        a.duration
+    );
+    anyhow::ensure!(
+        a.frame_tau.is_finite() && a.frame_tau > 0.0,
+        "invalid --frame-tau {}: must be a simulated time > 0 (tau)",
+        a.frame_tau
+    );
+    anyhow::ensure!(
+        a.duration / a.frame_tau <= MAX_FRAMES,
+        "invalid --duration {} with --frame-tau {}: {:.3e} frames, more than {MAX_FRAMES}",
+        a.duration,
+        a.frame_tau,
+        a.duration / a.frame_tau
+    );
+    anyhow::ensure!(
+        a.fps.is_finite() && a.fps > 0.0 && a.fps <= 1000.0,
+        "invalid --fps {}: must be between 0 and 1000 frames per second",
+        a.fps
+    );
+    check_parent("--out", &a.out)?;
+    if let Some(p) = &a.mp4 {
+        check_parent("--mp4", p)?;
+    }
     let cfgs = a
         .gravities
         .iter()
@@ -311,10 +426,6 @@ fn movie(a: MovieArgs) -> Result<()> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    anyhow::ensure!(
-        a.duration > 0.0 && a.frame_tau > 0.0,
-        "--duration and --frame-tau must be > 0"
-    );
     let mut render = silo_render::RenderOptions::sized(a.width_px, a.height_px);
     render.title = Some(format!(
         "Discharge through D = {}: same clock of simulated time",
@@ -329,6 +440,7 @@ fn movie(a: MovieArgs) -> Result<()> {
         opts.mp4 = None;
     }
     eprintln!("settling {} silos...", cfgs.len());
+    let mp4 = opts.mp4.clone();
     let frames = silo::visual::movie(
         &cfgs,
         a.duration,
@@ -336,11 +448,12 @@ fn movie(a: MovieArgs) -> Result<()> {
         opts,
         std::io::stderr().is_terminal(),
     )?;
+    // Name only what was written (no MP4 without ffmpeg).
     println!(
         "wrote {} frames to {}{}",
         frames,
         a.out.display(),
-        a.mp4
+        mp4.filter(|p| p.is_file())
             .map_or(String::new(), |p| format!(" and {}", p.display()))
     );
     Ok(())
@@ -385,7 +498,25 @@ enum IsaArg {
     Portable,
 }
 
+/// Most steps (each) a benchmark may time.
+const MAX_BENCH_STEPS: u64 = 1_000_000_000;
+
 fn bench(a: BenchArgs) -> Result<()> {
+    for (flag, v, lo) in [
+        ("--steps", a.steps, 1),
+        ("--warmup", a.warmup, 0),
+        ("--rest-steps", a.rest_steps, 1),
+    ] {
+        anyhow::ensure!(
+            (lo..=MAX_BENCH_STEPS).contains(&v),
+            "invalid {flag} {v}: must be between {lo} and {MAX_BENCH_STEPS} steps"
+        );
+    }
+    anyhow::ensure!(
+        a.series_avalanches <= 1000,
+        "invalid --series-avalanches {}: must be between 0 (skip) and 1000",
+        a.series_avalanches
+    );
     let report = silo::bench::run(&silo::bench::BenchOptions {
         steps: a.steps,
         warmup: a.warmup,
@@ -463,6 +594,10 @@ struct RunArgs {
     /// Seconds of wall time between checkpoints (one is also written at each avalanche's end).
     #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
     checkpoint_every: f64,
+    /// Stop with the checkpoints when a replica records no avalanche for this
+    /// many seconds of wall time [default: never]; changes no result.
+    #[arg(long, value_name = "SECONDS")]
+    stall_after: Option<f64>,
 }
 
 impl RunArgs {
@@ -537,17 +672,27 @@ fn run(args: RunArgs) -> Result<()> {
     for w in cfg.validate()? {
         eprintln!("warning: {w}");
     }
+    anyhow::ensure!(
+        args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite(),
+        "invalid --checkpoint-every {}: must be a number of seconds > 0",
+        args.checkpoint_every
+    );
+    check_stall_after(args.stall_after)?;
+    check_threads("--threads", args.threads)?;
+    if let Some(dir) = &args.resume {
+        if series::has_results(dir) {
+            anyhow::bail!(
+                "{} holds a finished series (summary.json exists): nothing to resume",
+                dir.display()
+            );
+        }
+    }
     if args.resume.is_none() {
         if args.out.is_none() {
             std::fs::create_dir_all("runs").context("cannot create ./runs")?;
         }
         series::prepare_out_dir(&out, args.overwrite)?;
     }
-    anyhow::ensure!(
-        args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite(),
-        "invalid --checkpoint-every {}: must be a number of seconds > 0",
-        args.checkpoint_every
-    );
     let interrupt = interrupt_flag()?;
     let opts = RunOptions {
         progress: !args.quiet && std::io::stderr().is_terminal(),
@@ -557,6 +702,7 @@ fn run(args: RunArgs) -> Result<()> {
         resume: args.resume.is_some(),
         checkpoint_every_s: args.checkpoint_every,
         interrupt: Some(interrupt),
+        stall_after_s: args.stall_after,
     };
     eprintln!(
         "silo run{}: D = {}, Gamma = {}, {} avalanches, {} replica(s), seed {} -> {}",
@@ -573,6 +719,14 @@ fn run(args: RunArgs) -> Result<()> {
             println!("{}", series::summary_table(&result.summary));
             println!("results in {}", out.display());
             Ok(())
+        }
+        Err(e) if e.downcast_ref::<series::Stalled>().is_some() => {
+            eprintln!(
+                "error: {e}\ncheckpoints are in {}; continue with: silo run --resume {}",
+                out.display(),
+                out.display()
+            );
+            std::process::exit(1);
         }
         Err(e) if e.downcast_ref::<series::Interrupted>().is_some() => {
             eprintln!(
@@ -597,6 +751,21 @@ fn interrupt_flag() -> Result<Arc<AtomicBool>> {
 }
 
 fn main() {
+    // A panic is a bug: one line that says so (a sweep records it as the
+    // series' failure and goes on); SILO_BACKTRACE=1 adds the backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let at = info
+            .location()
+            .map(|l| format!(" (at {}:{})", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!(
+            "error: internal error, a bug in silo (please report it): {}{at}",
+            silo::panic_message(info.payload())
+        );
+        if std::env::var_os("SILO_BACKTRACE").is_some_and(|v| v != "0") {
+            eprintln!("{}", std::backtrace::Backtrace::force_capture());
+        }
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(args),

@@ -103,6 +103,13 @@ pub enum ProtocolError {
     Silo(#[from] SiloError),
     #[error("the fill did not settle within settle_max_tau = {max_tau} tau (kinetic energy {ke:.3e} > E_rest = {e_rest:.3e} m g d); raise protocol.settle_max_tau")]
     NotSettled { max_tau: f64, ke: f64, e_rest: f64 },
+    #[error("replica {replica}: the avalanche that started at t = {start:.1} tau has not clogged after protocol.avalanche_max_tau = {max_tau:.3e} tau ({passages} grains passed): the outlet may be too wide to clog, or the grains never come to rest; raise protocol.avalanche_max_tau to wait longer")]
+    NoClog {
+        replica: u32,
+        start: f64,
+        max_tau: f64,
+        passages: u64,
+    },
     #[error("replica {replica}: {run} avalanches of size 0 in a row (at t = {time:.1} tau): removing arch grains does not restart the flow, so the unclogging is broken")]
     ZeroRun { replica: u32, run: u32, time: f64 },
 }
@@ -138,6 +145,8 @@ pub struct Replica {
     clog_threshold: f64,
     window: u64,
     settle_max_steps: u64,
+    /// Steps one avalanche may flow before the run gives up on a clog.
+    flow_max_steps: u64,
     max_zero_run: u32,
     zero_run: u32,
     include_transient: bool,
@@ -284,6 +293,7 @@ impl Replica {
             clog_threshold: cfg.rest_energy(),
             window: cfg.protocol.clog_window,
             settle_max_steps: (cfg.settle_max_tau() / dt).ceil() as u64,
+            flow_max_steps: (cfg.avalanche_max_tau() / dt).ceil() as u64,
             max_zero_run: cfg.protocol.max_zero_run,
             zero_run: 0,
             include_transient: cfg.protocol.include_transient,
@@ -343,6 +353,17 @@ impl Replica {
         let steps = self.silo.world.steps;
         if steps.is_multiple_of(SANITY_EVERY) {
             self.silo.check_sanity()?;
+            if let Phase::Flowing(f) = &self.phase {
+                if steps - f.start_step > self.flow_max_steps {
+                    let dt = self.silo.params.dt;
+                    return Err(ProtocolError::NoClog {
+                        replica: self.index,
+                        start: f.start_step as f64 * dt,
+                        max_tau: self.flow_max_steps as f64 * dt,
+                        passages: f.passages,
+                    });
+                }
+            }
         }
         match &mut self.phase {
             Phase::Settling { quiet, quiet_sum } => {

@@ -51,7 +51,27 @@ pub struct RunOptions {
     pub checkpoint_every_s: f64,
     /// Set by a signal handler: checkpoint and stop.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Stop with the checkpoints when a replica has recorded no avalanche
+    /// (nor opened its outlet) for this many seconds of wall time; `None`:
+    /// never. Changes no result: the run resumes bit for bit.
+    pub stall_after_s: Option<f64>,
 }
+
+/// A replica made no progress for [`RunOptions::stall_after_s`]: the run
+/// stopped after writing its checkpoints.
+#[derive(Debug, thiserror::Error)]
+#[error("no progress for {seconds} s of wall time: replica {replica} has recorded no avalanche since t = {since_tau:.1} tau (now t = {now_tau:.1} tau); stopped with its checkpoints")]
+pub struct Stalled {
+    pub replica: u32,
+    pub seconds: f64,
+    pub since_tau: f64,
+    pub now_tau: f64,
+}
+
+/// Another replica failed: this one wrote its checkpoint and stopped.
+#[derive(Debug, thiserror::Error)]
+#[error("stopped with its checkpoint because another replica failed")]
+struct Stopped;
 
 /// The run was stopped by a signal after writing its checkpoints.
 #[derive(Debug, thiserror::Error)]
@@ -69,6 +89,7 @@ impl RunOptions {
             resume: false,
             checkpoint_every_s: 60.0,
             interrupt: None,
+            stall_after_s: None,
         }
     }
 }
@@ -146,6 +167,9 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<()> {
                 dir.display()
             );
         }
+        if non_empty {
+            remove_results(dir)?;
+        }
     } else {
         let parent = dir
             .parent()
@@ -160,6 +184,71 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<()> {
         }
         std::fs::create_dir(dir)
             .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// Whether `dir` holds a finished series (its `summary.json`).
+pub fn has_results(dir: &Path) -> bool {
+    dir.join(SUMMARY_FILE).exists()
+}
+
+/// Remove every file a series writes in `dir`, before anything new is
+/// written: `summary.json` first (so that an interruption never leaves a
+/// folder that reads as finished), the other result files, the replicas'
+/// checkpoints and logs, the `snapshots/` and `vtk/` folders. An overwrite
+/// interrupted at any point leaves no old result beside the new
+/// `config.toml`. Other files are left alone.
+pub fn remove_results(dir: &Path) -> Result<()> {
+    let mut names = vec![SUMMARY_FILE];
+    names.extend(SERIES_FILES.iter().filter(|n| **n != SUMMARY_FILE));
+    for name in names {
+        for f in [dir.join(name), dir.join(name).with_extension("tmp")] {
+            match std::fs::remove_file(&f) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => {
+                    return Err(e).with_context(|| {
+                        format!(
+                            "cannot remove the old result {} to overwrite it",
+                            f.display()
+                        )
+                    })
+                }
+            }
+        }
+    }
+    // The old run's checkpoints and logs (other files there are left
+    // alone), and its pictures.
+    for (sub, ext) in [("checkpoint", "bin"), ("replicas", "csv")] {
+        let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
+            continue;
+        };
+        for f in entries.flatten().map(|e| e.path()) {
+            let ours = f.extension().is_some_and(|x| x == ext)
+                && f.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("replica-"));
+            if ours {
+                std::fs::remove_file(&f).with_context(|| {
+                    format!(
+                        "cannot remove the old result {} to overwrite it",
+                        f.display()
+                    )
+                })?;
+            }
+        }
+    }
+    for name in ["snapshots", "vtk"] {
+        let d = dir.join(name);
+        if d.is_dir() {
+            std::fs::remove_dir_all(&d).with_context(|| {
+                format!(
+                    "cannot remove the old results in {} to overwrite them",
+                    d.display()
+                )
+            })?;
+        }
     }
     Ok(())
 }
@@ -267,6 +356,7 @@ pub fn run_series_observed(
     } else {
         opts.threads
     };
+    let failed = AtomicBool::new(false);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -278,7 +368,12 @@ pub fn run_series_observed(
                 let share = share(cfg.avalanches, cfg.replicas, k);
                 let restored = if opts.resume { checkpoint::load(out, &cfg, k)? } else { None };
                 let (mut replica, wall_before) = match restored {
-                    Some((state, wall)) => (Replica::restore(&cfg, state)?, wall),
+                    Some(l) => {
+                        if let Some(w) = &l.unverified {
+                            eprintln!("warning: {w}");
+                        }
+                        (Replica::restore(&cfg, l.state)?, l.wall_seconds)
+                    }
                     None => (Replica::new(&cfg, k, share)?, 0.0),
                 };
                 replica.keep_clogs = opts.snapshot_clogs;
@@ -297,10 +392,14 @@ pub fn run_series_observed(
                 let (mut last_steps, mut last_passed) = (replica.silo.world.steps, replica.total_passages);
                 let started_here = Instant::now();
                 let mut last_checkpoint = Instant::now();
+                let (mut last_progress, mut progress_tau) = (Instant::now(), replica.silo.time());
                 let wall = || wall_before + started_here.elapsed().as_secs_f64();
-                replica.run(|r, event| {
+                let ran = replica.run(|r, event| {
                     if let Some(v) = vtk.as_mut() {
                         v.on_step(r)?;
+                    }
+                    if matches!(event, Some(Event::Avalanche(_) | Event::Opened { .. })) {
+                        (last_progress, progress_tau) = (Instant::now(), r.silo.time());
                     }
                     if let Some(Event::Avalanche(a)) = event {
                         log.append(a)?;
@@ -322,6 +421,22 @@ pub fn run_series_observed(
                         checkpoint::save(out, &cfg, r.state(), wall())?;
                         return Err(Interrupted.into());
                     }
+                    if failed.load(Ordering::Relaxed) {
+                        checkpoint::save(out, &cfg, r.state(), wall())?;
+                        return Err(Stopped.into());
+                    }
+                    if let Some(limit) = opts.stall_after_s {
+                        if last_progress.elapsed().as_secs_f64() >= limit {
+                            checkpoint::save(out, &cfg, r.state(), wall())?;
+                            return Err(Stalled {
+                                replica: r.index,
+                                seconds: limit,
+                                since_tau: progress_tau,
+                                now_tau: r.silo.time(),
+                            }
+                            .into());
+                        }
+                    }
                     if last_checkpoint.elapsed().as_secs_f64() >= opts.checkpoint_every_s {
                         checkpoint::save(out, &cfg, r.state(), wall())?;
                         last_checkpoint = Instant::now();
@@ -335,12 +450,26 @@ pub fn run_series_observed(
                         sim_steps.load(Ordering::Relaxed) as f64 * dt / f64::from(cfg.replicas)
                     ));
                     Ok(())
-                })?;
+                });
+                if ran.is_err() {
+                    // The others checkpoint and stop: the run ends with this error.
+                    failed.store(true, Ordering::Relaxed);
+                }
+                ran?;
                 Ok((replica, wall_before))
             })
             .collect()
     });
     bar.finish_and_clear();
+    // The error to report: a replica's own failure (the first, in replica
+    // order) over the stops it caused in the others.
+    if let Some(e) = replicas.iter().position(|r| {
+        r.as_ref()
+            .is_err_and(|e| e.downcast_ref::<Stopped>().is_none())
+    }) {
+        let mut replicas = replicas;
+        return Err(replicas.swap_remove(e).err().expect("an error"));
+    }
     let replicas = replicas.into_iter().collect::<Result<Vec<_>, _>>()?;
     // Wall time of the series: this session plus the longest earlier one.
     let before = replicas.iter().map(|r| r.1).fold(0.0, f64::max);

@@ -295,6 +295,8 @@ pub fn sbatch_script(dir: &Path, exe: &Path, tasks: usize, o: &SlurmOptions) -> 
 /// `--slurm` into `dir`, overlaid by `options`) and `sweep.sbatch`, which
 /// runs the `silo` binary `exe`. Nothing is run or submitted.
 pub fn write_job(plan: &SweepPlan, dir: &Path, options: &SlurmOptions, exe: &Path) -> Result<Job> {
+    // The options asked for now, before anything is written.
+    options.validate()?;
     let warnings = sweep::prepare_dir(plan, dir)?;
     let dir = dir
         .canonicalize()

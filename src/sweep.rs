@@ -589,6 +589,8 @@ pub struct SweepOptions {
     /// Set by a signal handler: every running series checkpoints and stops,
     /// no new one starts; running the sweep again continues them.
     pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// [`RunOptions::stall_after_s`] of every series.
+    pub stall_after_s: Option<f64>,
 }
 
 /// What became of one series.
@@ -881,14 +883,17 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
                         break;
                     }
                     let (folder, partial) = paths(&specs[i]);
-                    let r = run_one(
-                        &specs[i].config,
-                        &folder,
-                        &partial,
-                        1,
-                        opts.interrupt.clone(),
-                        &|| bar.inc(1),
-                    );
+                    let r = guarded(|| {
+                        run_one(
+                            &specs[i].config,
+                            &folder,
+                            &partial,
+                            1,
+                            opts.interrupt.clone(),
+                            opts.stall_after_s,
+                            &|| bar.inc(1),
+                        )
+                    });
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));
                     results.lock().expect("no job panicked").push((i, r));
@@ -998,17 +1003,31 @@ pub fn run_series_at(
     match prepare_series(&folder, &partial, &spec.config)? {
         State::Finished => Ok(Outcome::Skipped),
         State::ToRun => {
-            run_one(
-                &spec.config,
-                &folder,
-                &partial,
-                threads.max(1),
-                None,
-                &|| {},
-            )?;
+            guarded(|| {
+                run_one(
+                    &spec.config,
+                    &folder,
+                    &partial,
+                    threads.max(1),
+                    None,
+                    None,
+                    &|| {},
+                )
+            })?;
             Ok(Outcome::Ran)
         }
     }
+}
+
+/// Run `f`, turning a panic (a bug) into an error that carries its message,
+/// so that one failing series is recorded as failed and the others go on.
+fn guarded<T>(f: impl FnOnce() -> Result<T>) -> Result<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        Err(anyhow::anyhow!(
+            "internal error (a bug in silo, please report it): {}",
+            crate::panic_message(p.as_ref())
+        ))
+    })
 }
 
 /// Whether `partial` holds an interrupted run of `cfg` whose checkpoints
@@ -1019,7 +1038,16 @@ fn resumable(partial: &Path, cfg: &Config) -> bool {
     let same_config = Config::from_file(&partial.join(CONFIG_FILE)).is_ok_and(|c| c == resolved);
     same_config
         && partial.join("checkpoint").is_dir()
-        && (0..resolved.replicas).all(|k| crate::checkpoint::load(partial, &resolved, k).is_ok())
+        && (0..resolved.replicas).all(|k| match crate::checkpoint::load(partial, &resolved, k) {
+            Ok(_) => true,
+            Err(e) => {
+                eprintln!(
+                    "warning: {e:#}; the series {} runs again from its start",
+                    partial.display()
+                );
+                false
+            }
+        })
 }
 
 /// Run one series into `partial` (continuing its checkpoints if it was
@@ -1030,6 +1058,7 @@ fn run_one(
     partial: &Path,
     threads: usize,
     interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    stall_after_s: Option<f64>,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<u64> {
     let resume = partial.exists() && resumable(partial, cfg);
@@ -1043,6 +1072,7 @@ fn run_one(
     let opts = RunOptions {
         resume,
         interrupt,
+        stall_after_s,
         ..RunOptions::quiet(threads)
     };
     let result = series::run_series_observed(cfg, partial, &opts, on_avalanche)?;
@@ -1121,6 +1151,17 @@ mod tests {
         let mut d = vec![];
         differences(&p.to_value(), &r.to_value(), "", &mut d);
         assert!(d.is_empty(), "{d:?}");
+    }
+
+    #[test]
+    fn a_panicking_series_becomes_an_error_with_its_message() {
+        let e = guarded::<()>(|| panic!("boom at the series boundary")).unwrap_err();
+        let e = format!("{e:#}");
+        assert!(
+            e.contains("internal error") && e.contains("boom at the series boundary"),
+            "{e}"
+        );
+        assert_eq!(guarded(|| Ok(3)).unwrap(), 3);
     }
 
     #[test]

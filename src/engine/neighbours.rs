@@ -78,8 +78,10 @@ impl Grid {
         // coordinates into the edge cells keeps every pair within reach in
         // neighbouring cells (the map to cells stays monotone).
         const MAX_CELLS: usize = 1 << 12;
-        let nx = (((xmax - xmin) / cell).floor() as usize + 1).min(MAX_CELLS);
-        let ny = (((ymax - ymin) / cell).floor() as usize + 1).min(MAX_CELLS);
+        // (Capped before the cast: a span of 1e300 must not wrap to 0 cells.)
+        let cells =
+            |span: f64| ((span / cell).floor().min(MAX_CELLS as f64) as usize + 1).min(MAX_CELLS);
+        let (nx, ny) = (cells(xmax - xmin), cells(ymax - ymin));
         Grid {
             x0: xmin,
             y0: ymin,

@@ -15,6 +15,10 @@ use std::path::{Path, PathBuf};
 /// Used only when `avalanches.csv` lacks `duration_s`.
 pub const TAU_SECONDS: f64 = 0.010_096_375_546_923_3;
 
+/// Largest `size` read from `avalanches.csv`: 2^53, the last integer every
+/// size below which is exact in the number it is parsed as.
+pub const MAX_SIZE: f64 = 9_007_199_254_740_992.0;
+
 /// How deep below the sweep directory a series folder may sit.
 pub const MAX_DEPTH: usize = 3;
 
@@ -169,6 +173,12 @@ pub fn read_avalanches(path: &Path) -> Result<Vec<Avalanche>> {
                 path.display()
             )
         })?;
+        if size_f > MAX_SIZE {
+            bail!(
+                "{}: line {line}: `size` = {size_txt:?} is beyond any avalanche (above 2^53 grains, where sizes are no longer exact)",
+                path.display()
+            );
+        }
         if !(size_f >= 0.0 && size_f.fract() == 0.0) {
             bail!(
                 "{}: line {line}: `size` = {size_txt:?} is not a non-negative integer",

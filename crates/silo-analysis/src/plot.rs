@@ -183,6 +183,13 @@ pub fn linear_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
 /// Ticks of a log axis over `[lo, hi]`: powers of ten over many decades,
 /// 1-2-5 over a few, 1..9 over about one, nice linear ticks over less.
 pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi >= lo) {
+        // Not a log axis: the loop below would never end on an infinite one.
+        return linear_ticks(lo, hi, 5)
+            .into_iter()
+            .filter(|v| *v > 0.0)
+            .collect();
+    }
     let decades = (hi / lo).log10();
     let mantissas: &[f64] = if decades > 3.5 {
         &[1.0]

@@ -91,6 +91,10 @@ pub fn histogram(sizes: &[u64]) -> Vec<(u64, u64)> {
     m.into_iter().collect()
 }
 
+/// Largest avalanche size the geometric check walks up to; a series with a
+/// larger one gets no check (it is reported as not computable).
+pub const MAX_CHECKED_SIZE: u64 = 100_000_000;
+
 /// One bin of the chi-square test: sizes `lo..=hi` (`hi = None`: and above).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ChiBin {
@@ -127,6 +131,15 @@ pub fn geometric_check(sizes: &[u64]) -> Option<GeometricCheck> {
     }
     let n = sizes.len() as f64;
     let mean = sizes.iter().map(|&s| s as f64).sum::<f64>() / n;
+    // Both loops below walk the sizes one by one up to about the largest
+    // (or the mean times ln n): bounded so that one absurd size in a file
+    // cannot make them run for ever. No real series comes near.
+    if sizes.iter().any(|&s| s > MAX_CHECKED_SIZE)
+        || mean.is_nan()
+        || mean > MAX_CHECKED_SIZE as f64
+    {
+        return None;
+    }
     let p = mean / (mean + 1.0);
     let hist = histogram(sizes);
     let count = |s: u64| {

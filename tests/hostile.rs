@@ -1,0 +1,1030 @@
+//! Hostile input, every subcommand: nothing a user types may panic, hang,
+//! abort or report a success it did not have.
+//!
+//! The table runs each case in an empty working folder (so that default
+//! outputs such as `./runs/` or `discharge.gif` would land there), with a
+//! time limit, and asserts the exit code, that no panic or backtrace is
+//! printed, that the message names the key or flag involved, and that
+//! nothing was written. Every file of `tests/bad_configs/` is also fed to
+//! every subcommand that takes a configuration.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
+
+struct Output {
+    code: Option<i32>,
+    stderr: String,
+    stdout: String,
+}
+
+/// Run `silo args` in `cwd`, killed (and failed) after `limit`.
+fn silo_in(cwd: &Path, args: &[String], limit: Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_silo"))
+        .args(args)
+        .current_dir(cwd)
+        .env("RUST_BACKTRACE", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if started.elapsed() > limit {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("silo {args:?} hung: still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let (mut stdout, mut stderr) = (String::new(), String::new());
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    Output {
+        code: status.code(),
+        stderr,
+        stdout,
+    }
+}
+
+fn no_panic(what: &str, o: &Output) {
+    for bad in [
+        "panicked",
+        "stack backtrace",
+        "RUST_BACKTRACE",
+        "internal error",
+        "memory allocation",
+    ] {
+        assert!(
+            !o.stderr.contains(bad) && !o.stdout.contains(bad),
+            "{what}: {bad:?} in the output\n{}",
+            o.stderr
+        );
+    }
+    assert!(o.code.is_some(), "{what}: killed by a signal\n{}", o.stderr);
+}
+
+/// Every path below `dir`, sorted.
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut out = vec![];
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p.clone());
+            }
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+/// One hostile command: its arguments (`{IN}` is the folder of inputs,
+/// `{OUT}` a path in the empty working folder), the exit code and a piece
+/// of the message it must give.
+struct Case {
+    args: &'static str,
+    code: i32,
+    expect: &'static str,
+}
+
+const fn case(args: &'static str, code: i32, expect: &'static str) -> Case {
+    Case { args, code, expect }
+}
+
+/// Exit code of a refused value: 1; of a flag clap cannot parse: 2.
+const CASES: &[Case] = &[
+    // silo run: absurd but finite values, integers that do not fit, flags.
+    case("run --gravity 1e40 --out {OUT}", 1, "protocol.gravity"),
+    case("run --gravity 1e-9 --out {OUT}", 1, "protocol.gravity"),
+    case("run --gravity -0 --out {OUT}", 1, "protocol.gravity"),
+    case("run --gravity NaN --out {OUT}", 1, "protocol.gravity"),
+    case("run --width 1e300 --out {OUT}", 1, "silo.width"),
+    case("run --width 1 --out {OUT}", 1, "silo.width"),
+    case("run --outlet 1e300 --out {OUT}", 1, "silo.outlet"),
+    case("run --outlet inf --out {OUT}", 1, "silo.outlet"),
+    case("run --grains 4000000000 --out {OUT}", 1, "silo.grains"),
+    case("run --grains 4294967296 --out {OUT}", 2, "--grains"),
+    case("run --grains -1 --out {OUT}", 2, "'-1'"),
+    case("run --seed 18446744073709551615 --out {OUT}", 1, "seed"),
+    case("run --seed 9223372036854775808 --out {OUT}", 1, "seed"),
+    case("run --seed -1 --out {OUT}", 2, "'-1'"),
+    case(
+        "run --avalanches 18446744073709551615 --out {OUT}",
+        1,
+        "avalanches",
+    ),
+    case("run --avalanches 1e3 --out {OUT}", 2, "--avalanches"),
+    case("run --replicas 0 --out {OUT}", 1, "replicas"),
+    case(
+        "run --replicas 4000000000 --avalanches 4000000000 --out {OUT}",
+        1,
+        "replicas",
+    ),
+    case("run --dt 1e-300 --out {OUT}", 1, "numerics.dt"),
+    case("run --dt 1 --out {OUT}", 1, "numerics.dt"),
+    case("run --dt -1e-4 --out {OUT}", 2, "unexpected argument"),
+    case("run --threads 1000000 --out {OUT}", 1, "--threads"),
+    case(
+        "run --checkpoint-every 0 --out {OUT}",
+        1,
+        "--checkpoint-every",
+    ),
+    case(
+        "run --checkpoint-every NaN --out {OUT}",
+        1,
+        "--checkpoint-every",
+    ),
+    case(
+        "run --checkpoint-every inf --out {OUT}",
+        1,
+        "--checkpoint-every",
+    ),
+    case("run --stall-after 0 --out {OUT}", 1, "--stall-after"),
+    case("run --stall-after -5 --out {OUT}", 2, "unexpected argument"),
+    case("run --vtk-every 0 --out {OUT}", 2, "--vtk-every"),
+    case(
+        "run --config {IN}/missing.toml --out {OUT}",
+        1,
+        "missing.toml",
+    ),
+    case("run --config {IN} --out {OUT}", 1, "cannot read config"),
+    case(
+        "run --config {IN}/binary.toml --out {OUT}",
+        1,
+        "binary.toml",
+    ),
+    case("run --out {IN}/no/such/parent/run", 1, "does not exist"),
+    case("run --out {IN}/a-file", 1, "not a directory"),
+    case("run --gravity 1e40", 1, "protocol.gravity"),
+    case("run --resume {IN}/no-such-run", 1, "not found"),
+    case("run --resume {IN}/finished", 1, "nothing to resume"),
+    case(
+        "run --resume {IN}/finished --gravity 2",
+        1,
+        "takes no parameters",
+    ),
+    case(
+        "run --resume {IN}/finished --out {OUT}",
+        1,
+        "takes no parameters",
+    ),
+    case("run --resume {IN}/bad-config-run", 1, "protocol.gravity"),
+    case(
+        "run --snapshots --vtk-every 1 --gravity 1e40 --out {OUT}",
+        1,
+        "protocol.gravity",
+    ),
+    case("run --no-such-flag", 2, "--no-such-flag"),
+    // silo sweep: the grid, the flags, SLURM, status.
+    case(
+        "sweep --outlets 3 --gravities 1e40 --out {OUT}",
+        1,
+        "protocol.gravity",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1,1e40 --slurm --out {OUT}",
+        1,
+        "protocol.gravity",
+    ),
+    case(
+        "sweep --outlets 1e300 --gravities 1 --out {OUT}",
+        1,
+        "silo.outlet",
+    ),
+    case(
+        "sweep --outlets NaN --gravities 1 --out {OUT}",
+        1,
+        "outlets",
+    ),
+    case("sweep --outlets 3,3 --gravities 1 --out {OUT}", 1, "twice"),
+    case(
+        "sweep --outlets , --gravities 1 --out {OUT}",
+        2,
+        "--outlets",
+    ),
+    case("sweep --outlets 3 --out {OUT}", 1, "gravities"),
+    case(
+        "sweep --outlets 3 --gravities 1 --avalanches 18446744073709551615 --out {OUT}",
+        1,
+        "avalanches",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --seed 18446744073709551615 --out {OUT}",
+        1,
+        "seed",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --jobs 1000000 --out {OUT}",
+        1,
+        "--jobs",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --stall-after 0 --out {OUT}",
+        1,
+        "--stall-after",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --config {IN}/missing.toml --out {OUT}",
+        1,
+        "missing.toml",
+    ),
+    case(
+        "sweep --grid {IN}/missing.toml --out {OUT}",
+        1,
+        "missing.toml",
+    ),
+    case(
+        "sweep --grid {IN}/grid-1e40.toml --out {OUT}",
+        1,
+        "protocol.gravity",
+    ),
+    case(
+        "sweep --grid {IN}/grid-1e40.toml --slurm --out {OUT}",
+        1,
+        "protocol.gravity",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --slurm --throttle 0 --out {OUT}",
+        1,
+        "throttle",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --slurm --cpus-per-task 0 --out {OUT}",
+        1,
+        "cpus_per_task",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --slurm --time '1 day' --out {OUT}",
+        1,
+        "time",
+    ),
+    case("sweep --outlets 3 --gravities 1 --vary silo.width=1e300 --out {OUT}", 1, "silo.width"),
+    case("sweep --outlets 3 --gravities 1 --vary silo.wall_friction=1e300 --out {OUT}", 1, "silo.wall_friction"),
+    case("sweep --outlets 3 --gravities 1 --vary no.such_key=1 --out {OUT}", 1, "no.such_key"),
+    case("sweep --outlets 3 --gravities 1 --vary contact.damping=../../x --out {OUT}", 1, "contact.damping"),
+    case("sweep --outlets 3 --gravities 1 --vary silo.width= --out {OUT}", 1, "silo.width"),
+    case("sweep --outlets 3 --gravities 1 --variant 'silo.grains=4000000000 silo.width=30' --out {OUT}", 1, "silo.grains"),
+    case("sweep --outlets 3 --gravities 1 --variant nonsense --out {OUT}", 1, "nonsense"),
+    case(
+        "sweep --outlets 3 --gravities 1 --out {IN}/a-file",
+        1,
+        "not a directory",
+    ),
+    case(
+        "sweep --outlets 3 --gravities 1 --out {IN}/finished",
+        1,
+        "not a sweep",
+    ),
+    case("sweep status {IN}/no-such-sweep", 1, "no-such-sweep"),
+    case(
+        "sweep-task {IN}/no-such-sweep --index 0",
+        1,
+        "no-such-sweep",
+    ),
+    // silo analyze.
+    case("analyze {IN}/no-such-sweep", 1, "does not exist"),
+    case("analyze {IN}/a-file", 1, "does not exist"),
+    case("analyze {IN}/empty", 1, "no usable series"),
+    case("analyze {IN}/absurd-size-sweep", 1, "beyond any avalanche"),
+    case(
+        "analyze {IN}/empty --min-avalanches -1",
+        2,
+        "unexpected argument",
+    ),
+    // silo snapshot.
+    case("snapshot --gravity 1e40 --out {OUT}", 1, "protocol.gravity"),
+    case("snapshot --outlets 1e300 --out {OUT}", 1, "silo.outlet"),
+    case(
+        "snapshot --seed 18446744073709551615 --out {OUT}",
+        1,
+        "seed",
+    ),
+    case("snapshot --width-px 0 --out {OUT}", 1, "--width-px"),
+    case(
+        "snapshot --width-px 4000000000 --out {OUT}",
+        1,
+        "--width-px",
+    ),
+    case(
+        "snapshot --height-px 4000000000 --out {OUT}",
+        1,
+        "--height-px",
+    ),
+    case(
+        "snapshot --out {IN}/no/such/folder/fig",
+        1,
+        "does not exist",
+    ),
+    case("snapshot --out {IN}/empty", 1, "folder"),
+    case(
+        "snapshot --config {IN}/missing.toml --out {OUT}",
+        1,
+        "missing.toml",
+    ),
+    case("snapshot --gravity 1e40", 1, "protocol.gravity"),
+    // silo movie.
+    case("movie --gravities 1e40 --out {OUT}", 1, "protocol.gravity"),
+    case(
+        "movie --gravities 1,1e-300 --out {OUT}",
+        1,
+        "protocol.gravity",
+    ),
+    case("movie --outlet 1e300 --out {OUT}", 1, "silo.outlet"),
+    case("movie --fps 0 --out {OUT}", 1, "--fps"),
+    case("movie --fps NaN --out {OUT}", 1, "--fps"),
+    case("movie --fps 1e300 --out {OUT}", 1, "--fps"),
+    case("movie --duration 1e300 --out {OUT}", 1, "--duration"),
+    case("movie --duration inf --out {OUT}", 1, "--duration"),
+    case("movie --duration 0 --out {OUT}", 1, "--duration"),
+    case("movie --frame-tau 1e-300 --out {OUT}", 1, "--frame-tau"),
+    case("movie --frame-tau 0 --out {OUT}", 1, "--frame-tau"),
+    case("movie --width-px 100000 --out {OUT}", 1, "--width-px"),
+    case("movie --height-px 1 --out {OUT}", 1, "--height-px"),
+    case("movie --out {IN}/no/such/folder/m.gif", 1, "does not exist"),
+    case(
+        "movie --mp4 {IN}/no/such/folder/m.mp4 --out {OUT}",
+        1,
+        "--mp4",
+    ),
+    case("movie --gravities 1e40", 1, "protocol.gravity"),
+    // silo bench.
+    case("bench --steps 0", 1, "--steps"),
+    case("bench --steps 18446744073709551615", 1, "--steps"),
+    case("bench --rest-steps 18446744073709551615", 1, "--rest-steps"),
+    case("bench --warmup 18446744073709551615", 1, "--warmup"),
+    case(
+        "bench --series-avalanches 18446744073709551615",
+        1,
+        "--series-avalanches",
+    ),
+    case("bench --gravity 1e40", 1, "protocol.gravity"),
+    case("bench --outlet 1e300", 1, "silo.outlet"),
+    case("bench --dt 1", 1, "numerics.dt"),
+    case("bench --dt 1e-300", 1, "numerics.dt"),
+    case("bench --skin 5", 1, "numerics.skin"),
+    case("bench --seed 18446744073709551615", 1, "seed"),
+    case("bench --isa avx512", 2, "--isa"),
+];
+
+/// The inputs the cases refer to, in `dir`.
+fn inputs(dir: &Path) {
+    std::fs::write(dir.join("a-file"), "x").unwrap();
+    std::fs::write(dir.join("binary.toml"), [0xff, 0xfe, 0x00, 0x01]).unwrap();
+    std::fs::create_dir(dir.join("empty")).unwrap();
+    std::fs::write(
+        dir.join("grid-1e40.toml"),
+        "outlets = [3]\ngravities = [1, 1e40]\n",
+    )
+    .unwrap();
+    // A finished run (a summary beside its config).
+    let fin = dir.join("finished");
+    std::fs::create_dir(&fin).unwrap();
+    std::fs::write(fin.join("config.toml"), TINY).unwrap();
+    std::fs::write(fin.join("summary.json"), "{}").unwrap();
+    // An unfinished run whose config.toml was edited to a bad value.
+    let bad = dir.join("bad-config-run");
+    std::fs::create_dir(&bad).unwrap();
+    std::fs::write(bad.join("config.toml"), "[protocol]\ngravity = 1e40\n").unwrap();
+    // A sweep whose only series claims an avalanche of 1e300 grains.
+    let s = dir.join("absurd-size-sweep/series/D3_G1");
+    std::fs::create_dir_all(&s).unwrap();
+    std::fs::write(s.join("summary.json"), r#"{"outlet": 3, "gravity": 1}"#).unwrap();
+    std::fs::write(
+        s.join("avalanches.csv"),
+        "size,transient\n10,false\n1e300,false\n",
+    )
+    .unwrap();
+}
+
+fn expand(args: &str, input: &Path, out: &Path) -> Vec<String> {
+    // Split on spaces, keeping '...' together.
+    let mut words = vec![];
+    let mut quoted = false;
+    let mut w = String::new();
+    for c in args.chars() {
+        match c {
+            '\'' => quoted = !quoted,
+            ' ' if !quoted => words.push(std::mem::take(&mut w)),
+            c => w.push(c),
+        }
+    }
+    words.push(w);
+    words
+        .into_iter()
+        .map(|w| {
+            w.replace("{IN}", input.to_str().unwrap())
+                .replace("{OUT}", out.to_str().unwrap())
+        })
+        .collect()
+}
+
+/// Run one refused command in an empty working folder and check all of it.
+fn refused(what: &str, args: &[String], code: i32, expect: &str, input: &Path) {
+    let before = listing(input);
+    let work = tempfile::tempdir().unwrap();
+    let o = silo_in(work.path(), args, Duration::from_secs(60));
+    no_panic(what, &o);
+    assert_eq!(o.code, Some(code), "{what}: exit code\n{}", o.stderr);
+    assert!(
+        o.stderr.contains(expect),
+        "{what}: expected {expect:?} in\n{}",
+        o.stderr
+    );
+    assert!(
+        o.stderr.lines().any(|l| l.starts_with("error")),
+        "{what}: no error line\n{}",
+        o.stderr
+    );
+    assert!(
+        listing(work.path()).is_empty(),
+        "{what}: wrote {:?}",
+        listing(work.path())
+    );
+    assert_eq!(listing(input), before, "{what}: changed its inputs");
+}
+
+#[test]
+fn every_hostile_command_is_refused_cleanly_and_writes_nothing() {
+    let input = tempfile::tempdir().unwrap();
+    inputs(input.path());
+    // Every case runs; the failures are reported together.
+    let failures: Vec<String> = CASES
+        .iter()
+        .filter_map(|c| {
+            let args = expand(c.args, input.path(), Path::new("out"));
+            std::panic::catch_unwind(|| refused(c.args, &args, c.code, c.expect, input.path()))
+                .err()
+                .map(|e| {
+                    e.downcast_ref::<String>()
+                        .cloned()
+                        .unwrap_or_else(|| c.args.to_string())
+                })
+        })
+        .collect();
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        CASES.len(),
+        failures.join("\n----\n")
+    );
+    assert!(CASES.len() >= 100, "{} cases", CASES.len());
+}
+
+/// Every rejected configuration of `tests/bad_configs/`, through every
+/// subcommand that reads a configuration.
+#[test]
+fn every_rejected_configuration_is_refused_by_every_subcommand() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_configs");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    let input = tempfile::tempdir().unwrap();
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let expect = text
+            .lines()
+            .next()
+            .unwrap()
+            .strip_prefix("# expect: ")
+            .expect("first line: # expect: ...");
+        let p = f.to_str().unwrap().to_string();
+        let commands: [&[&str]; 4] = [
+            &["run", "--quiet", "--config", &p, "--out", "out"],
+            &[
+                "sweep",
+                "--outlets",
+                "2.5",
+                "--gravities",
+                "1",
+                "--config",
+                &p,
+                "--out",
+                "out",
+            ],
+            &[
+                "snapshot",
+                "--outlets",
+                "2.5",
+                "--config",
+                &p,
+                "--out",
+                "out",
+            ],
+            &[
+                "movie",
+                "--gravities",
+                "1",
+                "--outlet",
+                "2.5",
+                "--config",
+                &p,
+                "--out",
+                "o.gif",
+            ],
+        ];
+        for cmd in commands {
+            // The sweep replaces the outlet, gravity, seed and avalanches of
+            // its base, the pictures the outlet, gravity and seed: a bad
+            // value of those is the flags' to refuse (the table does).
+            let sets = |k: &str| {
+                text.lines()
+                    .any(|l| l.trim_start().starts_with(&format!("{k} =")))
+            };
+            let replaced: &[&str] = match cmd[0] {
+                "run" => &[],
+                "sweep" => &["outlet", "gravity", "seed", "avalanches"],
+                _ => &["outlet", "gravity", "seed"],
+            };
+            if replaced.iter().any(|k| sets(k)) {
+                continue;
+            }
+            let args: Vec<String> = cmd.iter().map(|s| s.to_string()).collect();
+            let what = format!("{} {}", cmd[0], f.display());
+            // Combinations of values may be refused by another key first
+            // (replicas against the sweep's avalanches, ...): the run names
+            // the file's own key, the others only refuse cleanly.
+            let expect = if cmd[0] == "run" { expect } else { "" };
+            refused(&what, &args, 1, expect, input.path());
+        }
+    }
+}
+
+fn run_ok(cwd: &Path, args: &[&str]) -> Output {
+    let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    let o = silo_in(cwd, &args, Duration::from_secs(300));
+    no_panic(&format!("{args:?}"), &o);
+    o
+}
+
+/// A run killed once it has a checkpoint: `(folder, checkpoint path)`.
+fn killed_run(dir: &Path) -> (PathBuf, PathBuf) {
+    std::fs::create_dir_all(dir).unwrap();
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let run = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_silo"))
+        .args(["run", "--quiet", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&run)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let ck = run.join("checkpoint/replica-000.bin");
+    while !ck.exists() {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    (run, ck)
+}
+
+#[test]
+fn a_damaged_checkpoint_is_refused_as_damaged_and_older_formats_resume_with_a_warning() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The uninterrupted reference.
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let full = tmp.path().join("full");
+    let o = run_ok(
+        tmp.path(),
+        &[
+            "run",
+            "--quiet",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            full.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let (run, ck) = killed_run(tmp.path());
+    let good = std::fs::read(&ck).unwrap();
+    assert_eq!(
+        u32::from_le_bytes(good[..4].try_into().unwrap()),
+        silo::checkpoint::FORMAT
+    );
+    // One flipped bit anywhere (the header, the config, the state, the
+    // checksum) is refused as damaged, naming the file.
+    for at in [
+        0,
+        1,
+        5,
+        20,
+        good.len() / 3,
+        good.len() / 2,
+        good.len() - 9,
+        good.len() - 1,
+    ] {
+        for bit in [0, 7] {
+            let mut bad = good.clone();
+            bad[at] ^= 1 << bit;
+            std::fs::write(&ck, &bad).unwrap();
+            let o = run_ok(
+                tmp.path(),
+                &["run", "--quiet", "--resume", run.to_str().unwrap()],
+            );
+            assert_eq!(o.code, Some(1), "byte {at} bit {bit}: {}", o.stderr);
+            assert!(
+                o.stderr.contains("is damaged") && o.stderr.contains(ck.to_str().unwrap()),
+                "byte {at} bit {bit}: {}",
+                o.stderr
+            );
+            assert!(!run.join("summary.json").exists());
+        }
+    }
+    // A truncated one too.
+    std::fs::write(&ck, &good[..good.len() / 2]).unwrap();
+    let o = run_ok(
+        tmp.path(),
+        &["run", "--quiet", "--resume", run.to_str().unwrap()],
+    );
+    assert!(
+        o.code == Some(1) && o.stderr.contains("is damaged"),
+        "{}",
+        o.stderr
+    );
+    // Format 3: the same layout without the checksum (what silo wrote
+    // before checksums) is resumed, with a warning, to the same results.
+    // Format 2 lacks the opening loads (`Option<BottomLoads>`, between the
+    // settled top and the end's `total_passages`): both are taken after the
+    // opening, so the loads are `Some` (1 + 16 bytes) before `settled_top`
+    // (1 + 8) and `total_passages` (8).
+    let checks = |b: &[u8], format: u32| {
+        let mut old = b[..b.len() - 8].to_vec();
+        old[..4].copy_from_slice(&format.to_le_bytes());
+        if format == 2 {
+            let n = old.len();
+            assert_eq!(
+                (old[n - 17], old[n - 34]),
+                (1, 1),
+                "Some(settled_top), Some(loads)"
+            );
+            old.drain(n - 34..n - 17);
+        }
+        old
+    };
+    for format in [3u32, 2] {
+        let (run, ck) = killed_run(&tmp.path().join(format!("f{format}")));
+        for k in 0..2 {
+            let f = run.join(format!("checkpoint/replica-{k:03}.bin"));
+            if f.exists() {
+                std::fs::write(&f, checks(&std::fs::read(&f).unwrap(), format)).unwrap();
+            }
+        }
+        let _ = &ck;
+        let o = run_ok(
+            tmp.path(),
+            &["run", "--quiet", "--resume", run.to_str().unwrap()],
+        );
+        assert_eq!(o.code, Some(0), "format {format}: {}", o.stderr);
+        assert!(
+            o.stderr
+                .contains(&format!("predates checksums (format {format})"))
+                && o.stderr.contains("cannot be verified"),
+            "{}",
+            o.stderr
+        );
+        assert_eq!(
+            std::fs::read(run.join("avalanches.csv")).unwrap(),
+            std::fs::read(full.join("avalanches.csv")).unwrap(),
+            "format {format}"
+        );
+    }
+    // Format 1: a run interrupted by silo 0.2.0 (tests/fixtures/format1-run,
+    // the same tiny series, its config.toml without the keys added since)
+    // resumes to the bytes of an uninterrupted run of this version.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/format1-run");
+    let old = tmp.path().join("format1-run");
+    for sub in ["", "checkpoint", "replicas"] {
+        std::fs::create_dir_all(old.join(sub)).unwrap();
+        for e in std::fs::read_dir(fixture.join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, old.join(sub).join(p.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+    let o = run_ok(
+        tmp.path(),
+        &["run", "--quiet", "--resume", old.to_str().unwrap()],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("predates checksums (format 1)"),
+        "{}",
+        o.stderr
+    );
+    assert_eq!(
+        std::fs::read(old.join("avalanches.csv")).unwrap(),
+        std::fs::read(full.join("avalanches.csv")).unwrap(),
+        "a format-1 checkpoint continues bit for bit"
+    );
+}
+
+#[test]
+fn a_checkpoint_is_compared_by_value_so_an_added_default_key_does_not_block_it() {
+    use silo::config::Config;
+    let tmp = tempfile::tempdir().unwrap();
+    let (run, _) = killed_run(tmp.path());
+    // The config as an older silo wrote it: without a key added since
+    // (it takes its default), keys in another order and format.
+    let cfg = Config::from_file(&run.join("config.toml")).unwrap();
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(!text.contains("avalanche_max_tau"));
+    let mut reordered: Vec<&str> = text.lines().collect();
+    reordered.retain(|l| !l.starts_with("energy_every"));
+    std::fs::write(run.join("config.toml"), reordered.join("\n") + "\n").unwrap();
+    assert_eq!(Config::from_file(&run.join("config.toml")).unwrap(), cfg);
+    let o = run_ok(
+        tmp.path(),
+        &["run", "--quiet", "--resume", run.to_str().unwrap()],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+}
+
+#[test]
+fn an_interrupted_overwrite_never_leaves_old_results_beside_the_new_config() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let out = tmp.path().join("r");
+    let o = run_ok(
+        tmp.path(),
+        &[
+            "run",
+            "--quiet",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let old_config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    // Overwrite with another seed, and kill it as soon as its config is there.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_silo"))
+        .args(["run", "--quiet", "--overwrite", "--seed", "99", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    loop {
+        let now = std::fs::read_to_string(out.join("config.toml")).unwrap_or_default();
+        if !now.is_empty() && now != old_config {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    for f in ["summary.json", "avalanches.csv"] {
+        assert!(!out.join(f).exists(), "old {f} beside the new config.toml");
+    }
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // The analysis sees no finished series there.
+    let o = run_ok(tmp.path(), &["analyze", tmp.path().to_str().unwrap()]);
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+}
+
+#[test]
+fn a_run_that_makes_no_progress_stops_with_its_checkpoint_and_resumes_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let full = tmp.path().join("full");
+    let o = run_ok(
+        tmp.path(),
+        &[
+            "run",
+            "--quiet",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            full.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let run = tmp.path().join("stalled");
+    let o = run_ok(
+        tmp.path(),
+        &[
+            "run",
+            "--quiet",
+            "--stall-after",
+            "0.000001",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            run.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("no progress") && o.stderr.contains("silo run --resume"),
+        "{}",
+        o.stderr
+    );
+    assert!(run.join("checkpoint/replica-000.bin").is_file());
+    assert!(!run.join("summary.json").exists());
+    let o = run_ok(
+        tmp.path(),
+        &["run", "--quiet", "--resume", run.to_str().unwrap()],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert_eq!(
+        std::fs::read(run.join("avalanches.csv")).unwrap(),
+        std::fs::read(full.join("avalanches.csv")).unwrap()
+    );
+}
+
+#[test]
+fn an_avalanche_that_never_clogs_stops_at_its_limit_in_simulated_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("wide.toml");
+    std::fs::write(
+        &cfg,
+        "avalanches = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("r");
+    let o = run_ok(
+        tmp.path(),
+        &[
+            "run",
+            "--quiet",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("protocol.avalanche_max_tau") && o.stderr.contains("has not clogged"),
+        "{}",
+        o.stderr
+    );
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn the_analysis_of_an_absurd_but_exact_size_ends() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = tmp.path().join("series/D3_G1");
+    std::fs::create_dir_all(&s).unwrap();
+    std::fs::write(s.join("summary.json"), r#"{"outlet": 3, "gravity": 1}"#).unwrap();
+    let mut csv = "size,transient\n".to_string();
+    for k in 0..30 {
+        csv += &format!("{},false\n", 10 + k);
+    }
+    csv += "9007199254740992,false\n";
+    std::fs::write(s.join("avalanches.csv"), csv).unwrap();
+    let o = run_ok(tmp.path(), &["analyze", tmp.path().to_str().unwrap()]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(tmp.path().join("analysis/report.html").is_file());
+}
+
+mod fuzz {
+    use proptest::prelude::*;
+    use silo::config::Config;
+
+    /// A TOML value of any type, weighted towards the troublesome ones.
+    fn value() -> impl Strategy<Value = String> {
+        prop_oneof![
+            prop::num::f64::ANY.prop_map(|v| {
+                if v.is_nan() {
+                    "nan".into()
+                } else if v.is_infinite() {
+                    if v > 0.0 {
+                        "inf".into()
+                    } else {
+                        "-inf".into()
+                    }
+                } else {
+                    format!("{v:e}")
+                }
+            }),
+            (-1e3f64..1e3).prop_map(|v| format!("{v:e}")),
+            (0.0f64..1.0).prop_map(|v| format!("{v:e}")),
+            any::<i64>().prop_map(|v| v.to_string()),
+            (0i64..1000).prop_map(|v| v.to_string()),
+            prop_oneof![
+                Just("true".to_string()),
+                Just("\"auto\"".to_string()),
+                Just("\"portable\"".to_string()),
+                Just("\"direct\"".to_string()),
+                Just("\"reduced_mass\"".to_string()),
+                Just("\"capped\"".to_string()),
+                Just("[]".to_string()),
+                Just("\"x\"".to_string()),
+            ],
+        ]
+    }
+
+    /// Every key of a configuration, by section.
+    const KEYS: &[(&str, &str)] = &[
+        ("", "seed"),
+        ("", "avalanches"),
+        ("", "replicas"),
+        ("silo", "width"),
+        ("silo", "outlet"),
+        ("silo", "grains"),
+        ("silo", "base_spacing"),
+        ("silo", "fill_packing"),
+        ("silo", "reinjection_gap"),
+        ("silo", "relocate_below"),
+        ("contact", "kn"),
+        ("contact", "kt"),
+        ("contact", "gamma_n"),
+        ("contact", "gamma_t"),
+        ("contact", "mu"),
+        ("contact", "damping"),
+        ("contact", "sliding_spring"),
+        ("contact", "clamp_normal"),
+        ("protocol", "gravity"),
+        ("protocol", "rest_energy_per_grain"),
+        ("protocol", "clog_window"),
+        ("protocol", "settle_max_tau"),
+        ("protocol", "avalanche_max_tau"),
+        ("protocol", "max_zero_run"),
+        ("protocol", "include_transient"),
+        ("protocol", "energy_every"),
+        ("numerics", "dt"),
+        ("numerics", "skin"),
+        ("numerics", "isa"),
+    ];
+
+    fn config_text() -> impl Strategy<Value = String> {
+        prop::collection::vec((0..KEYS.len(), value()), 0..6).prop_map(|kv| {
+            let mut sections: std::collections::BTreeMap<&str, Vec<String>> = Default::default();
+            for (k, v) in kv {
+                let (sec, key) = KEYS[k];
+                let lines = sections.entry(sec).or_default();
+                if !lines.iter().any(|l| l.starts_with(&format!("{key} ="))) {
+                    lines.push(format!("{key} = {v}"));
+                }
+            }
+            let mut text = String::new();
+            for (sec, lines) in sections {
+                if !sec.is_empty() {
+                    text += &format!("[{sec}]\n");
+                }
+                text += &(lines.join("\n") + "\n");
+            }
+            text
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+        /// Parsing and validation never panic; whatever is accepted writes
+        /// its config.toml and runs a step without panicking.
+        #[test]
+        fn validation_never_panics_and_what_it_accepts_runs_a_step(text in config_text()) {
+            let Ok(cfg) = Config::from_toml(&text) else { return Ok(()) };
+            let Ok(_) = cfg.validate() else { return Ok(()) };
+            let written = cfg.resolved().to_toml();
+            prop_assert_eq!(Config::from_toml(&written).unwrap(), cfg.resolved());
+            // Keep the step cheap: small silos only.
+            let m = cfg.memory_estimate();
+            if cfg.silo.grains > 5000 || m.fixed_grains > 100_000 || cfg.replicas > 4 || m.total() > 1 << 28 {
+                return Ok(());
+            }
+            if let Ok(mut r) = silo::protocol::Replica::new(&cfg, 0, 1) {
+                let _ = r.advance();
+            }
+        }
+    }
+}
