@@ -81,6 +81,7 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
         Duration::from_millis(100 + (seed >> 33) % 250)
     };
     let mut kills = 0;
+    let mut killed_when_complete = false;
     loop {
         std::thread::sleep(delay());
         if child.try_wait().unwrap().is_some() {
@@ -89,6 +90,12 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
         kills += 1;
+        if run.join("summary.json").is_file() {
+            // Killed after the results were complete (summary.json is written
+            // last): there is nothing to resume, and `--resume` says so.
+            killed_when_complete = true;
+            break;
+        }
         child = spawn(&[
             "run",
             "--quiet",
@@ -98,7 +105,9 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
             run.to_str().unwrap(),
         ]);
     }
-    assert!(child.wait().unwrap().success());
+    if !killed_when_complete {
+        assert!(child.wait().unwrap().success());
+    }
     assert!(
         kills >= 5,
         "only {kills} kills landed before the run finished"
