@@ -125,6 +125,9 @@ struct AnalyzeArgs {
     /// Tables only, no figures.
     #[arg(long)]
     no_figures: bool,
+    /// In a sweep with variants, the variant the others are compared with.
+    #[arg(long, default_value = "baseline")]
+    baseline: String,
 }
 
 #[derive(Args)]
@@ -323,6 +326,7 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
         include_transients: a.include_transients,
         min_avalanches: a.min_avalanches,
         figures: !a.no_figures,
+        baseline: a.baseline,
         ..Default::default()
     };
     let report = silo_analysis::analyze(&a.dir, &opts)?;

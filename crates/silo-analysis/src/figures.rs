@@ -94,6 +94,16 @@ const SQRT_E: Get = |s| match s.kinetic_energy_mm2_s2 {
     _ => (None, None),
 };
 
+/// "D=3 Γ=0.1", "D=3" or "Γ=0.1" (as in the warnings).
+pub fn fmt_point(outlet: Option<f64>, gravity: Option<f64>) -> String {
+    match (outlet, gravity) {
+        (Some(d), Some(g)) => format!("D={d} Γ={g}"),
+        (Some(d), None) => format!("D={d}"),
+        (None, Some(g)) => format!("Γ={g}"),
+        (None, None) => String::new(),
+    }
+}
+
 fn d_label(d: f64) -> String {
     format!("D = {d}")
 }
@@ -168,6 +178,7 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
             title: title.into(),
             caption: caption.into(),
             panels,
+            size: None,
         });
     };
 

@@ -5,6 +5,12 @@
 //! sweep directory, recomputes each series' statistics from its
 //! `avalanches.csv`, performs the cross-series analysis and writes
 //! `DIR/analysis/` (CSV and JSON tables, SVG and PNG figures, `report.html`).
+//!
+//! A sweep with variants (`DIR/series/<variant>/D3_G0.1/`) is analysed per
+//! variant, never pooled: the baseline's analysis is `DIR/analysis/`, each
+//! other variant's `DIR/analysis/variants/<variant>/`, and
+//! [`sensitivity`] compares every variant with the baseline
+//! (`DIR/analysis/sensitivity.{csv,json,svg,png}`).
 
 pub mod collapse;
 pub mod figures;
@@ -12,12 +18,15 @@ pub mod fit;
 pub mod input;
 pub mod plot;
 pub mod report;
+pub mod sensitivity;
 pub mod stats;
 pub mod study;
 pub mod tables;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use collapse::Grid;
+use input::SeriesData;
+use sensitivity::Sensitivity;
 use serde::{Deserialize, Serialize};
 use stats::SeriesResult;
 use std::fs;
@@ -60,6 +69,13 @@ pub struct AnalysisOptions {
     pub energy_gamma_grid: Grid,
     /// Write the SVG and PNG figures (tables and report are always written).
     pub figures: bool,
+    /// In a sweep with variants, the variant the others are compared with.
+    #[serde(skip_serializing_if = "is_default_baseline")]
+    pub baseline: String,
+}
+
+fn is_default_baseline(b: &str) -> bool {
+    b == sensitivity::BASELINE
 }
 
 impl Default for AnalysisOptions {
@@ -76,6 +92,7 @@ impl Default for AnalysisOptions {
             alpha_grid: Grid::new(0.0, 2.0, 0.025),
             energy_gamma_grid: Grid::new(0.0, 2.0, 0.025),
             figures: true,
+            baseline: sensitivity::BASELINE.into(),
         }
     }
 }
@@ -99,6 +116,27 @@ pub struct AnalysisReport {
     pub warnings: Vec<String>,
     /// Files written, relative to `output_dir`.
     pub files: Vec<String>,
+    /// The variant this report covers; `None` for a sweep without variants.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variant: Option<String>,
+    /// In the top-level report of a sweep with variants: every other
+    /// variant's own analysis.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variant_reports: Vec<VariantLink>,
+    /// In the top-level report of a sweep with variants: every variant
+    /// compared with the baseline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity: Option<Sensitivity>,
+}
+
+/// Where a variant's own analysis is.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct VariantLink {
+    pub name: String,
+    /// Relative to the top-level `analysis/`.
+    pub dir: String,
+    pub series: usize,
+    pub warnings: usize,
 }
 
 /// The methodological choices, stated in the report.
@@ -157,7 +195,50 @@ pub fn methods(opts: &AnalysisOptions) -> Vec<String> {
     ]
 }
 
+/// The variant of a series folder (relative to the sweep directory):
+/// `series/<variant>/<series>`, or `<variant>/<series>` when the directory
+/// analysed is itself a sweep's `series/`. `None`: not in a variant folder.
+pub fn variant_of(sweep_dir: &Path, rel: &Path) -> Option<String> {
+    let c: Vec<&str> = rel
+        .components()
+        .map(|c| c.as_os_str().to_str())
+        .collect::<Option<_>>()?;
+    let in_series = sweep_dir.file_name().is_some_and(|n| n == "series");
+    match c.as_slice() {
+        ["series", v, _] => Some(v.to_string()),
+        [v, _] if in_series => Some(v.to_string()),
+        _ => None,
+    }
+}
+
+/// Unfinished series (`*.partial` folders) of a sweep, counted to say so.
+fn count_partial(sweep_dir: &Path) -> usize {
+    let list = |p: &Path| -> Vec<PathBuf> {
+        fs::read_dir(p)
+            .map(|r| {
+                r.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.is_dir())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let partial = |p: &Path| p.to_str().is_some_and(|s| s.ends_with(".partial"));
+    let series = sweep_dir.join("series");
+    let mut n = 0;
+    for e in list(&series) {
+        if partial(&e) {
+            n += 1;
+        } else {
+            n += list(&e).iter().filter(|p| partial(p)).count();
+        }
+    }
+    n
+}
+
 /// Analyses the sweep in `sweep_dir` and writes `sweep_dir/analysis/`.
+///
+/// A sweep with variants is analysed per variant (see the crate's doc); the
+/// report returned is the baseline's, with [`AnalysisReport::sensitivity`].
 pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisReport> {
     let mut warnings = Vec::new();
     let data = input::load_sweep(sweep_dir, &mut warnings)?;
@@ -169,6 +250,106 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             if warnings.is_empty() { String::new() } else { format!(": {}", warnings.join("; ")) }
         );
     }
+    let output_dir = sweep_dir.join("analysis");
+    if !data
+        .iter()
+        .any(|d| variant_of(sweep_dir, &d.rel_path).is_some())
+    {
+        let mut report = build_report(sweep_dir, &output_dir, &data, opts, warnings, None);
+        write_report(&mut report, opts)?;
+        return Ok(report);
+    }
+
+    // Variants: group, analyse each on its own, compare with the baseline.
+    let mut groups: Vec<(String, Vec<SeriesData>)> = Vec::new();
+    for d in data {
+        let Some(v) = variant_of(sweep_dir, &d.rel_path) else {
+            warnings.push(format!(
+                "series {} is not in a variant folder (series/<variant>/<series>) of this sweep with variants: left out",
+                d.rel_path.display()
+            ));
+            continue;
+        };
+        match groups.iter_mut().find(|g| g.0 == v) {
+            Some(g) => g.1.push(d),
+            None => groups.push((v, vec![d])),
+        }
+    }
+    groups.sort_by(|a, b| a.0.cmp(&b.0));
+    let partial = count_partial(sweep_dir);
+    if partial > 0 {
+        warnings.push(format!(
+            "{partial} unfinished series (*.partial folders) not analysed"
+        ));
+    }
+    let baseline = opts.baseline.clone();
+    let mut base_data = Vec::new();
+    let mut results = Vec::new();
+    let mut links = Vec::new();
+    for (name, data) in groups {
+        if name == baseline {
+            base_data = data;
+            continue;
+        }
+        let rel = format!("variants/{name}");
+        let mut r = build_report(
+            sweep_dir,
+            &output_dir.join(&rel),
+            &data,
+            opts,
+            Vec::new(),
+            Some(name.clone()),
+        );
+        write_report(&mut r, opts).with_context(|| format!("variant {name}"))?;
+        results.push(sensitivity::variant_result(&name, &rel, &r));
+        links.push(VariantLink {
+            name: name.clone(),
+            dir: rel,
+            series: r.series.len(),
+            warnings: r.warnings.len(),
+        });
+    }
+    if base_data.is_empty() {
+        warnings.push(format!(
+            "no finished series of the baseline (series/{baseline}/): the top-level tables and figures are empty; \
+             each variant's own analysis is in variants/"
+        ));
+    }
+    let mut report = build_report(
+        sweep_dir,
+        &output_dir,
+        &base_data,
+        opts,
+        warnings,
+        Some(baseline.clone()),
+    );
+    results.insert(0, sensitivity::variant_result(&baseline, ".", &report));
+    let sens = sensitivity::compare_variants(&baseline, results, opts.min_avalanches);
+    report.warnings.extend(sens.warnings.iter().cloned());
+    for l in &links {
+        if l.warnings > 0 {
+            report.warnings.push(format!(
+                "variant {}: {} warning(s), see {}/report.html",
+                l.name, l.warnings, l.dir
+            ));
+        }
+    }
+    report.variant_reports = links;
+    report.sensitivity = Some(sens);
+    write_report(&mut report, opts)?;
+    Ok(report)
+}
+
+/// The per-series and cross-series analysis of one set of series (a flat
+/// sweep, or one variant); nothing is written.
+fn build_report(
+    sweep_dir: &Path,
+    output_dir: &Path,
+    data: &[SeriesData],
+    opts: &AnalysisOptions,
+    mut warnings: Vec<String>,
+    variant: Option<String>,
+) -> AnalysisReport {
     let mut series: Vec<SeriesResult> = data
         .iter()
         .map(|d| stats::compute_series(d, opts.include_transients, opts.min_avalanches))
@@ -213,12 +394,9 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
     warnings.extend(scalings.iter().flat_map(|s| s.warnings.iter().cloned()));
     warnings.extend(collapse.warnings.iter().cloned());
 
-    let output_dir = sweep_dir.join("analysis");
-    fs::create_dir_all(&output_dir)
-        .with_context(|| format!("cannot create {}", output_dir.display()))?;
-    let mut report = AnalysisReport {
+    AnalysisReport {
         sweep_dir: sweep_dir.to_path_buf(),
-        output_dir: output_dir.clone(),
+        output_dir: output_dir.to_path_buf(),
         options: opts.clone(),
         methods: methods(opts),
         series,
@@ -228,20 +406,52 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         scalings,
         warnings,
         files: Vec::new(),
-    };
-    let mut files = tables::write_tables(&report, &output_dir)?;
+        variant,
+        variant_reports: Vec::new(),
+        sensitivity: None,
+    }
+}
+
+/// Writes a report's tables, figures, `report.html` and `analysis.json`
+/// into its `output_dir`, and the sensitivity outputs if it has them.
+fn write_report(report: &mut AnalysisReport, opts: &AnalysisOptions) -> Result<()> {
+    let output_dir = report.output_dir.clone();
+    fs::create_dir_all(&output_dir)
+        .with_context(|| format!("cannot create {}", output_dir.display()))?;
+    let mut files = tables::write_tables(report, &output_dir)?;
     if opts.figures {
-        let (figs, fig_warnings) = figures::write_figures(&report, &output_dir)?;
+        let (figs, fig_warnings) = figures::write_figures(report, &output_dir)?;
         files.extend(figs);
         report.warnings.extend(fig_warnings);
+    }
+    if let Some(s) = &report.sensitivity {
+        let t = sensitivity::table(s);
+        let csv = output_dir.join("sensitivity.csv");
+        t.write_csv(&csv)?;
+        let json = output_dir.join("sensitivity.json");
+        fs::write(&json, serde_json::to_string_pretty(s)?)
+            .with_context(|| format!("cannot write {}", json.display()))?;
+        files.push("sensitivity.csv".into());
+        files.push("sensitivity.json".into());
+        if opts.figures {
+            files.extend(
+                plot::write_figure(&sensitivity::figure(s), &output_dir)
+                    .map_err(|e| anyhow!("{}: {e:#}", output_dir.display()))?,
+            );
+        }
     }
     files.push("report.html".into());
     files.push("analysis.json".into());
     report.files = files;
-    report::write_html(&report, &output_dir.join("report.html"))?;
+    report::write_html(report, &output_dir.join("report.html"))?;
     let json = serde_json::to_string_pretty(&report)?;
-    fs::write(output_dir.join("analysis.json"), json).context("cannot write analysis.json")?;
-    Ok(report)
+    fs::write(output_dir.join("analysis.json"), json).with_context(|| {
+        format!(
+            "cannot write {}",
+            output_dir.join("analysis.json").display()
+        )
+    })?;
+    Ok(())
 }
 
 impl AnalysisReport {

@@ -99,6 +99,13 @@ pub struct Panel {
     pub x_extent: Vec<f64>,
     /// Shown when nothing can be drawn.
     pub empty_note: String,
+    /// Values the y axis must span.
+    pub y_extent: Vec<f64>,
+    /// Categorical y axis: ticks at these values with these labels (empty:
+    /// numeric ticks).
+    pub y_ticks: Vec<(f64, String)>,
+    /// Width of the y label area in pixels (default 78).
+    pub y_label_area: Option<u32>,
 }
 
 impl Panel {
@@ -115,6 +122,9 @@ impl Panel {
             legend_title: String::new(),
             x_extent: Vec::new(),
             empty_note: "no data".into(),
+            y_extent: Vec::new(),
+            y_ticks: Vec::new(),
+            y_label_area: None,
         }
     }
 }
@@ -127,6 +137,8 @@ pub struct Figure {
     /// One-sentence description for the HTML report.
     pub caption: String,
     pub panels: Vec<Panel>,
+    /// Pixel size; `None`: [`size`]'s default for the number of panels.
+    pub size: Option<(u32, u32)>,
 }
 
 /// Tick labels: plain decimals in a readable range, else `1e-4` style.
@@ -225,11 +237,13 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 
 /// An axis with our own ticks: [`log_ticks`] or [`linear_ticks`] (plotters'
 /// own log axis puts no tick at all on a range within one decade).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Axis {
     lo: f64,
     hi: f64,
     log: bool,
+    /// Fixed ticks (a categorical axis) instead of computed ones.
+    ticks: Option<Vec<f64>>,
 }
 
 impl Ranged for Axis {
@@ -249,6 +263,9 @@ impl Ranged for Axis {
         // Only bold (labelled) lines; the light-line request gets none.
         if hint.weight().allow_light_points() {
             return Vec::new();
+        }
+        if let Some(t) = &self.ticks {
+            return t.clone();
         }
         if self.log {
             log_ticks(self.lo, self.hi)
@@ -317,6 +334,7 @@ fn panel_ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
     ys.extend(p.hlines.iter().map(|h| h.0));
     xs.extend(p.vlines.iter().map(|v| v.0));
     xs.extend(&p.x_extent);
+    ys.extend(&p.y_extent);
     let (mut xr, mut yr) = (axis_range(&xs, p.x_log), axis_range(&ys, p.y_log));
     // Error bars reaching below zero must not drag a log axis down by
     // decades: keep the lower end within two decades of the lowest value.
@@ -472,12 +490,22 @@ where
         .caption(&p.caption, font(19))
         .margin(12)
         .x_label_area_size(56)
-        .y_label_area_size(78)
+        .y_label_area_size(p.y_label_area.unwrap_or(78))
         .build_cartesian_2d(xc, yc)
         .map_err(err)?;
     let (x_log, y_log) = (p.x_log, p.y_log);
     let xf = |v: &f64| fmt_tick(*v);
-    let yf = |v: &f64| fmt_tick(*v);
+    let yf = |v: &f64| {
+        if p.y_ticks.is_empty() {
+            fmt_tick(*v)
+        } else {
+            p.y_ticks
+                .iter()
+                .find(|t| (t.0 - v).abs() < 1e-9)
+                .map(|t| t.1.clone())
+                .unwrap_or_default()
+        }
+    };
     chart
         .configure_mesh()
         .x_desc(p.x_label.as_str())
@@ -575,6 +603,18 @@ where
                     )))
                     .map_err(err)?;
             }
+            if let Some(e) = pt.xerr {
+                chart
+                    .draw_series(std::iter::once(ErrorBar::new_horizontal(
+                        pt.y,
+                        clamp_x(pt.x - e),
+                        pt.x,
+                        clamp_x(pt.x + e),
+                        bar,
+                        8,
+                    )))
+                    .map_err(err)?;
+            }
         }
         let open: Vec<(f64, f64)> = s.open_points.iter().map(|p| (p.x, p.y)).collect();
         draw_markers(&mut chart, &open, s.marker, s.color.stroke_width(2))?;
@@ -617,11 +657,13 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         lo: x0,
         hi: x1,
         log: p.x_log,
+        ticks: None,
     };
     let ya = Axis {
         lo: y0,
         hi: y1,
         log: p.y_log,
+        ticks: (!p.y_ticks.is_empty()).then(|| p.y_ticks.iter().map(|t| t.0).collect()),
     };
     draw_chart(&plot, p, xa, ya)?;
     if let Some(l) = legend {
@@ -643,6 +685,9 @@ fn render<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Res
 
 /// Pixel size of a figure: 960 x 640 for one panel, 700 wide per panel else.
 pub fn size(fig: &Figure) -> (u32, u32) {
+    if let Some(s) = fig.size {
+        return s;
+    }
     match fig.panels.len() {
         0 | 1 => (960, 640),
         n => (700 * n as u32, 600),

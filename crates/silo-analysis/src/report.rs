@@ -3,6 +3,7 @@
 
 use crate::figures;
 use crate::fit::LinearFit;
+use crate::sensitivity;
 use crate::tables::{self, Cell, Table};
 use crate::AnalysisReport;
 use anyhow::{Context, Result};
@@ -205,9 +206,30 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
         r.k_fits.per_gravity.len(),
         r.warnings.len()
     );
-    h.push_str("<h2>Contents</h2><ul><li><a href=\"#laws\">Fitted laws</a></li><li><a href=\"#figures\">Figures</a></li>\
+    if let Some(v) = &r.variant {
+        let _ = writeln!(
+            h,
+            "<p>This page is the analysis of the variant <code>{}</code> alone{}.</p>",
+            esc(v),
+            if r.sensitivity.is_some() {
+                " (the baseline); each other variant has its own page, and every variant is compared with it in \
+                 <a href=\"#sensitivity\">Sensitivity of variants</a>"
+            } else {
+                ""
+            }
+        );
+    }
+    h.push_str("<h2>Contents</h2><ul>");
+    if r.sensitivity.is_some() {
+        h.push_str("<li><a href=\"#sensitivity\">Sensitivity of variants</a></li>");
+    }
+    h.push_str("<li><a href=\"#laws\">Fitted laws</a></li><li><a href=\"#figures\">Figures</a></li>\
                 <li><a href=\"#tables\">Tables</a></li><li><a href=\"#methods\">Methods and options</a></li>\
                 <li><a href=\"#files\">Files</a></li><li><a href=\"#warnings\">Warnings</a></li></ul>\n");
+
+    if let Some(sens) = &r.sensitivity {
+        sensitivity_section(r, sens, &mut h);
+    }
 
     h.push_str("<h2 id=\"laws\">Fitted laws</h2>\n<p>Errors: one standard deviation.</p><ul>\n");
     for l in laws(r) {
@@ -308,6 +330,18 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
 /// The terminal summary: one line per series, the limits, the exponents.
 pub fn summary_table(r: &AnalysisReport) -> String {
     let mut s = String::new();
+    if let Some(v) = &r.variant {
+        let _ = writeln!(
+            s,
+            "Variant `{v}`{}: {} series",
+            if r.sensitivity.is_some() {
+                " (the baseline; each other variant's analysis is in analysis/variants/)"
+            } else {
+                ""
+            },
+            r.series.len()
+        );
+    }
     let _ = writeln!(
         s,
         "{:>5} {:>8} {:>6} {:>22} {:>22} {:>22} {:>18}  warn",
@@ -361,6 +395,9 @@ pub fn summary_table(r: &AnalysisReport) -> String {
             );
         }
     }
+    if let Some(sens) = &r.sensitivity {
+        s.push_str(&sensitivity::summary(sens));
+    }
     let _ = writeln!(
         s,
         "\n{} warning(s); report: {}",
@@ -368,4 +405,75 @@ pub fn summary_table(r: &AnalysisReport) -> String {
         r.output_dir.join("report.html").display()
     );
     s
+}
+
+/// The report's section on the variants: the figure, the table, the links.
+fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut String) {
+    let _ = writeln!(
+        h,
+        "<h2 id=\"sensitivity\">Sensitivity of variants</h2>\n<p>Each variant is analysed on its own and compared \
+         with <code>{}</code> at the same D and Γ: <code>&lt;s&gt;</code> and <code>&lt;s0&gt;</code> on ln \
+         (difference = ln of the ratio), Q, E_k, the slope of ln&lt;s&gt; against Γ^0.5 (per D with two Γ or more) and \
+         the exponents of Q and E_k against D − 1 (per Γ with two D or more) as values. The standard error of a \
+         difference is the two errors in quadrature (independent runs); z = difference / error. A variant \
+         <b>moves</b> a quantity when |z| &gt; {}; otherwise <code>avalanches_to_resolve</code> is the number of \
+         avalanches per series (variant and baseline alike) at which the difference shown would reach {} standard \
+         errors, errors shrinking as 1/√n. That is an estimate, as uncertain as the difference itself. \
+         Table: <a href=\"sensitivity.csv\">sensitivity.csv</a>, everything: <a href=\"sensitivity.json\">sensitivity.json</a>.</p>",
+        esc(&s.baseline),
+        sensitivity::MOVES_SE,
+        sensitivity::MOVES_SE
+    );
+    if !s.baseline_found {
+        let _ = writeln!(
+            h,
+            "<p class=\"warn\">No finished series of the baseline: nothing is compared.</p>"
+        );
+    }
+    if r.options.figures {
+        let f = sensitivity::figure(s);
+        let _ = writeln!(
+            h,
+            "<figure id=\"{0}\"><img src=\"{0}.svg\" alt=\"{1}\"><figcaption><b>{1}.</b> {2} \
+             [<a href=\"{0}.svg\">SVG</a>, <a href=\"{0}.png\">PNG</a>]</figcaption></figure>",
+            f.stem,
+            esc(&f.title),
+            esc(&f.caption)
+        );
+    }
+    let moves: Vec<&sensitivity::Comparison> = s
+        .rows
+        .iter()
+        .filter(|c| c.verdict == sensitivity::Verdict::Moves)
+        .collect();
+    if moves.is_empty() {
+        h.push_str("<p>No variant moves any quantity beyond 3 standard errors.</p>\n");
+    } else {
+        h.push_str("<p>Beyond 3 standard errors:</p><ul>\n");
+        for c in moves {
+            let _ = writeln!(
+                h,
+                "<li><code>{}</code>: {} at {}: {} vs {} (z = {:.1})</li>",
+                esc(&c.variant),
+                esc(&c.quantity),
+                esc(&figures::fmt_point(c.outlet, c.gravity)),
+                esc(&opt_pm(c.value, c.err)),
+                esc(&opt_pm(c.baseline_value, c.baseline_err)),
+                c.z.unwrap_or(f64::NAN)
+            );
+        }
+        h.push_str("</ul>\n");
+    }
+    html_table(&sensitivity::table(s), h);
+    h.push_str("<p>Each variant's own analysis (tables, figures, warnings): ");
+    for l in &r.variant_reports {
+        let _ = write!(
+            h,
+            "<a href=\"{0}/report.html\">{1}</a> ({2} series) ",
+            esc(&l.dir),
+            esc(&l.name),
+            l.series
+        );
+    }
+    h.push_str("</p>\n");
 }

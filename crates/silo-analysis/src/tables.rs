@@ -61,7 +61,7 @@ pub struct Table {
 }
 
 impl Table {
-    fn new(name: &str, columns: &[&str]) -> Self {
+    pub fn new(name: &str, columns: &[&str]) -> Self {
         Table {
             name: name.into(),
             columns: columns.iter().map(|c| c.to_string()).collect(),
@@ -69,7 +69,7 @@ impl Table {
         }
     }
 
-    fn push(&mut self, row: Vec<Cell>) {
+    pub fn push(&mut self, row: Vec<Cell>) {
         assert_eq!(
             row.len(),
             self.columns.len(),
