@@ -897,6 +897,7 @@ fn cell(r: Option<&Comparison>, label: &str) -> String {
         }
         (Verdict::Moves, Some(z)) => format!(" ({z:+.1}σ) MOVES"),
         (Verdict::WithinNoise, Some(z)) => match r.avalanches_to_resolve {
+            Some(n) if n >= 1e5 => format!(" ({z:+.1}σ; n≈{n:.1e})"),
             Some(n) => format!(" ({z:+.1}σ; n≈{n:.0})"),
             None => format!(" ({z:+.1}σ)"),
         },

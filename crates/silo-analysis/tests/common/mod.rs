@@ -35,8 +35,20 @@ pub fn geometric(rng: &mut impl Rng, m: f64) -> u64 {
 
 /// avalanches.csv text: `n` non-transient rows plus one transient first row.
 pub fn avalanche_csv(rng: &mut impl Rng, d: f64, g: f64, n: usize) -> String {
-    let m = mean_of(d, g);
-    let q = q_of(d, g);
+    avalanche_csv_with(rng, d, g, n, mean_of(d, g), q_of(d, g), ek_of(d, g))
+}
+
+/// [`avalanche_csv`] with a given mean size `m`, flow rate `q` and energy `ek_mean`.
+pub fn avalanche_csv_with(
+    rng: &mut impl Rng,
+    d: f64,
+    g: f64,
+    n: usize,
+    m: f64,
+    q: f64,
+    ek_mean: f64,
+) -> String {
+    let _ = (d, g);
     let mut out = String::from(HEADER);
     out.push('\n');
     let mut t = 0.0;
@@ -53,7 +65,7 @@ pub fn avalanche_csv(rng: &mut impl Rng, d: f64, g: f64, n: usize) -> String {
         };
         let dur_tau = dur_s / TAU_S;
         let ek = if dur_s > 0.0 {
-            ek_of(d, g) * rng.gen_range(0.9..1.1)
+            ek_mean * rng.gen_range(0.9..1.1)
         } else {
             0.0
         };
@@ -103,4 +115,29 @@ pub fn write_sweep(dir: &Path, outlets: &[f64], gravities: &[f64], n: usize, see
             write_series(dir, &mut rng, d, g, n);
         }
     }
+}
+
+/// Writes `dir/series/<variant>/D{d}_G{g}/` (the layout of a sweep with
+/// variants) with mean size `mean_of(d, g) * size_factor`.
+pub fn write_variant_series(
+    dir: &Path,
+    variant: &str,
+    rng: &mut impl Rng,
+    (d, g): (f64, f64),
+    n: usize,
+    size_factor: f64,
+) {
+    let f = dir.join("series").join(variant).join(format!("D{d}_G{g}"));
+    fs::create_dir_all(&f).unwrap();
+    fs::write(f.join("summary.json"), summary_json(d, g, n)).unwrap();
+    let csv = avalanche_csv_with(
+        rng,
+        d,
+        g,
+        n,
+        mean_of(d, g) * size_factor,
+        q_of(d, g),
+        ek_of(d, g),
+    );
+    fs::write(f.join("avalanches.csv"), csv).unwrap();
 }

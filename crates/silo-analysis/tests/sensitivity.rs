@@ -1,0 +1,602 @@
+//! `analyze` on sweeps with variants, and the comparison with the baseline.
+
+mod common;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use silo_analysis::sensitivity::{
+    self, compare_variants, Comparison, PointStats, Scale, SlopeFit, VariantResult, Verdict,
+    MOVES_SE,
+};
+use silo_analysis::{analyze, AnalysisOptions, AnalysisReport};
+use std::fs;
+use std::path::Path;
+
+const D: f64 = 3.0;
+const GRAVITIES: [f64; 2] = [0.01, 4.0];
+/// The "short pile" variant: <s> x 1.5 at Gamma -> 0, and a slope of
+/// ln<s> vs Gamma^0.5 larger by 0.3.
+const BIG: &str = "silo.grains=315";
+const NULL: &str = "contact.damping=reduced_mass";
+const SLOPE_CHANGE: f64 = 0.3;
+const S0_FACTOR: f64 = 1.5;
+
+fn big_factor(g: f64) -> f64 {
+    S0_FACTOR * (SLOPE_CHANGE * g.sqrt()).exp()
+}
+
+fn rows<'a>(r: &'a AnalysisReport, variant: &str, quantity: &str) -> Vec<&'a Comparison> {
+    r.sensitivity
+        .as_ref()
+        .unwrap()
+        .rows
+        .iter()
+        .filter(|c| c.variant == variant && c.quantity == quantity)
+        .collect()
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let h = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (h, rows)
+}
+
+fn write_three_variants(dir: &Path, n: usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for g in GRAVITIES {
+        common::write_variant_series(dir, "baseline", &mut rng, (D, g), n, 1.0);
+        common::write_variant_series(dir, BIG, &mut rng, (D, g), n, big_factor(g));
+        common::write_variant_series(dir, NULL, &mut rng, (D, g), n, 1.0);
+    }
+}
+
+/// The outputs every variant analysis writes, consistent with each other.
+fn check_variant_outputs(r: &AnalysisReport) {
+    let out = &r.output_dir;
+    for f in &r.files {
+        assert!(out.join(f).is_file(), "{f} listed but missing");
+    }
+    let s = r.sensitivity.as_ref().expect("a sensitivity");
+    let (h, csv_rows) = read_csv(&out.join("sensitivity.csv"));
+    assert_eq!(csv_rows.len(), s.rows.len());
+    assert!(h.iter().any(|c| c == "avalanches_to_resolve"));
+    for row in &csv_rows {
+        assert!(
+            !row.iter().any(|c| c.eq_ignore_ascii_case("nan")),
+            "no NaN cells: {row:?}"
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("sensitivity.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), s.rows.len());
+    assert_eq!(json["moves_threshold_se"], MOVES_SE);
+    let html = fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("id=\"sensitivity\""));
+    assert!(html.contains("Sensitivity of variants"));
+    if r.options.figures {
+        let svg = fs::read_to_string(out.join("sensitivity.svg")).unwrap();
+        let doc = roxmltree::Document::parse(&svg).expect("sensitivity.svg parses");
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        assert!(html.contains("src=\"sensitivity.svg\""));
+        assert!(html.contains("href=\"sensitivity.png\""));
+        let dec = png::Decoder::new(fs::File::open(out.join("sensitivity.png")).unwrap());
+        let info = dec.read_info().unwrap();
+        assert!(info.info().width >= 900 && info.info().height >= 600);
+    }
+    for l in &r.variant_reports {
+        let d = out.join(&l.dir);
+        assert!(d.join("report.html").is_file(), "{}", l.dir);
+        assert!(d.join("series.csv").is_file(), "{}", l.dir);
+        let back: AnalysisReport =
+            serde_json::from_str(&fs::read_to_string(d.join("analysis.json")).unwrap()).unwrap();
+        assert_eq!(back.variant.as_deref(), Some(l.name.as_str()));
+        assert_eq!(back.series.len(), l.series);
+        assert!(
+            back.series.iter().all(|s| s.path.contains(&l.name)),
+            "a variant's analysis holds its own series only"
+        );
+        assert!(html.contains(&format!("{}/report.html", l.dir)));
+    }
+    let back: AnalysisReport =
+        serde_json::from_str(&fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert!(back.sensitivity.is_some());
+    let text = r.summary_table();
+    assert!(text.contains("Sensitivity vs `baseline`"), "{text}");
+}
+
+#[test]
+fn a_variant_with_larger_sizes_moves_ln_s_and_its_slope() {
+    let t = tempfile::tempdir().unwrap();
+    write_three_variants(t.path(), 400);
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    check_variant_outputs(&r);
+
+    // The top level is the baseline's analysis alone: no pooled duplicates.
+    assert_eq!(r.variant.as_deref(), Some("baseline"));
+    assert_eq!(r.series.len(), 2);
+    assert!(r
+        .series
+        .iter()
+        .all(|s| s.path.starts_with("series/baseline/")));
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("same parameters")),
+        "{:#?}",
+        r.warnings
+    );
+    assert_eq!(r.variant_reports.len(), 2);
+    let s = r.sensitivity.as_ref().unwrap();
+    assert!(s.baseline_found);
+    assert_eq!(s.variants[0].name, "baseline");
+    let big = s.variants.iter().find(|v| v.name == BIG).unwrap();
+    assert_eq!(
+        (big.factor.as_str(), big.level.as_str()),
+        ("silo.grains", "315")
+    );
+
+    for c in rows(&r, BIG, "<s>") {
+        let g = c.gravity.unwrap();
+        let truth = big_factor(g).ln();
+        let (d, e, z) = (
+            c.difference.unwrap(),
+            c.difference_err.unwrap(),
+            c.z.unwrap(),
+        );
+        assert_eq!(c.scale, Scale::Log);
+        assert!(
+            (d - truth).abs() < 4.0 * e,
+            "Γ={g}: Δln<s> = {d} ± {e}, truth {truth}"
+        );
+        // The error is the two relative sems in quadrature.
+        let (v, ve) = (c.value.unwrap(), c.err.unwrap());
+        let (b, be) = (c.baseline_value.unwrap(), c.baseline_err.unwrap());
+        assert!((e - (ve / v).hypot(be / b)).abs() < 1e-12);
+        assert!((d - (v / b).ln()).abs() < 1e-12);
+        assert!((z - d / e).abs() < 1e-12);
+        assert!((c.relative_change.unwrap() - (v / b - 1.0)).abs() < 1e-12);
+        // Geometric sizes: sem/<s> = sqrt((m + 1)/(m n)); z close to its
+        // expectation.
+        let rel = |m: f64| ((m + 1.0) / (m * 400.0)).sqrt();
+        let m = common::mean_of(D, g);
+        let z_expected = truth / rel(m).hypot(rel(m * big_factor(g)));
+        assert!(
+            z > MOVES_SE && (z - z_expected).abs() < 4.0,
+            "z = {z}, expected about {z_expected}"
+        );
+        assert_eq!(c.verdict, Verdict::Moves);
+        assert_eq!(c.avalanches_to_resolve, None, "resolved already");
+        assert_eq!((c.n, c.baseline_n), (Some(400.0), Some(400.0)));
+    }
+    let slope = rows(&r, BIG, "slope");
+    assert_eq!(slope.len(), 1);
+    let c = slope[0];
+    let (d, e) = (c.difference.unwrap(), c.difference_err.unwrap());
+    assert!((d - SLOPE_CHANGE).abs() < 4.0 * e, "Δslope = {d} ± {e}");
+    assert!(c.z.unwrap() > MOVES_SE, "z = {:?}", c.z);
+    assert_eq!(c.verdict, Verdict::Moves);
+    let s0 = rows(&r, BIG, "<s0>");
+    let (d, e) = (s0[0].difference.unwrap(), s0[0].difference_err.unwrap());
+    assert!((d - S0_FACTOR.ln()).abs() < 4.0 * e, "Δln<s0> = {d} ± {e}");
+    // The slope agrees with the variant's own analysis.
+    let own: AnalysisReport = serde_json::from_str(
+        &fs::read_to_string(r.output_dir.join(format!("variants/{BIG}/analysis.json"))).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(c.value, own.limits[0].fit_gamma.map(|f| f.b));
+
+    // The variant that changes nothing: within noise, with a count of
+    // avalanches that would resolve what it shows.
+    for q in ["<s>", "Q", "E_k", "slope"] {
+        for c in rows(&r, NULL, q) {
+            let z = c.z.unwrap();
+            if z.abs() <= MOVES_SE {
+                assert_eq!(c.verdict, Verdict::WithinNoise, "{q}");
+                let need = c.avalanches_to_resolve.unwrap();
+                assert!(need > c.n.unwrap(), "{q}: {need} > n");
+                // Errors shrink as 1/sqrt(n): z grows as sqrt(n'/n).
+                let z_then = z.abs() * (need / c.n.unwrap()).sqrt();
+                assert!(
+                    (MOVES_SE - 1e-9..MOVES_SE * 1.01).contains(&z_then),
+                    "{q}: {z_then}"
+                );
+            } else {
+                assert_eq!(c.verdict, Verdict::Moves);
+            }
+        }
+    }
+    // Q and E_k follow the same law in every variant.
+    for q in ["Q", "E_k"] {
+        assert!(rows(&r, BIG, q).iter().all(|c| c.z.unwrap().abs() < 4.0));
+    }
+    // Baseline rows hold the baseline's values and no difference.
+    let base = rows(&r, "baseline", "<s>");
+    assert_eq!(base.len(), 2);
+    assert!(base
+        .iter()
+        .all(|c| c.verdict == Verdict::Baseline && c.difference.is_none()));
+
+    let text = r.summary_table();
+    assert!(text.contains(BIG) && text.contains("MOVES"), "{text}");
+    assert!(text.contains("slope"), "{text}");
+}
+
+fn point(d: f64, g: f64, n: usize, m: f64, sem: f64) -> PointStats {
+    PointStats {
+        outlet: d,
+        gravity: g,
+        path: format!("series/x/D{d}_G{g}"),
+        n,
+        mean_size: Some(m),
+        mean_size_sem: Some(sem),
+        flow_rate_per_s: Some(100.0),
+        flow_rate_per_s_err: Some(2.0),
+        kinetic_energy_mm2_s2: Some(1000.0),
+        kinetic_energy_mm2_s2_err: Some(30.0),
+    }
+}
+
+fn variant(name: &str, series: Vec<PointStats>, slopes: Vec<SlopeFit>) -> VariantResult {
+    let (factor, level) = sensitivity::factor_level(name);
+    VariantResult {
+        name: name.into(),
+        factor,
+        level,
+        report_dir: format!("variants/{name}"),
+        series,
+        slopes,
+        exponents: Vec::new(),
+    }
+}
+
+#[test]
+fn moves_only_beyond_three_standard_errors_and_the_resolving_count() {
+    // ln-errors 0.1 on both sides: the combined error is 0.1 sqrt(2).
+    let se = 0.1 * 2f64.sqrt();
+    let base = variant("baseline", vec![point(3.0, 0.1, 100, 10.0, 1.0)], vec![]);
+    let at = |z: f64| {
+        let m = 10.0 * (z * se).exp();
+        vec![point(3.0, 0.1, 100, m, 0.1 * m)]
+    };
+    let s = compare_variants(
+        "baseline",
+        vec![
+            variant("a=below", at(2.9), vec![]),
+            variant("a=above", at(3.1), vec![]),
+            variant("a=minus", at(-3.1), vec![]),
+            variant("a=same", at(0.0), vec![]),
+            base,
+        ],
+        20,
+    );
+    let get = |v: &str, q: &str| {
+        s.rows
+            .iter()
+            .find(|r| r.variant == v && r.quantity == q)
+            .unwrap()
+    };
+    assert_eq!(s.variants[0].name, "baseline", "the baseline comes first");
+    let below = get("a=below", "<s>");
+    assert!((below.z.unwrap() - 2.9).abs() < 1e-9);
+    assert_eq!(below.verdict, Verdict::WithinNoise);
+    // 9 (0.1² 100 + 0.1² 100) / (2.9 se)² = 107.02: 108 avalanches per series.
+    assert_eq!(below.avalanches_to_resolve, Some(108.0));
+    assert!(below.note.is_empty(), "{}", below.note);
+    assert_eq!(get("a=above", "<s>").verdict, Verdict::Moves);
+    assert_eq!(get("a=above", "<s>").avalanches_to_resolve, None);
+    assert_eq!(get("a=minus", "<s>").verdict, Verdict::Moves);
+    assert!(get("a=minus", "<s>").difference.unwrap() < 0.0);
+    let same = get("a=same", "<s>");
+    assert_eq!(same.verdict, Verdict::WithinNoise);
+    assert_eq!(same.avalanches_to_resolve, None);
+    assert!(same.note.contains("no difference"), "{}", same.note);
+    // Q and E_k are compared as values: equal here.
+    assert_eq!(get("a=below", "Q").difference, Some(0.0));
+    assert_eq!(get("a=below", "Q").scale, Scale::Linear);
+    // Exactly 3 standard errors does not move.
+    assert_eq!(
+        sensitivity::avalanches_to_resolve(3.0, 1.0, 50.0, 0.0, 50.0),
+        Some(50.0)
+    );
+
+    // A fit: the slope, with the mean avalanches of its series.
+    let slope = |b: f64, e: f64| SlopeFit {
+        outlet: 3.0,
+        points: 2,
+        n_mean: 200.0,
+        slope: b,
+        slope_err: Some(e),
+        ln_s0: 1.0,
+        ln_s0_err: Some(0.05),
+        s0: 1f64.exp(),
+        s0_err: Some(0.05 * 1f64.exp()),
+        chi2_red: None,
+    };
+    let s = compare_variants(
+        "baseline",
+        vec![
+            variant("baseline", vec![], vec![slope(0.1, 0.03)]),
+            variant("b=1", vec![], vec![slope(0.2, 0.04)]),
+        ],
+        20,
+    );
+    let r = s
+        .rows
+        .iter()
+        .find(|r| r.variant == "b=1" && r.quantity == "slope")
+        .unwrap();
+    assert!((r.z.unwrap() - 2.0).abs() < 1e-9);
+    // 9 (0.04² 200 + 0.03² 200) / 0.1² = 450.
+    assert_eq!(r.avalanches_to_resolve, Some(450.0));
+    assert!(!s.baseline_found, "a baseline without series is not found");
+}
+
+#[test]
+fn few_avalanches_are_flagged() {
+    let s = compare_variants(
+        "baseline",
+        vec![
+            variant("baseline", vec![point(3.0, 0.1, 10, 10.0, 0.5)], vec![]),
+            variant("a=1", vec![point(3.0, 0.1, 10, 20.0, 1.0)], vec![]),
+        ],
+        20,
+    );
+    let r = s
+        .rows
+        .iter()
+        .find(|r| r.variant == "a=1" && r.quantity == "<s>")
+        .unwrap();
+    assert_eq!(r.verdict, Verdict::Moves);
+    assert!(
+        r.few_avalanches && r.note.contains("fewer than 20"),
+        "{}",
+        r.note
+    );
+    assert!(sensitivity::summary(&s).contains("MOVES (few avalanches)"));
+}
+
+#[test]
+fn a_variant_missing_the_baseline_point_is_reported() {
+    let t = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for g in [0.1, 1.0] {
+        common::write_variant_series(t.path(), "baseline", &mut rng, (D, g), 100, 1.0);
+    }
+    // An extra point the baseline lacks, and a variant lacking one it has.
+    for g in [0.1, 1.0, 3.0] {
+        common::write_variant_series(
+            t.path(),
+            "protocol.removal=nearest",
+            &mut rng,
+            (D, g),
+            100,
+            1.0,
+        );
+    }
+    common::write_variant_series(
+        t.path(),
+        "silo.grains=1050,silo.width=30.0",
+        &mut rng,
+        (D, 0.1),
+        100,
+        1.0,
+    );
+    // An unfinished series and a broken one.
+    fs::create_dir_all(t.path().join("series/baseline/D3_G3.partial/checkpoint")).unwrap();
+    let broken = t.path().join("series/protocol.removal=random/D3_G0.1");
+    fs::create_dir_all(&broken).unwrap();
+    fs::write(broken.join("summary.json"), "{ not json").unwrap();
+    fs::write(broken.join("avalanches.csv"), common::HEADER).unwrap();
+
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    check_variant_outputs(&r);
+    let has = |s: &str| r.warnings.iter().any(|w| w.contains(s));
+    assert!(
+        has("protocol.removal=nearest: the baseline has no series at D=3 Γ=3"),
+        "{:#?}",
+        r.warnings
+    );
+    assert!(
+        has("silo.grains=1050,silo.width=30.0: no finished series at D=3 Γ=1"),
+        "{:#?}",
+        r.warnings
+    );
+    assert!(has("1 unfinished series"), "{:#?}", r.warnings);
+    assert!(
+        has("series/protocol.removal=random/D3_G0.1 skipped"),
+        "the broken file is named: {:#?}",
+        r.warnings
+    );
+    let extra: Vec<_> = rows(&r, "protocol.removal=nearest", "<s>")
+        .into_iter()
+        .filter(|c| c.gravity == Some(3.0))
+        .collect();
+    assert_eq!(extra.len(), 1);
+    assert_eq!(extra[0].verdict, Verdict::NoBaseline);
+    assert!(extra[0].difference.is_none() && extra[0].value.is_some());
+    // Its slope (3 gravities) is still compared with the baseline's (2).
+    assert_eq!(rows(&r, "protocol.removal=nearest", "slope").len(), 1);
+    // One gravity: no slope for the two-key variant.
+    let wide = "silo.grains=1050,silo.width=30.0";
+    assert!(rows(&r, wide, "slope").is_empty());
+    let v = r
+        .sensitivity
+        .as_ref()
+        .unwrap()
+        .variants
+        .iter()
+        .find(|v| v.name == wide)
+        .unwrap();
+    assert_eq!(v.factor, "silo.grains + silo.width");
+    assert_eq!(v.level, "1050, 30.0");
+    let (h, csv_rows) = read_csv(&r.output_dir.join("sensitivity.csv"));
+    let verdict = h.iter().position(|c| c == "verdict").unwrap();
+    assert!(csv_rows.iter().any(|row| row[verdict] == "no baseline"));
+}
+
+#[test]
+fn no_baseline_at_all_is_reported_not_crashed_on() {
+    let t = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for g in [0.1, 1.0] {
+        common::write_variant_series(
+            t.path(),
+            "contact.scaling=weight",
+            &mut rng,
+            (D, g),
+            50,
+            1.0,
+        );
+    }
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    check_variant_outputs(&r);
+    assert!(r.series.is_empty());
+    let s = r.sensitivity.as_ref().unwrap();
+    assert!(!s.baseline_found);
+    assert!(s.rows.iter().all(|c| c.verdict == Verdict::NoBaseline));
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("no finished series of the baseline")),
+        "{:#?}",
+        r.warnings
+    );
+    assert!(r.summary_table().contains("no baseline series"));
+    // Another variant can be named the baseline.
+    let opts = AnalysisOptions {
+        baseline: "contact.scaling=weight".into(),
+        figures: false,
+        ..Default::default()
+    };
+    let r = analyze(t.path(), &opts).unwrap();
+    assert_eq!(r.series.len(), 2);
+    assert!(r.sensitivity.as_ref().unwrap().baseline_found);
+}
+
+#[test]
+fn a_sweep_without_variants_is_analysed_as_before() {
+    let t = tempfile::tempdir().unwrap();
+    common::write_sweep(t.path(), &[2.5, 3.0], &[0.01, 0.1, 1.0], 100, 21);
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    let out = &r.output_dir;
+    assert!(r.variant.is_none() && r.sensitivity.is_none() && r.variant_reports.is_empty());
+    for f in [
+        "sensitivity.csv",
+        "sensitivity.json",
+        "sensitivity.svg",
+        "sensitivity.png",
+    ] {
+        assert!(!out.join(f).exists(), "{f}");
+    }
+    assert!(!out.join("variants").exists());
+    assert!(!r.files.iter().any(|f| f.contains("sensitivity")));
+    // analysis.json and the report carry none of the new keys.
+    let json = fs::read_to_string(out.join("analysis.json")).unwrap();
+    for key in [
+        "\"sensitivity\"",
+        "\"variant\"",
+        "\"variant_reports\"",
+        "\"baseline\"",
+    ] {
+        assert!(!json.contains(key), "{key} in analysis.json");
+    }
+    let html = fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(!html.contains("Sensitivity") && !html.contains("variant"));
+    let text = r.summary_table();
+    assert!(!text.contains("Sensitivity") && !text.contains("Variant"));
+    assert!(text.starts_with("    D        Γ      n"), "{text}");
+    // The series' own numbers do not depend on the layout: the same
+    // folders placed as the baseline of a sweep with variants give the
+    // same series table.
+    let v = tempfile::tempdir().unwrap();
+    fs::create_dir_all(v.path().join("series/baseline")).unwrap();
+    for e in fs::read_dir(t.path().join("series")).unwrap() {
+        let e = e.unwrap().path();
+        let dest = v
+            .path()
+            .join("series/baseline")
+            .join(e.file_name().unwrap());
+        fs::create_dir_all(&dest).unwrap();
+        for f in ["summary.json", "avalanches.csv"] {
+            fs::copy(e.join(f), dest.join(f)).unwrap();
+        }
+    }
+    let rv = analyze(v.path(), &AnalysisOptions::default()).unwrap();
+    assert_eq!(rv.series.len(), r.series.len());
+    for (a, b) in r.series.iter().zip(&rv.series) {
+        assert_eq!(
+            (a.mean_size, a.flow_rate_per_s, a.p_b),
+            (b.mean_size, b.flow_rate_per_s, b.p_b)
+        );
+    }
+    for (a, b) in r.limits.iter().zip(&rv.limits) {
+        assert_eq!(a.fit_gamma, b.fit_gamma);
+    }
+}
+
+#[test]
+fn variant_names_parse_into_factor_and_level() {
+    assert_eq!(
+        sensitivity::settings("silo.grains=1050,silo.width=30.0"),
+        vec![
+            ("silo.grains".to_string(), "1050".to_string()),
+            ("silo.width".to_string(), "30.0".to_string())
+        ]
+    );
+    assert_eq!(
+        sensitivity::settings("a.b=[1, 2],c=x"),
+        vec![
+            ("a.b".to_string(), "[1, 2]".to_string()),
+            ("c".to_string(), "x".to_string())
+        ]
+    );
+    assert!(sensitivity::settings("baseline").is_empty());
+    assert_eq!(
+        sensitivity::factor_level("baseline"),
+        ("baseline".to_string(), String::new())
+    );
+    assert_eq!(
+        sensitivity::factor_level("contact.damping=reduced_mass"),
+        ("contact.damping".to_string(), "reduced_mass".to_string())
+    );
+    // The variant folder level is recognised only below `series/`.
+    let dir = Path::new("/x/sweep");
+    assert_eq!(
+        silo_analysis::variant_of(dir, Path::new("series/a=1/D3_G0.1")),
+        Some("a=1".into())
+    );
+    assert_eq!(
+        silo_analysis::variant_of(dir, Path::new("series/D3_G0.1")),
+        None
+    );
+    assert_eq!(
+        silo_analysis::variant_of(dir, Path::new("rerun/D3_G0.1")),
+        None
+    );
+    assert_eq!(
+        silo_analysis::variant_of(Path::new("/x/sweep/series"), Path::new("a=1/D3_G0.1")),
+        Some("a=1".into())
+    );
+}
+
+/// Not a check: writes a demo sweep with variants (baseline, a variant with
+/// larger sizes and a steeper slope, one that changes nothing; D = 3 and
+/// 3.5) and its analysis to `$SILO_SENSITIVITY_DEMO` (default
+/// /tmp/silo_sensitivity_demo). Run with `--ignored`.
+#[test]
+#[ignore]
+fn demo_variants() {
+    let dir = std::env::var("SILO_SENSITIVITY_DEMO")
+        .unwrap_or_else(|_| "/tmp/silo_sensitivity_demo".into());
+    let dir = Path::new(&dir);
+    let _ = fs::remove_dir_all(dir);
+    write_three_variants(dir, 300);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    for (v, f) in [("baseline", 1.0), (BIG, big_factor(4.0)), (NULL, 1.0)] {
+        common::write_variant_series(dir, v, &mut rng, (3.5, 4.0), 300, f);
+    }
+    let r = analyze(dir, &AnalysisOptions::default()).unwrap();
+    println!("{}", r.summary_table());
+}
