@@ -215,7 +215,8 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
                 " (the baseline); each other variant has its own page, and every variant is compared with it in \
                  <a href=\"#sensitivity\">Sensitivity of variants</a>"
             } else {
-                ""
+                "; every variant is compared with the baseline in the sweep's \
+                 <a href=\"../../report.html#sensitivity\">report</a>"
             }
         );
     }
@@ -446,9 +447,8 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
         .iter()
         .filter(|c| c.verdict == sensitivity::Verdict::Moves)
         .collect();
-    if moves.is_empty() {
-        h.push_str("<p>No variant moves any quantity beyond 3 standard errors.</p>\n");
-    } else {
+    let _ = writeln!(h, "<p>{}.</p>", esc(&sensitivity::moves_line(s)));
+    if !moves.is_empty() {
         h.push_str("<p>Beyond 3 standard errors:</p><ul>\n");
         for c in moves {
             let _ = writeln!(

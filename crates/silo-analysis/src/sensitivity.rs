@@ -877,6 +877,16 @@ pub fn figure(s: &Sensitivity) -> Figure {
     }
 }
 
+/// `z` with one decimal, two near the threshold (so that 3.04 does not
+/// read as 3.0 beside "MOVES").
+fn fmt_z(z: f64) -> String {
+    if (z.abs() - MOVES_SE).abs() < 0.1 {
+        format!("{z:+.2}σ")
+    } else {
+        format!("{z:+.1}σ")
+    }
+}
+
 /// A compact cell: `+16% (1.3σ; n≈520)`, or `+61% (3.4σ) MOVES`.
 fn cell(r: Option<&Comparison>, label: &str) -> String {
     let Some(r) = r else {
@@ -893,13 +903,13 @@ fn cell(r: Option<&Comparison>, label: &str) -> String {
     };
     let tail = match (r.verdict, r.z) {
         (Verdict::Moves, Some(z)) if r.few_avalanches => {
-            format!(" ({z:+.1}σ) MOVES (few avalanches)")
+            format!(" ({}) MOVES (few avalanches)", fmt_z(z))
         }
-        (Verdict::Moves, Some(z)) => format!(" ({z:+.1}σ) MOVES"),
+        (Verdict::Moves, Some(z)) => format!(" ({}) MOVES", fmt_z(z)),
         (Verdict::WithinNoise, Some(z)) => match r.avalanches_to_resolve {
-            Some(n) if n >= 1e5 => format!(" ({z:+.1}σ; n≈{n:.1e})"),
-            Some(n) => format!(" ({z:+.1}σ; n≈{n:.0})"),
-            None => format!(" ({z:+.1}σ)"),
+            Some(n) if n >= 1e5 => format!(" ({}; n≈{n:.1e})", fmt_z(z)),
+            Some(n) => format!(" ({}; n≈{n:.0})", fmt_z(z)),
+            None => format!(" ({})", fmt_z(z)),
         },
         (Verdict::NoBaseline, _) => " (no baseline)".into(),
         _ => " (no error)".into(),
@@ -977,18 +987,29 @@ pub fn summary(s: &Sensitivity) -> String {
             let _ = writeln!(out, "{name:<w$}  {at:<14} {}", cells.join("   "));
         }
     }
+    let _ = writeln!(out, "{}; table: sensitivity.csv", moves_line(s));
+    out
+}
+
+/// Two-sided probability of `|z| > 3` for a Gaussian: 0.0027.
+pub const CHANCE_BEYOND_3SE: f64 = 0.002_699_796;
+
+/// "2 of 40 comparisons move beyond 3 standard errors (0.1 expected by
+/// chance alone ...)".
+pub fn moves_line(s: &Sensitivity) -> String {
     let moves = s
         .rows
         .iter()
         .filter(|r| r.verdict == Verdict::Moves)
         .count();
-    let _ = writeln!(
-        out,
-        "{moves} of {} comparisons move beyond {MOVES_SE} standard errors; table: sensitivity.csv",
-        s.rows
-            .iter()
-            .filter(|r| matches!(r.verdict, Verdict::Moves | Verdict::WithinNoise))
-            .count()
-    );
-    out
+    let tested = s
+        .rows
+        .iter()
+        .filter(|r| matches!(r.verdict, Verdict::Moves | Verdict::WithinNoise))
+        .count();
+    format!(
+        "{moves} of {tested} comparisons move beyond {MOVES_SE} standard errors ({:.1} expected by chance alone \
+         if no variant changed anything, Gaussian errors)",
+        tested as f64 * CHANCE_BEYOND_3SE
+    )
 }
