@@ -223,7 +223,7 @@ pub struct Sensitivity {
     pub warnings: Vec<String>,
 }
 
-/// What [`variant_result`] needs of a variant's analysis.
+/// The numbers of one variant that are compared, taken from its own analysis `r`.
 pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> VariantResult {
     let (factor, level) = factor_level(name);
     let series: Vec<PointStats> = r
