@@ -70,10 +70,22 @@ pub struct BenchReport {
     pub candidate_pairs: usize,
     pub rest_steps: u64,
     pub rest_grain_steps_per_second: f64,
+    pub rest_grain_steps_per_cpu_second: f64,
     pub series_avalanches: u64,
     pub avalanches_per_hour: Option<f64>,
+    /// The series' clogged pile relaxing (one tau or more after an
+    /// avalanche's last passage, until the clog is declared).
+    pub series_rest: Option<SeriesRest>,
     pub silo_version: String,
     pub git_commit: String,
+}
+
+/// The rest phase of the benchmark's series.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct SeriesRest {
+    pub grain_steps_per_second: f64,
+    /// Fraction of the series' steps (fill and settling included) in it.
+    pub share_of_steps: f64,
 }
 
 fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
@@ -111,10 +123,12 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         r.advance()?;
     }
     let t = Instant::now();
+    let cpu = cpu_time::ThreadTime::now();
     for _ in 0..o.rest_steps {
         r.silo.step(&mut r.rng)?;
     }
     let rest_s = t.elapsed().as_secs_f64();
+    let rest_cpu_s = cpu.elapsed().as_secs_f64();
     open(&mut r)?;
 
     // Discharge.
@@ -131,15 +145,37 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     let cpu_secs = cpu.elapsed().as_secs_f64();
     let passages = r.total_passages - p0;
 
+    let mut series_rest = None;
     let aph = if o.series_avalanches > 0 {
         let mut c = bench_config(o, 3.0);
         c.numerics.dt = None;
         c.avalanches = o.series_avalanches;
         let t = Instant::now();
         let mut s = Replica::new(&c, 0, c.avalanches)?;
+        // The series' own rest phase: a clogged pile relaxing, from one tau
+        // after an avalanche's last passage until the clog is declared.
+        // Only those steps are timed one by one (the clock read costs far
+        // less than a step), so the series itself runs as it would.
+        let after = (1.0 / s.silo.params.dt).ceil() as u64;
+        let (mut rest_steps, mut rest_secs, mut all_steps) = (0u64, 0.0f64, 0u64);
         while !s.is_finished() {
-            s.advance()?;
+            let resting = matches!(&s.phase, Phase::Flowing(f)
+                if f.first_step.is_some() && s.silo.world.steps >= f.last_step + after);
+            all_steps += 1;
+            if resting {
+                let t = Instant::now();
+                s.advance()?;
+                rest_secs += t.elapsed().as_secs_f64();
+                rest_steps += 1;
+            } else {
+                s.advance()?;
+            }
         }
+        series_rest = Some(SeriesRest {
+            grain_steps_per_second: (rest_steps * u64::from(c.silo.grains)) as f64
+                / rest_secs.max(f64::MIN_POSITIVE),
+            share_of_steps: rest_steps as f64 / all_steps.max(1) as f64,
+        });
         Some(o.series_avalanches as f64 / (t.elapsed().as_secs_f64() / 3600.0))
     } else {
         None
@@ -165,8 +201,10 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
             + r.silo.world.neighbours.anchored.len(),
         rest_steps: o.rest_steps,
         rest_grain_steps_per_second: (o.rest_steps * u64::from(grains)) as f64 / rest_s,
+        rest_grain_steps_per_cpu_second: (o.rest_steps * u64::from(grains)) as f64 / rest_cpu_s,
         series_avalanches: o.series_avalanches,
         avalanches_per_hour: aph,
+        series_rest,
         silo_version: version.into(),
         git_commit: commit.into(),
     })
@@ -175,7 +213,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
 impl BenchReport {
     pub fn table(&self) -> String {
         format!(
-            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread, {} code\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({} steps)\n  series     {}\n",
+            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread, {} code\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps)\n  series     {}\n{}",
             self.grains,
             self.outlet,
             self.gravity,
@@ -188,10 +226,16 @@ impl BenchReport {
             self.flow_rate_per_tau,
             self.neighbour_builds,
             self.rest_grain_steps_per_second,
+            self.rest_grain_steps_per_cpu_second,
             self.rest_steps,
             self.avalanches_per_hour.map_or("skipped".into(), |a| format!(
                 "{a:.0} avalanches/hour at D = 3, Gamma = 1 ({} avalanches)",
                 self.series_avalanches
+            )),
+            self.series_rest.map_or(String::new(), |r| format!(
+                "  series rest {:.3e} grain-steps/s  (clogged pile, from 1 tau after the last passage; {:.0} % of the series' steps)\n",
+                r.grain_steps_per_second,
+                100.0 * r.share_of_steps
             )),
         )
     }
