@@ -4,6 +4,8 @@
 # discharge steps, on this machine, alternating runs; prints both
 # throughputs (grain-steps per second, one core) and their ratio.
 #   bench/vs-lammps.sh [STEPS] [RUNS]     (defaults 200000, 3)
+#   SILO_ISA=portable bench/vs-lammps.sh ...  times silo's portable code
+#   (`silo bench --isa`; default auto: the AVX2 twins where the CPU has AVX2)
 set -euo pipefail
 steps=${1:-200000}
 runs=${2:-3}
@@ -28,7 +30,7 @@ for r in $(seq "$runs"); do
       -var out flow.restart -log "flow$r.log" -screen none
   t=$(awk '/^Loop time of/ {print $4}' "flow$r.log" | tail -1)
   lammps+=("$(awk -v s="$steps" -v t="$t" 'BEGIN {printf "%.4e", s * 630 / t}')")
-  ours+=("$("$silo" bench --steps "$steps" --series-avalanches 0 --rest-steps 1000 --json \
+  ours+=("$("$silo" bench --steps "$steps" --isa "${SILO_ISA:-auto}" --series-avalanches 0 --rest-steps 1000 --json \
       | sed -E 's/.*"grain_steps_per_second":([0-9.eE+-]+).*/\1/')")
   echo "run $r: LAMMPS ${lammps[-1]}  silo ${ours[-1]} grain-steps/s" >&2
 done

@@ -77,7 +77,7 @@ impl Params {
 
     /// Side walls with friction coefficient `mu` (0 keeps them smooth).
     pub fn with_wall_friction(mut self, mu: f64) -> Self {
-        self.rough_walls = (mu > 0.0).then(|| PairLaw {
+        self.rough_walls = (mu > 0.0).then_some(PairLaw {
             mu,
             ..self.grain_fixed
         });
