@@ -428,7 +428,7 @@ impl SweepPlan {
             })?;
             let mut diffs = vec![];
             let value = toml::Value::try_from(&config).expect("a config serialises");
-            named_differences(&base, &value, "", &mut diffs);
+            named_differences(&base, &value, &mut diffs);
             let name = if diffs.is_empty() {
                 BASELINE.to_string()
             } else {
@@ -526,29 +526,12 @@ struct Written<'a> {
     variant: &'a [toml::Table],
 }
 
-/// `key=value` for each key whose value in `b` differs from `a`'s, in key order.
-fn named_differences(a: &toml::Value, b: &toml::Value, key: &str, out: &mut Vec<String>) {
-    match (a.as_table(), b.as_table()) {
-        (Some(ta), Some(tb)) => {
-            for (k, vb) in tb {
-                let sub = if key.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{key}.{k}")
-                };
-                match ta.get(k) {
-                    Some(va) => named_differences(va, vb, &sub, out),
-                    None => out.push(format!("{sub}={}", value_name(vb))),
-                }
-            }
-        }
-        _ if a != b => out.push(format!("{key}={}", value_name(b))),
-        _ => {}
-    }
-}
+/// A dotted key whose value differs between two TOML values, with both
+/// values (`None`: absent on that side).
+type Change<'a> = (String, Option<&'a toml::Value>, Option<&'a toml::Value>);
 
-/// Keys (dotted) whose values differ between `a` and `b`, with both values.
-fn differences(a: &toml::Value, b: &toml::Value, key: &str, out: &mut Vec<String>) {
+/// Every dotted key whose value differs between `a` and `b`, in key order.
+fn changes<'a>(a: &'a toml::Value, b: &'a toml::Value, key: &str, out: &mut Vec<Change<'a>>) {
     match (a.as_table(), b.as_table()) {
         (Some(ta), Some(tb)) => {
             let mut keys: Vec<&String> = ta.keys().chain(tb.keys()).collect();
@@ -561,14 +544,34 @@ fn differences(a: &toml::Value, b: &toml::Value, key: &str, out: &mut Vec<String
                     format!("{key}.{k}")
                 };
                 match (ta.get(k), tb.get(k)) {
-                    (Some(x), Some(y)) => differences(x, y, &sub, out),
-                    (x, y) => out.push(format!("{sub}: {} there, {} now", show(x), show(y))),
+                    (Some(x), Some(y)) => changes(x, y, &sub, out),
+                    (x, y) => out.push((sub, x, y)),
                 }
             }
         }
-        _ if a != b => out.push(format!("{key}: {a} there, {b} now")),
+        _ if a != b => out.push((key.to_string(), Some(a), Some(b))),
         _ => {}
     }
+}
+
+/// `key=value` (the value in `b`) for each key where `b` differs from `a`.
+fn named_differences(a: &toml::Value, b: &toml::Value, out: &mut Vec<String>) {
+    let mut c = vec![];
+    changes(a, b, "", &mut c);
+    out.extend(
+        c.into_iter()
+            .filter_map(|(k, _, y)| y.map(|y| format!("{k}={}", value_name(y)))),
+    );
+}
+
+/// Keys (dotted) whose values differ between `a` and `b`, with both values.
+fn differences(a: &toml::Value, b: &toml::Value, out: &mut Vec<String>) {
+    let mut c = vec![];
+    changes(a, b, "", &mut c);
+    out.extend(
+        c.into_iter()
+            .map(|(k, x, y)| format!("{k}: {} there, {} now", show(x), show(y))),
+    );
 }
 
 fn show(v: Option<&toml::Value>) -> String {
@@ -776,7 +779,7 @@ fn prepare_sweep_dir(plan: &SweepPlan, dir: &Path) -> Result<()> {
     if plan_file.is_file() {
         let (existing, _) = SweepPlan::from_toml_file(&plan_file)?;
         let mut diffs = vec![];
-        differences(&existing.to_value(), &plan.to_value(), "", &mut diffs);
+        differences(&existing.to_value(), &plan.to_value(), &mut diffs);
         if !diffs.is_empty() {
             bail!(
                 "{} holds a different sweep (see {}): {}. Use another output folder, or resume that sweep with --grid {}",
@@ -1138,7 +1141,7 @@ mod tests {
         q.gravities = vec![0.1, 0.5];
         q.base.silo.grains = 100;
         let mut d = vec![];
-        differences(&p.to_value(), &q.to_value(), "", &mut d);
+        differences(&p.to_value(), &q.to_value(), &mut d);
         assert_eq!(d.len(), 2, "{d:?}");
         assert!(
             d[0].starts_with("base.silo.grains") && d[1].starts_with("gravities"),
@@ -1149,7 +1152,7 @@ mod tests {
         r.base.silo.outlet = 4.0;
         r.base.seed = 99;
         let mut d = vec![];
-        differences(&p.to_value(), &r.to_value(), "", &mut d);
+        differences(&p.to_value(), &r.to_value(), &mut d);
         assert!(d.is_empty(), "{d:?}");
     }
 
