@@ -4,14 +4,14 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use silo::config::Config;
-use silo::protocol::{Phase, Replica};
+use silo::series::protocol::{Phase, Replica};
 
 fn discharging() -> Replica {
     let mut c = Config::default();
     c.silo.outlet = 5.0;
     c.numerics.dt = Some(1e-4);
     let mut r = Replica::new(&c, 0, u64::MAX).unwrap();
-    while matches!(r.phase, Phase::Settling { .. }) {
+    while matches!(r.state.phase, Phase::Settling { .. }) {
         r.advance().unwrap();
     }
     for _ in 0..20_000 {

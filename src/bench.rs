@@ -5,7 +5,7 @@
 //! D = 3 series for avalanches per hour.
 
 use crate::config::Config;
-use crate::protocol::{Phase, Replica};
+use crate::series::protocol::{Phase, Replica};
 use anyhow::Result;
 use serde::Serialize;
 use std::time::Instant;
@@ -105,7 +105,7 @@ fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
 
 /// Step a replica until its outlet is open.
 fn open(r: &mut Replica) -> Result<()> {
-    while matches!(r.phase, Phase::Settling { .. }) {
+    while matches!(r.state.phase, Phase::Settling { .. }) {
         r.advance()?;
     }
     Ok(())
@@ -119,13 +119,14 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     // Rest phase: the pile once it has first come to rest on the closed
     // outlet, contacts persisting, almost nothing moving.
     let mut r = Replica::new(&cfg, 0, u64::MAX)?;
-    while !matches!(r.phase, Phase::Settling { quiet, .. } if quiet > 0) {
+    while !matches!(r.state.phase, Phase::Settling { quiet, .. } if quiet > 0) {
         r.advance()?;
     }
     let t = Instant::now();
     let cpu = cpu_time::ThreadTime::now();
     for _ in 0..o.rest_steps {
-        r.silo.step(&mut r.rng)?;
+        let st = &mut r.state;
+        r.silo.step(&mut st.silo, st.settled_top, &mut st.rng)?;
     }
     let rest_s = t.elapsed().as_secs_f64();
     let rest_cpu_s = cpu.elapsed().as_secs_f64();
@@ -135,7 +136,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     for _ in 0..o.warmup {
         r.advance()?;
     }
-    let (p0, b0) = (r.total_passages, r.silo.world.neighbours.builds);
+    let (p0, b0) = (r.state.total_passages, r.state.silo.world.neighbours.builds);
     let t = Instant::now();
     let cpu = cpu_time::ThreadTime::now();
     for _ in 0..o.steps {
@@ -143,7 +144,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     }
     let secs = t.elapsed().as_secs_f64();
     let cpu_secs = cpu.elapsed().as_secs_f64();
-    let passages = r.total_passages - p0;
+    let passages = r.state.total_passages - p0;
 
     let mut series_rest = None;
     let aph = if o.series_avalanches > 0 {
@@ -159,8 +160,8 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         let after = (1.0 / s.silo.params.dt).ceil() as u64;
         let (mut rest_steps, mut rest_secs, mut all_steps) = (0u64, 0.0f64, 0u64);
         while !s.is_finished() {
-            let resting = matches!(&s.phase, Phase::Flowing(f)
-                if f.first_step.is_some() && s.silo.world.steps >= f.last_step + after);
+            let resting = matches!(&s.state.phase, Phase::Flowing(f)
+                if f.first_step.is_some() && s.state.silo.world.steps >= f.last_step + after);
             all_steps += 1;
             if resting {
                 let t = Instant::now();
@@ -180,7 +181,10 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     } else {
         None
     };
-    let (version, commit) = crate::series::provenance();
+    let (version, commit) = (
+        crate::series::PROVENANCE.version,
+        crate::series::PROVENANCE.commit,
+    );
     Ok(BenchReport {
         grains,
         outlet: o.outlet,
@@ -196,9 +200,9 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         grain_steps_per_cpu_second: (o.steps * u64::from(grains)) as f64 / cpu_secs,
         flow_rate_per_tau: passages as f64 / (o.steps as f64 * o.dt),
         passages,
-        neighbour_builds: r.silo.world.neighbours.builds - b0,
-        candidate_pairs: r.silo.world.neighbours.pairs.len()
-            + r.silo.world.neighbours.anchored.len(),
+        neighbour_builds: r.state.silo.world.neighbours.builds - b0,
+        candidate_pairs: r.state.silo.world.neighbours.pairs.len()
+            + r.state.silo.world.neighbours.anchored.len(),
         rest_steps: o.rest_steps,
         rest_grain_steps_per_second: (o.rest_steps * u64::from(grains)) as f64 / rest_s,
         rest_grain_steps_per_cpu_second: (o.rest_steps * u64::from(grains)) as f64 / rest_cpu_s,

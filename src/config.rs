@@ -652,7 +652,7 @@ impl Config {
             grains * std::f64::consts::FRAC_PI_4 / (s.fill_packing * (s.width - 1.0).max(1.0));
         let fill_cells = (s.width + 1.0) * (fill_height + 2.0);
         let grid = (s.width / 1.2 + 2.0).min(4097.0) * (fill_height / 1.2 + 2.0).min(4097.0);
-        let per_avalanche = 3.0 * std::mem::size_of::<crate::protocol::Avalanche>() as f64 + 400.0;
+        let per_avalanche = 3.0 * std::mem::size_of::<silo_results::Avalanche>() as f64 + 400.0;
         let records = self.avalanches as f64 / replicas.max(1.0) + 1.0;
         let bytes = |x: f64| {
             if x.is_finite() && x < u64::MAX as f64 {

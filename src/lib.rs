@@ -1,23 +1,27 @@
 //! `silo`: soft-disk molecular dynamics of clogging in a 2D silo.
 //!
-//! Layers, each knowing only the one below:
+//! Layers, each importing only those below it (`docs/architecture.md`):
 //! - [`engine`]: grains, contacts, neighbour lists, integration;
 //! - [`silo`]: geometry, fill, outlet, reinjection, arches;
-//! - [`protocol`]: the clogging series of one silo as a state machine;
-//! - [`series`] and [`stats`]: replicas, records, statistics, result files;
-//! - [`config`]: every parameter, validated.
+//! - [`config`]: every parameter of a series, validated;
+//! - [`series`]: the clogging protocol of one replica, a series of replicas,
+//!   its records, checkpoints and outputs;
+//! - [`pictures`]: snapshots, movies and ParaView frames of replicas, and the
+//!   picture outputs a run registers;
+//! - [`study`]: sweeps over many series, variants, SLURM, the benchmark;
+//! - `cli`: the command line.
+//!
+//! The results schema (file layout, records, summary, units, estimators)
+//! is the crate `silo_results`, shared with the analysis.
 
 pub mod bench;
-pub mod checkpoint;
 pub mod config;
 pub mod engine;
-pub mod protocol;
+pub mod pictures;
 pub mod series;
 pub mod silo;
 pub mod slurm;
-pub mod stats;
 pub mod sweep;
-pub mod visual;
 
 /// The message of a panic's payload (`&str` or `String`; otherwise a
 /// placeholder).

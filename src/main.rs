@@ -364,7 +364,7 @@ fn snapshot(a: SnapshotArgs) -> Result<()> {
             "running D = {d}, Gamma = {} to its first clog...",
             a.gravity
         );
-        frames.push(silo::visual::first_clog(c)?);
+        frames.push(silo::pictures::first_clog(c)?);
     }
     let mut opts = if a.linear {
         silo_render::RenderOptions::sized(a.width_px, a.height_px)
@@ -372,8 +372,8 @@ fn snapshot(a: SnapshotArgs) -> Result<()> {
         silo_render::RenderOptions::clogged(a.width_px, a.height_px)
     };
     opts.title = Some("Clogged silos: the blocking arch in red".into());
-    let (png, svg) = silo::visual::write_snapshot(&frames, &opts, &a.out)?;
-    silo::visual::write_frames_json(&frames, &a.out.with_extension("json"))?;
+    let (png, svg) = silo::pictures::write_snapshot(&frames, &opts, &a.out)?;
+    silo::pictures::write_frames_json(&frames, &a.out.with_extension("json"))?;
     println!("wrote {} and {}", png.display(), svg.display());
     Ok(())
 }
@@ -445,7 +445,7 @@ fn movie(a: MovieArgs) -> Result<()> {
     }
     eprintln!("settling {} silos...", cfgs.len());
     let mp4 = opts.mp4.clone();
-    let frames = silo::visual::movie(
+    let frames = silo::pictures::movie(
         &cfgs,
         a.duration,
         a.frame_tau,
@@ -701,8 +701,6 @@ fn run(args: RunArgs) -> Result<()> {
     let opts = RunOptions {
         progress: !args.quiet && std::io::stderr().is_terminal(),
         threads: args.threads,
-        vtk_every: args.vtk_every,
-        snapshot_clogs: args.snapshots,
         resume: args.resume.is_some(),
         checkpoint_every_s: args.checkpoint_every,
         interrupt: Some(interrupt),
@@ -718,7 +716,12 @@ fn run(args: RunArgs) -> Result<()> {
         cfg.seed,
         out.display()
     );
-    match series::run_series(&cfg, &out, &opts) {
+    // The picture outputs asked for, after the standard ones.
+    let vtk = args.vtk_every.map(silo::pictures::VtkFrames::every);
+    let snapshots = args.snapshots.then(silo::pictures::ClogSnapshots::maker);
+    let pictures: Vec<&series::outputs::MakeOutput> =
+        vtk.iter().chain(&snapshots).map(|m| &**m).collect();
+    match series::run_series_with(&cfg, &out, &opts, &|| {}, &pictures) {
         Ok(result) => {
             println!("{}", series::summary_table(&result.summary));
             println!("results in {}", out.display());

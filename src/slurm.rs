@@ -318,12 +318,12 @@ pub fn write_job(plan: &SweepPlan, dir: &Path, options: &SlurmOptions, exe: &Pat
         "# The #SBATCH options of sweep.sbatch: a later `silo sweep --slurm` into this folder starts from them.\n{}",
         toml::to_string_pretty(&options).expect("options always serialise")
     );
-    series::write_atomic(&previous_file, text.as_bytes())?;
+    silo_results::io::write_atomic(&previous_file, text.as_bytes())?;
     let script = dir.join(SBATCH_FILE);
     let exe = exe
         .canonicalize()
         .with_context(|| format!("cannot resolve the silo binary {}", exe.display()))?;
-    series::write_atomic(
+    silo_results::io::write_atomic(
         &script,
         sbatch_script(&dir, &exe, tasks, &options).as_bytes(),
     )?;
@@ -426,7 +426,7 @@ pub fn submit(dir: &Path) -> Result<Option<Submitted>> {
     let jobs = dir.join(TASKS_DIR).join(JOBS_FILE);
     let mut text = std::fs::read_to_string(&jobs).unwrap_or_default();
     text.push_str(&format!("{job_id}\n"));
-    series::write_atomic(&jobs, text.as_bytes())?;
+    silo_results::io::write_atomic(&jobs, text.as_bytes())?;
     Ok(Some(Submitted { job_id, indices }))
 }
 
@@ -478,7 +478,7 @@ pub fn log_path(dir: &Path, index: usize) -> PathBuf {
 
 fn write_record(dir: &Path, index: usize, r: &TaskRecord) -> Result<()> {
     let text = toml::to_string(r).expect("a record always serialises");
-    series::write_atomic(&state_path(dir, index), text.as_bytes())
+    silo_results::io::write_atomic(&state_path(dir, index), text.as_bytes())
 }
 
 fn read_record(dir: &Path, index: usize) -> Option<TaskRecord> {

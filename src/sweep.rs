@@ -806,7 +806,7 @@ fn prepare_sweep_dir(plan: &SweepPlan, dir: &Path) -> Result<()> {
             }
         }
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        series::write_atomic(&plan_file, plan.to_toml().as_bytes())?;
+        silo_results::io::write_atomic(&plan_file, plan.to_toml().as_bytes())?;
     }
     let series_dir = dir.join(SERIES_DIR);
     std::fs::create_dir_all(&series_dir)
@@ -1041,14 +1041,16 @@ fn resumable(partial: &Path, cfg: &Config) -> bool {
     let same_config = Config::from_file(&partial.join(CONFIG_FILE)).is_ok_and(|c| c == resolved);
     same_config
         && partial.join("checkpoint").is_dir()
-        && (0..resolved.replicas).all(|k| match crate::checkpoint::load(partial, &resolved, k) {
-            Ok(_) => true,
-            Err(e) => {
-                eprintln!(
-                    "warning: {e:#}; the series {} runs again from its start",
-                    partial.display()
-                );
-                false
+        && (0..resolved.replicas).all(|k| {
+            match crate::series::checkpoint::load(partial, &resolved, k) {
+                Ok(_) => true,
+                Err(e) => {
+                    eprintln!(
+                        "warning: {e:#}; the series {} runs again from its start",
+                        partial.display()
+                    );
+                    false
+                }
             }
         })
 }

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use silo::config::{Config, RestEnergy};
 use silo::engine::contact::{ContactLaw, Scaling, RADIUS};
 use silo::engine::{self, Params, Scratch, Walls, World};
-use silo::protocol::{Event, Replica};
+use silo::series::protocol::{Event, Replica};
 use silo::series::{self, RunOptions};
 use silo::silo::arch::Removal;
 use silo::silo::{Geometry, OutletConvention, Reinjection};
@@ -143,6 +143,7 @@ fn top_reinjection_releases_grains_at_a_fixed_height_above_the_settled_pile() {
     c.silo.reinjection_height = 5.0;
     let mut r = opened(&c);
     let top = r
+        .state
         .silo
         .world
         .pos
@@ -150,11 +151,12 @@ fn top_reinjection_releases_grains_at_a_fixed_height_above_the_settled_pile() {
         .map(|p| p[1])
         .fold(f64::MIN, f64::max)
         + RADIUS;
-    assert_eq!(r.silo.settled_top, Some(top));
+    assert_eq!(r.state.settled_top, Some(top));
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for g in [0, 17, 42] {
-        r.silo.relocate_on_top(g, &mut rng);
-        let y = r.silo.world.pos[g][1];
+        r.silo
+            .relocate_on_top(&mut r.state.silo, g, r.state.settled_top, &mut rng);
+        let y = r.state.silo.world.pos[g][1];
         // Released at rest, 5 d above the settled top (or a diameter higher
         // per lift, if the place was taken by a grain released before).
         let lifts = (y - (top + 5.0 + RADIUS)) / (2.0 * RADIUS);
@@ -162,12 +164,13 @@ fn top_reinjection_releases_grains_at_a_fixed_height_above_the_settled_pile() {
             lifts > -1e-9 && (lifts - lifts.round()).abs() < 1e-9,
             "y = {y}, top = {top}"
         );
-        assert_eq!(r.silo.world.vel[g], [0.0, 0.0]);
+        assert_eq!(r.state.silo.world.vel[g], [0.0, 0.0]);
     }
     // The surface rule puts a grain about one gap above the local surface.
     let mut s = opened(&small_config(60));
-    s.silo.relocate_on_top(17, &mut rng);
-    let y = s.silo.world.pos[17][1];
+    s.silo
+        .relocate_on_top(&mut s.state.silo, 17, s.state.settled_top, &mut rng);
+    let y = s.state.silo.world.pos[17][1];
     assert!(
         y < top + c.silo.reinjection_gap + 1.0 + 1e-9,
         "y = {y}, top = {top}"
@@ -216,7 +219,7 @@ fn the_opening_threshold_is_the_mean_kinetic_energy_of_the_quiet_window() {
     let mut last: std::collections::VecDeque<f64> = Default::default();
     loop {
         let event = r.advance().unwrap();
-        last.push_back(r.silo.world.kinetic_energy());
+        last.push_back(r.state.silo.world.kinetic_energy());
         if last.len() > window {
             last.pop_front();
         }
@@ -225,14 +228,14 @@ fn the_opening_threshold_is_the_mean_kinetic_energy_of_the_quiet_window() {
         }
     }
     let mean = last.iter().sum::<f64>() / window as f64;
-    let got = r.opening_mean.unwrap();
+    let got = r.state.opening_mean.unwrap();
     assert!((got - mean).abs() < 1e-9 * mean, "{got} vs {mean}");
     assert!(got <= r.e_rest() && got > 0.0);
     assert_eq!(r.clog_threshold(), got);
     // The default keeps epsilon N Gamma for the clogs too.
     let d = opened(&small_config(60));
     assert_eq!(d.clog_threshold(), d.e_rest());
-    assert!(d.opening_mean.unwrap() < d.e_rest());
+    assert!(d.state.opening_mean.unwrap() < d.e_rest());
 }
 
 #[test]
@@ -287,6 +290,7 @@ fn a_base_of_spacing_one_and_a_half_holds_every_grain() {
     c.avalanches = 2;
     let mut r = opened(&c);
     let lowest = r
+        .state
         .silo
         .world
         .pos
@@ -300,7 +304,7 @@ fn a_base_of_spacing_one_and_a_half_holds_every_grain() {
     while !r.is_finished() {
         r.advance().unwrap();
     }
-    assert!(r.total_passages > 0);
+    assert!(r.state.total_passages > 0);
 }
 
 /// A grain thrown obliquely at a wall with no gravity: (v_y, omega) after.
@@ -409,15 +413,16 @@ fn a_replica_with_every_new_choice_resumes_bit_for_bit() {
     for _ in 0..30_000 {
         a.advance().unwrap();
     }
-    let mut b = Replica::restore(&c, a.state()).unwrap();
+    let mut b = Replica::restore(&c, a.state.clone());
     while !a.is_finished() {
         a.advance().unwrap();
         b.advance().unwrap();
     }
     assert!(b.is_finished());
-    assert_eq!(a.records, b.records);
+    assert_eq!(a.state.records, b.state.records);
     let bits = |r: &Replica| -> Vec<u64> {
-        r.silo
+        r.state
+            .silo
             .world
             .pos
             .iter()
@@ -426,7 +431,7 @@ fn a_replica_with_every_new_choice_resumes_bit_for_bit() {
     };
     assert_eq!(bits(&a), bits(&b));
     assert!(
-        a.silo.world.wall_zeta.iter().any(|&z| z != 0.0),
+        a.state.silo.world.wall_zeta.iter().any(|&z| z != 0.0),
         "walls in use"
     );
 }
@@ -436,7 +441,7 @@ fn the_bottom_of_a_settled_pile_between_smooth_walls_carries_its_whole_weight() 
     let mut c = small_config(60);
     c.protocol.gravity = 2.0;
     let r = opened(&c);
-    let loads = r.opening_loads.unwrap();
+    let loads = r.state.opening_loads.unwrap();
     let weight = 60.0 * 2.0;
     assert!((loads.bottom - weight).abs() < 0.01 * weight, "{loads:?}");
     // The plug spans 2.5 + 1 of the 8 d: a fair share of the load, not all.

@@ -626,7 +626,7 @@ fn a_damaged_checkpoint_is_refused_as_damaged_and_older_formats_resume_with_a_wa
     let good = std::fs::read(&ck).unwrap();
     assert_eq!(
         u32::from_le_bytes(good[..4].try_into().unwrap()),
-        silo::checkpoint::FORMAT
+        silo::series::checkpoint::FORMAT
     );
     // One flipped bit anywhere (the header, the config, the state, the
     // checksum) is refused as damaged, naming the file.
@@ -1022,7 +1022,7 @@ mod fuzz {
             if cfg.silo.grains > 5000 || m.fixed_grains > 100_000 || cfg.replicas > 4 || m.total() > 1 << 28 {
                 return Ok(());
             }
-            if let Ok(mut r) = silo::protocol::Replica::new(&cfg, 0, 1) {
+            if let Ok(mut r) = silo::series::protocol::Replica::new(&cfg, 0, 1) {
                 let _ = r.advance();
             }
         }

@@ -303,7 +303,7 @@ fn a_checkpoint_of_another_version_or_configuration_is_refused() {
 #[test]
 fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
     use silo::config::Config;
-    use silo::protocol::Replica;
+    use silo::series::protocol::Replica;
     let mut cfg = Config::default();
     cfg.silo.width = 8.0;
     cfg.silo.grains = 40;
@@ -311,10 +311,14 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
     for _ in 0..10 {
         r.advance().unwrap();
     }
-    assert!(r.silo.check_sanity().is_ok());
-    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
-    bad.silo.world.vel[7][1] = f64::NAN;
-    let e = bad.silo.check_sanity().unwrap_err().to_string();
+    assert!(r.silo.check_sanity(&r.state.silo).is_ok());
+    let mut bad = Replica::restore(&cfg, r.state.clone());
+    bad.state.silo.world.vel[7][1] = f64::NAN;
+    let e = bad
+        .silo
+        .check_sanity(&bad.state.silo)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("step 10")
             && e.contains("grain 7")
@@ -322,28 +326,37 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
             && e.contains("not a finite"),
         "{e}"
     );
-    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
-    bad.silo.world.pos[3] = [-2.0, 5.0];
-    let e = bad.silo.check_sanity().unwrap_err().to_string();
+    let mut bad = Replica::restore(&cfg, r.state.clone());
+    bad.state.silo.world.pos[3] = [-2.0, 5.0];
+    let e = bad
+        .silo
+        .check_sanity(&bad.state.silo)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("grain 3") && e.contains("outside the side walls"),
         "{e}"
     );
-    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
-    let p = bad.silo.world.pos[0];
-    bad.silo.world.pos[1] = [p[0] + 0.5, p[1]];
-    bad.silo.world.rebuild_requested = true;
-    bad.silo
+    let mut bad = Replica::restore(&cfg, r.state.clone());
+    let p = bad.state.silo.world.pos[0];
+    bad.state.silo.world.pos[1] = [p[0] + 0.5, p[1]];
+    bad.state.silo.world.rebuild_requested = true;
+    bad.state
+        .silo
         .world
         .refresh_neighbours(&bad.silo.params, &mut bad.silo.scratch);
-    let e = bad.silo.check_sanity().unwrap_err().to_string();
+    let e = bad
+        .silo
+        .check_sanity(&bad.state.silo)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("overlap") && e.contains("0.1 d"), "{e}");
     // The protocol stops on it: a NaN met at the next check is an error, not a record.
-    let mut bad = Replica::restore(&cfg, r.state()).unwrap();
-    bad.silo.world.pos[5][0] = f64::INFINITY;
+    let mut bad = Replica::restore(&cfg, r.state.clone());
+    bad.state.silo.world.pos[5][0] = f64::INFINITY;
     let err = (0..2000)
         .find_map(|_| bad.advance().err())
         .expect("the guard fires");
     assert!(err.to_string().contains("numerical failure"), "{err}");
-    assert!(bad.records.is_empty());
+    assert!(bad.state.records.is_empty());
 }

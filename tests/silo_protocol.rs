@@ -6,10 +6,10 @@ use rand_chacha::ChaCha8Rng;
 use silo::config::Config;
 use silo::engine::contact::RADIUS;
 use silo::engine::{Contact, Params};
-use silo::protocol::{Event, Replica};
+use silo::series::protocol::{Event, Replica};
 use silo::series::{self, RunOptions};
 use silo::silo::arch::{find_arch, keystone_and_neighbours, ArchInput};
-use silo::silo::{Geometry, Silo};
+use silo::silo::{Geometry, Silo, SiloState};
 
 fn small_config(outlet: f64, grains: u32) -> Config {
     let mut c = Config::default();
@@ -20,7 +20,7 @@ fn small_config(outlet: f64, grains: u32) -> Config {
     c
 }
 
-fn small_silo(cfg: &Config, seed: u64) -> (Silo, ChaCha8Rng) {
+fn small_silo(cfg: &Config, seed: u64) -> (Silo, SiloState, ChaCha8Rng) {
     let g = Geometry {
         width: cfg.silo.width,
         outlet: cfg.silo.outlet,
@@ -36,16 +36,29 @@ fn small_silo(cfg: &Config, seed: u64) -> (Silo, ChaCha8Rng) {
     let mut silo = Silo::new(g, p, cfg.silo.relocate_below);
     silo.reinjection_gap = cfg.silo.reinjection_gap;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    silo.fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut rng)
-        .unwrap();
-    (silo, rng)
+    let mut st = silo.empty();
+    silo.fill(
+        &mut st,
+        cfg.silo.grains as usize,
+        cfg.silo.fill_packing,
+        &mut rng,
+    )
+    .unwrap();
+    (silo, st, rng)
 }
 
 /// Step until the kinetic energy has stayed at or below `e_rest` for `window` steps.
-fn settle(silo: &mut Silo, rng: &mut ChaCha8Rng, e_rest: f64, window: u64, max_steps: u64) -> u64 {
+fn settle(
+    silo: &mut Silo,
+    st: &mut SiloState,
+    rng: &mut ChaCha8Rng,
+    e_rest: f64,
+    window: u64,
+    max_steps: u64,
+) -> u64 {
     let mut quiet = 0;
     for k in 0..max_steps {
-        let s = silo.step(rng).unwrap();
+        let s = silo.step(st, None, rng).unwrap();
         quiet = if s.kinetic_energy <= e_rest {
             quiet + 1
         } else {
@@ -58,8 +71,8 @@ fn settle(silo: &mut Silo, rng: &mut ChaCha8Rng, e_rest: f64, window: u64, max_s
     panic!("did not settle in {max_steps} steps");
 }
 
-fn max_overlap(silo: &Silo) -> f64 {
-    let w = &silo.world;
+fn max_overlap(st: &SiloState) -> f64 {
+    let w = &st.world;
     let (mobile, fixed) = w.contacts();
     let d = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
     let m = mobile.iter().map(|&(i, j)| 1.0 - d(w.pos[i], w.pos[j]));
@@ -70,33 +83,33 @@ fn max_overlap(silo: &Silo) -> f64 {
 #[test]
 fn a_settled_silo_is_at_rest_and_stays_so() {
     let cfg = small_config(3.0, 150);
-    let (mut silo, mut rng) = small_silo(&cfg, 3);
+    let (mut silo, mut st, mut rng) = small_silo(&cfg, 3);
     let e_rest = cfg.rest_energy();
-    settle(&mut silo, &mut rng, e_rest, 20_000, 2_000_000);
+    settle(&mut silo, &mut st, &mut rng, e_rest, 20_000, 2_000_000);
     let n = cfg.silo.grains as f64;
     for phase in ["settled", "20 000 steps later"] {
-        let ke = silo.world.kinetic_energy();
+        let ke = st.world.kinetic_energy();
         assert!(
             ke / n < 1e-5,
             "{phase}: kinetic energy per grain {:.3e} m g d",
             ke / n
         );
-        let overlap = max_overlap(&silo);
+        let overlap = max_overlap(&st);
         assert!(
             overlap > 0.0 && overlap < 2e-3,
             "{phase}: max overlap {overlap}"
         );
         // All grains inside the silo, none below the base.
-        assert!(silo
+        assert!(st
             .world
             .pos
             .iter()
             .all(|p| p[0] > 0.0 && p[0] < 10.0 && p[1] > RADIUS));
         for _ in 0..20_000 {
-            silo.step(&mut rng).unwrap();
+            silo.step(&mut st, None, &mut rng).unwrap();
         }
     }
-    assert!(silo.world.kinetic_energy() <= e_rest);
+    assert!(st.world.kinetic_energy() <= e_rest);
 }
 
 #[test]
@@ -106,12 +119,19 @@ fn reinjection_conserves_grains_and_counts_every_passage_once() {
     // is a dilute rain and "the pile's surface" is no longer defined.)
     let mut cfg = small_config(6.0, 300);
     cfg.silo.width = 18.0;
-    let (mut silo, mut rng) = small_silo(&cfg, 5);
-    settle(&mut silo, &mut rng, cfg.rest_energy(), 2000, 2_000_000);
-    let n = silo.world.len();
+    let (mut silo, mut st, mut rng) = small_silo(&cfg, 5);
+    settle(
+        &mut silo,
+        &mut st,
+        &mut rng,
+        cfg.rest_energy(),
+        2000,
+        2_000_000,
+    );
+    let n = st.world.len();
     // The column's height as the mean height of the grains inside: the
     // surface itself tilts (a crater over the outlet, heaps at the walls).
-    let top = |s: &Silo| {
+    let top = |s: &SiloState| {
         let inside: Vec<f64> = s
             .world
             .pos
@@ -121,14 +141,14 @@ fn reinjection_conserves_grains_and_counts_every_passage_once() {
             .collect();
         inside.iter().sum::<f64>() / inside.len() as f64
     };
-    let height_before = top(&silo);
-    silo.open_outlet();
+    let height_before = top(&st);
+    silo.open_outlet(&mut st);
     let (mut counted, mut seen) = (0u64, 0u64);
     let mut crossed = vec![false; n];
-    let mut prev: Vec<[f64; 2]> = silo.world.pos.clone();
+    let mut prev: Vec<[f64; 2]> = st.world.pos.clone();
     for _ in 0..300_000 {
-        counted += u64::from(silo.step(&mut rng).unwrap().passages);
-        for (k, (p, q)) in silo.world.pos.iter().zip(&prev).enumerate() {
+        counted += u64::from(silo.step(&mut st, None, &mut rng).unwrap().passages);
+        for (k, (p, q)) in st.world.pos.iter().zip(&prev).enumerate() {
             if q[1] >= 0.0 && p[1] < 0.0 && !crossed[k] {
                 crossed[k] = true;
                 seen += 1;
@@ -137,23 +157,23 @@ fn reinjection_conserves_grains_and_counts_every_passage_once() {
                 crossed[k] = false; // relocated to the top
             }
         }
-        prev.clone_from(&silo.world.pos);
+        prev.clone_from(&st.world.pos);
     }
-    assert_eq!(silo.world.len(), n, "the number of grains is conserved");
+    assert_eq!(st.world.len(), n, "the number of grains is conserved");
     assert!(seen > 200, "a real discharge: {seen} passages");
     assert_eq!(counted, seen, "every passage counted once");
-    let inside = silo.grains_inside();
+    let inside = st.grains_inside();
     assert!(
         inside >= n - 10,
         "grains below the base are relocated promptly: {inside} of {n} inside"
     );
     // The column keeps its height (relocated grains land on its top).
-    let height_after = top(&silo);
+    let height_after = top(&st);
     assert!(
         (height_after - height_before).abs() < 1.5,
         "mean height {height_before} -> {height_after}"
     );
-    assert!(silo
+    assert!(st
         .world
         .pos
         .iter()
@@ -235,15 +255,16 @@ fn a_hand_built_arch_is_found_exactly() {
 #[test]
 fn a_real_clog_has_an_arch_and_breaking_it_restarts_the_flow() {
     let cfg = small_config(2.5, 150);
-    let (mut silo, mut rng) = small_silo(&cfg, 11);
+    let (mut silo, mut st, mut rng) = small_silo(&cfg, 11);
     let e_rest = cfg.rest_energy();
-    settle(&mut silo, &mut rng, e_rest, 2000, 2_000_000);
-    silo.open_outlet();
+    settle(&mut silo, &mut st, &mut rng, e_rest, 2000, 2_000_000);
+    silo.open_outlet(&mut st);
     let mut clogs = 0;
     let mut restarted = 0;
     while clogs < 3 {
         settle(
             &mut silo,
+            &mut st,
             &mut rng,
             e_rest,
             cfg.protocol.clog_window,
@@ -251,10 +272,10 @@ fn a_real_clog_has_an_arch_and_breaking_it_restarts_the_flow() {
         );
         clogs += 1;
         let arch = silo
-            .blocking_arch()
+            .blocking_arch(&mut st)
             .expect("a clogged silo has a blocking arch");
         let (l, r) = silo.geometry.rims();
-        let p = |g: usize| silo.world.pos[g];
+        let p = |g: usize| st.world.pos[g];
         // A chain of contacts from one side of the gap to the other, over it.
         assert!(arch.len() >= 3);
         for w in arch.windows(2) {
@@ -269,11 +290,11 @@ fn a_real_clog_has_an_arch_and_breaking_it_restarts_the_flow() {
             arch.iter().all(|&g| p(g)[1] > 0.0 && p(g)[1] < 6.0),
             "the arch sits on the outlet"
         );
-        for g in keystone_and_neighbours(&arch, &silo.world.pos) {
-            silo.relocate_on_top(g, &mut rng);
+        for g in keystone_and_neighbours(&arch, &st.world.pos) {
+            silo.relocate_on_top(&mut st, g, None, &mut rng);
         }
         let passed: u32 = (0..100_000)
-            .map(|_| silo.step(&mut rng).unwrap().passages)
+            .map(|_| silo.step(&mut st, None, &mut rng).unwrap().passages)
             .sum();
         restarted += usize::from(passed > 0);
     }
@@ -297,11 +318,11 @@ fn a_series_records_avalanches_with_consistent_fields() {
         }
     }
     assert!(opened);
-    assert_eq!(r.records.len(), 5, "4 avalanches and the transient");
-    assert!(r.records[0].transient && r.records[1..].iter().all(|a| !a.transient));
-    let total: u64 = r.records.iter().map(|a| a.size).sum();
-    assert_eq!(total, r.total_passages);
-    for a in &r.records {
+    assert_eq!(r.state.records.len(), 5, "4 avalanches and the transient");
+    assert!(r.state.records[0].transient && r.state.records[1..].iter().all(|a| !a.transient));
+    let total: u64 = r.state.records.iter().map(|a| a.size).sum();
+    assert_eq!(total, r.state.total_passages);
+    for a in &r.state.records {
         assert!(a.clog_tau > a.start_tau);
         assert_eq!(
             a.flow_rate_per_tau.is_some(),
@@ -361,7 +382,7 @@ fn avx2_and_portable_steps_give_identical_bits() {
             r.advance().unwrap();
             steps += 1;
         }
-        let w = &r.silo.world;
+        let w = &r.state.silo.world;
         let bits: Vec<u64> = w
             .pos
             .iter()
@@ -369,7 +390,7 @@ fn avx2_and_portable_steps_give_identical_bits() {
             .flat_map(|p| [p[0].to_bits(), p[1].to_bits()])
             .chain(w.omega.iter().chain(&w.angle).map(|x| x.to_bits()))
             .collect();
-        let sizes: Vec<u64> = r.records.iter().map(|a| a.size).collect();
+        let sizes: Vec<u64> = r.state.records.iter().map(|a| a.size).collect();
         (steps, sizes, bits)
     };
     let portable = run(Isa::Portable);

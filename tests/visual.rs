@@ -1,9 +1,10 @@
 //! Pictures and ParaView files made from the simulator's own state.
 
 use silo::config::Config;
-use silo::protocol::Replica;
+use silo::pictures as visual;
+use silo::series::outputs::Output;
+use silo::series::protocol::Replica;
 use silo::series::{self, RunOptions};
-use silo::visual;
 
 fn tiny(outlet: f64) -> Config {
     let mut c = Config::default();
@@ -33,10 +34,12 @@ fn vtk_frames_hold_the_simulation_positions_exactly() {
     let cfg = tiny(2.5);
     let dir = tempfile::tempdir().unwrap();
     let mut r = Replica::new(&cfg, 0, 1).unwrap();
-    let mut out = visual::VtkOutput::new(dir.path(), 0, 20_000).unwrap();
+    let mut out = visual::VtkFrames::new(dir.path(), 0, 20_000).unwrap();
     for _ in 0..80_000 {
         r.advance().unwrap();
-        out.on_step(&r).unwrap();
+        if r.state.silo.world.steps.is_multiple_of(20_000) {
+            out.write(&r, None).unwrap();
+        }
     }
     let pvd = std::fs::read_to_string(dir.path().join("vtk/replica-000.pvd")).unwrap();
     let doc = roxmltree::Document::parse(&pvd).unwrap();
@@ -53,18 +56,18 @@ fn vtk_frames_hold_the_simulation_positions_exactly() {
     let doc = roxmltree::Document::parse(&last).unwrap();
     let points = array(&doc, "Points");
     let fixed = array(&doc, "fixed");
-    let n = r.silo.world.len();
-    let nf = r.silo.world.fixed.len();
+    let n = r.state.silo.world.len();
+    let nf = r.state.silo.world.fixed.len();
     assert_eq!(points.len(), 3 * (n + nf));
     assert_eq!(fixed.iter().filter(|&&f| f == 1.0).count(), nf);
-    for (k, p) in r.silo.world.pos.iter().enumerate() {
+    for (k, p) in r.state.silo.world.pos.iter().enumerate() {
         assert_eq!(
             [points[3 * k], points[3 * k + 1], points[3 * k + 2]],
             [p[0], p[1], 0.0]
         );
     }
     let vel = array(&doc, "velocity");
-    assert_eq!(vel[0], r.silo.world.vel[0][0]);
+    assert_eq!(vel[0], r.state.silo.world.vel[0][0]);
     assert_eq!(array(&doc, "radius").len(), n + nf);
     assert!(
         array(&doc, "contacts").iter().any(|&c| c > 0.0),
@@ -76,11 +79,15 @@ fn vtk_frames_hold_the_simulation_positions_exactly() {
 fn a_run_with_snapshots_writes_one_picture_per_clog_with_its_arch() {
     let cfg = tiny(2.5);
     let dir = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        snapshot_clogs: true,
-        ..RunOptions::quiet(1)
-    };
-    let result = series::run_series(&cfg, dir.path(), &opts).unwrap();
+    let snapshots = visual::ClogSnapshots::maker();
+    let result = series::run_series_with(
+        &cfg,
+        dir.path(),
+        &RunOptions::quiet(1),
+        &|| {},
+        &[&*snapshots],
+    )
+    .unwrap();
     let shots: Vec<_> = std::fs::read_dir(dir.path().join("snapshots/replica-000"))
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())

@@ -116,21 +116,49 @@ impl Geometry {
     }
 }
 
-/// Per-grain bookkeeping of the silo, filled in by the engine's observer
-/// hook so that it costs no extra pass over the grains.
-#[derive(Clone, Debug, Default)]
-pub struct Tracker {
+/// Everything of a silo that evolves: the engine's world and the silo's
+/// per-grain bookkeeping. With the [`Silo`] it was made by, it continues a
+/// run bit for bit; a checkpoint stores it as it is.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SiloState {
+    pub world: World,
     /// The grain's passage has been counted (cleared when it is relocated).
     pub passed: Vec<bool>,
     /// Relocated and still falling: not yet part of the pile.
     pub in_flight: Vec<bool>,
+    /// The outlet is open (the plug removed).
+    pub open: bool,
+}
+
+impl SiloState {
+    pub fn time(&self, dt: f64) -> f64 {
+        self.world.time(dt)
+    }
+
+    /// Number of mobile grains whose centre is above the base.
+    pub fn grains_inside(&self) -> usize {
+        self.world.pos.iter().filter(|p| p[1] > 0.0).count()
+    }
+}
+
+/// What a step's tracker leaves behind (reused from step to step).
+#[derive(Clone, Debug, Default)]
+pub struct TrackerScratch {
     /// Grains below the relocation height, to relocate after this step.
-    pub to_relocate: Vec<usize>,
-    outlet: (f64, f64),
-    relocate_below: f64,
+    to_relocate: Vec<usize>,
     // Sums of the last step (written by `finish` at every step).
     sums: StepEnergies,
     passages: u32,
+}
+
+/// Per-grain bookkeeping of a step, done by the engine's observer hook so
+/// that it costs no extra pass over the grains.
+struct Tracker<'a> {
+    passed: &'a mut [bool],
+    in_flight: &'a mut [bool],
+    scratch: &'a mut TrackerScratch,
+    outlet: (f64, f64),
+    relocate_below: f64,
 }
 
 /// Energies of the grains inside the silo (centre above `y = 0`), one step.
@@ -144,7 +172,7 @@ pub struct StepEnergies {
     pub pile: f64,
 }
 
-impl Tracker {
+impl Tracker<'_> {
     /// Passage and relocation of grain `k`, at every step.
     #[inline(always)]
     fn passage(&mut self, k: usize, [x, y]: [f64; 2]) {
@@ -152,16 +180,16 @@ impl Tracker {
             // Below the base: a passage, the first time, and a relocation once clear.
             if !self.passed[k] && x > self.outlet.0 && x < self.outlet.1 {
                 self.passed[k] = true;
-                self.passages += 1;
+                self.scratch.passages += 1;
             }
             if y < self.relocate_below {
-                self.to_relocate.push(k);
+                self.scratch.to_relocate.push(k);
             }
         }
     }
 }
 
-impl Observer for Tracker {
+impl Observer for Tracker<'_> {
     type Sums = StepEnergies;
 
     /// Energies of the grains inside the silo and of the pile, whether a
@@ -188,14 +216,14 @@ impl Observer for Tracker {
     }
 
     fn finish(&mut self, sums: StepEnergies) {
-        self.sums = sums;
+        self.scratch.sums = sums;
     }
 }
 
 /// The tracker between energy samples: passages and relocations only.
-struct PassagesOnly<'a>(&'a mut Tracker);
+struct PassagesOnly<'a, 'b>(&'a mut Tracker<'b>);
 
-impl Observer for PassagesOnly<'_> {
+impl Observer for PassagesOnly<'_, '_> {
     type Sums = ();
 
     #[inline(always)]
@@ -263,63 +291,75 @@ pub enum SiloError {
 /// diameter; piles at Gamma = 10 overlap by ~0.005).
 pub const MAX_OVERLAP: f64 = 0.1;
 
-/// A silo with its grains: the geometry, the engine state and the bookkeeping.
+/// A silo: its parameters (the geometry, the engine's parameters, the
+/// reinjection) and the scratch of its steps. The grains are in a
+/// [`SiloState`], passed to each call: the step is a function of the
+/// parameters and the state, after rapier's `step(&params, &mut state, &mut
+/// scratch)`.
 pub struct Silo {
     pub geometry: Geometry,
     pub params: Params,
-    pub world: World,
     pub scratch: Scratch,
-    pub tracker: Tracker,
+    tracker: TrackerScratch,
+    /// The outlet span the passages are counted in (rim centres).
+    outlet: (f64, f64),
+    /// Grains below this height are relocated.
+    relocate_below: f64,
     pub reinjection: Reinjection,
     /// [`Reinjection::Surface`]: gap between the local surface and a
     /// relocated grain's bottom.
     pub reinjection_gap: f64,
     /// [`Reinjection::Top`]: height of the release above the settled pile's top.
     pub reinjection_height: f64,
-    /// [`Reinjection::Top`]: the settled pile's top (the highest grain's
-    /// top), measured when the outlet opened.
-    pub settled_top: Option<f64>,
-    pub open: bool,
     /// Sample the energies (and whether relocated grains have landed) every
     /// this many steps; passages and relocations are seen at every step.
     pub energy_every: u64,
 }
 
 impl Silo {
-    /// An empty silo with its outlet closed by the plug.
+    /// The silo of `geometry`, with surface reinjection one gap above the pile.
     pub fn new(geometry: Geometry, params: Params, relocate_below: f64) -> Self {
-        let mut fixed = geometry.base();
-        fixed.extend(geometry.plug());
-        let world = World::new(
-            fixed,
-            engine::Walls {
-                left: 0.0,
-                right: geometry.width,
-            },
-        );
-        let (l, r) = geometry.rims();
         Self {
             geometry,
             params,
-            world,
             scratch: Scratch::default(),
-            tracker: Tracker {
-                outlet: (l, r),
-                relocate_below,
-                ..Tracker::default()
-            },
+            tracker: TrackerScratch::default(),
+            outlet: geometry.rims(),
+            relocate_below,
             reinjection: Reinjection::Surface,
             reinjection_gap: 1.0,
             reinjection_height: 20.0,
-            settled_top: None,
-            open: false,
             energy_every: 1,
+        }
+    }
+
+    /// Its state with no grain yet, the outlet closed by the plug.
+    pub fn empty(&self) -> SiloState {
+        let mut fixed = self.geometry.base();
+        fixed.extend(self.geometry.plug());
+        SiloState {
+            world: World::new(
+                fixed,
+                engine::Walls {
+                    left: 0.0,
+                    right: self.geometry.width,
+                },
+            ),
+            passed: vec![],
+            in_flight: vec![],
+            open: false,
         }
     }
 
     /// Place `n` grains at random, without overlap, at rest, in a region above
     /// the base whose area fraction is `packing` (MODEL.md §4.1).
-    pub fn fill(&mut self, n: usize, packing: f64, rng: &mut ChaCha8Rng) -> Result<(), SiloError> {
+    pub fn fill(
+        &self,
+        st: &mut SiloState,
+        n: usize,
+        packing: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(), SiloError> {
         let (x0, x1) = (RADIUS, self.geometry.width - RADIUS);
         let y0 = 2.0 * RADIUS + 0.05;
         let area = n as f64 * std::f64::consts::FRAC_PI_4;
@@ -361,26 +401,26 @@ impl Silo {
                 placed.push(p);
             }
         }
-        self.place(&placed);
+        self.place(st, &placed);
         Ok(())
     }
 
     /// Add mobile grains at rest at the given centres.
-    pub fn place(&mut self, centres: &[[f64; 2]]) {
+    pub fn place(&self, st: &mut SiloState, centres: &[[f64; 2]]) {
         for &p in centres {
-            self.world.add_grain(p, [0.0; 2]);
+            st.world.add_grain(p, [0.0; 2]);
         }
-        let n = self.world.len();
-        self.tracker.passed.resize(n, false);
-        self.tracker.in_flight.resize(n, false);
+        let n = st.world.len();
+        st.passed.resize(n, false);
+        st.in_flight.resize(n, false);
     }
 
     /// Vertical loads the mobile grains put on the fixed grains: on the
     /// plug (the closed outlet) and on the whole bottom (base and plug), in
     /// m g. Valid between steps; the forces are those of the contact law at
     /// the present state, springs as they stand.
-    pub fn bottom_loads(&self) -> BottomLoads {
-        let w = &self.world;
+    pub fn bottom_loads(&self, st: &SiloState) -> BottomLoads {
+        let w = &st.world;
         let law = &self.params.grain_fixed;
         let base = self.geometry.base().len();
         let mut loads = BottomLoads::default();
@@ -409,28 +449,38 @@ impl Silo {
         loads
     }
 
-    /// Open the outlet: remove the plug, and note the settled pile's top.
-    pub fn open_outlet(&mut self) {
-        self.world.set_fixed(self.geometry.base());
-        self.open = true;
-        let top = self.world.pos.iter().map(|p| p[1]).fold(0.0, f64::max) + RADIUS;
-        self.settled_top = Some(top);
+    /// Open the outlet: remove the plug. Returns the settled pile's top
+    /// (the highest grain's top), the reference of [`Reinjection::Top`].
+    pub fn open_outlet(&self, st: &mut SiloState) -> f64 {
+        st.world.set_fixed(self.geometry.base());
+        st.open = true;
+        st.world.pos.iter().map(|p| p[1]).fold(0.0, f64::max) + RADIUS
     }
 
-    pub fn time(&self) -> f64 {
-        self.world.time(self.params.dt)
-    }
-
-    /// One time step, then relocation of the grains that have cleared the base.
-    pub fn step(&mut self, rng: &mut ChaCha8Rng) -> Result<SiloStep, SiloError> {
+    /// One time step, then relocation of the grains that have cleared the
+    /// base (`settled_top`: the reference of [`Reinjection::Top`], once the
+    /// outlet is open).
+    pub fn step(
+        &mut self,
+        st: &mut SiloState,
+        settled_top: Option<f64>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<SiloStep, SiloError> {
         self.tracker.passages = 0;
         self.tracker.to_relocate.clear();
         let every = self.energy_every.max(1);
-        let sample = self.world.steps.is_multiple_of(every);
-        let (p, w, s) = (&self.params, &mut self.world, &mut self.scratch);
+        let sample = st.world.steps.is_multiple_of(every);
+        let (p, w, s) = (&self.params, &mut st.world, &mut self.scratch);
+        let mut tracker = Tracker {
+            passed: &mut st.passed,
+            in_flight: &mut st.in_flight,
+            scratch: &mut self.tracker,
+            outlet: self.outlet,
+            relocate_below: self.relocate_below,
+        };
         let (report, energies) = if sample {
-            let r = engine::step(p, w, s, &mut self.tracker);
-            let e = self.tracker.sums;
+            let r = engine::step(p, w, s, &mut tracker);
+            let e = tracker.scratch.sums;
             let k = every as f64;
             let weighted = StepEnergies {
                 inside: k * e.inside,
@@ -439,7 +489,7 @@ impl Silo {
             };
             (r, weighted)
         } else {
-            let r = engine::step(p, w, s, &mut PassagesOnly(&mut self.tracker));
+            let r = engine::step(p, w, s, &mut PassagesOnly(&mut tracker));
             (r, StepEnergies::default())
         };
         let out = SiloStep {
@@ -449,16 +499,16 @@ impl Silo {
         };
         for k in 0..self.tracker.to_relocate.len() {
             let g = self.tracker.to_relocate[k];
-            if !self.tracker.passed[g] {
-                let [x, y] = self.world.pos[g];
+            if !st.passed[g] {
+                let [x, y] = st.world.pos[g];
                 return Err(SiloError::Escaped {
                     grain: g,
-                    step: self.world.steps,
+                    step: st.world.steps,
                     x,
                     y,
                 });
             }
-            self.relocate_on_top(g, rng);
+            self.relocate_on_top(st, g, settled_top, rng);
         }
         Ok(out)
     }
@@ -466,14 +516,10 @@ impl Silo {
     /// Height of the pile's surface over `[x - 1, x + 1]`: the top of the
     /// highest grain there that is part of the pile (relocated grains still
     /// falling and grains below the base do not count).
-    fn surface_at(&self, x: f64, skip: usize) -> f64 {
+    fn surface_at(st: &SiloState, x: f64, skip: usize) -> f64 {
         let mut h = RADIUS; // the base grains' top
-        for (k, p) in self.world.pos.iter().enumerate() {
-            if k != skip
-                && !self.tracker.in_flight[k]
-                && p[1] > 0.0
-                && (p[0] - x).abs() < 2.0 * RADIUS
-            {
+        for (k, p) in st.world.pos.iter().enumerate() {
+            if k != skip && !st.in_flight[k] && p[1] > 0.0 && (p[0] - x).abs() < 2.0 * RADIUS {
                 h = h.max(p[1] + RADIUS);
             }
         }
@@ -483,19 +529,25 @@ impl Silo {
     /// Relocate grain `g` at rest at a random `x` where it overlaps nothing:
     /// about one gap above the pile's surface (MODEL.md §4.4), or at the
     /// release height of [`Reinjection::Top`].
-    pub fn relocate_on_top(&mut self, g: usize, rng: &mut ChaCha8Rng) {
+    pub fn relocate_on_top(
+        &self,
+        st: &mut SiloState,
+        g: usize,
+        settled_top: Option<f64>,
+        rng: &mut ChaCha8Rng,
+    ) {
         let (x0, x1) = (RADIUS, self.geometry.width - RADIUS);
         let mut lift = 0.0;
         let target = loop {
             let mut found = None;
             for _ in 0..100 {
                 let x = rng.gen_range(x0..=x1);
-                let base = match (self.reinjection, self.settled_top) {
+                let base = match (self.reinjection, settled_top) {
                     (Reinjection::Top, Some(top)) => top + self.reinjection_height,
-                    _ => self.surface_at(x, g) + self.reinjection_gap,
+                    _ => Self::surface_at(st, x, g) + self.reinjection_gap,
                 };
                 let y = base + RADIUS + lift;
-                let free = self.world.pos.iter().enumerate().all(|(k, q)| {
+                let free = st.world.pos.iter().enumerate().all(|(k, q)| {
                     k == g || (q[0] - x).powi(2) + (q[1] - y).powi(2) >= 4.0 * RADIUS * RADIUS
                 });
                 if free {
@@ -508,20 +560,19 @@ impl Silo {
                 None => lift += 2.0 * RADIUS,
             }
         };
-        self.world.relocate(g, target);
-        self.tracker.passed[g] = false;
-        self.tracker.in_flight[g] = true;
+        st.world.relocate(g, target);
+        st.passed[g] = false;
+        st.in_flight[g] = true;
     }
 
     /// The blocking arch over the outlet, as indices of mobile grains from
     /// the left foot to the right foot.
-    pub fn blocking_arch(&mut self) -> Option<Vec<usize>> {
-        self.world
-            .refresh_neighbours(&self.params, &mut self.scratch);
-        let (mobile, fixed) = self.world.contacts();
+    pub fn blocking_arch(&mut self, st: &mut SiloState) -> Option<Vec<usize>> {
+        st.world.refresh_neighbours(&self.params, &mut self.scratch);
+        let (mobile, fixed) = st.world.contacts();
         arch::find_arch(&arch::ArchInput {
-            pos: &self.world.pos,
-            fixed: &self.world.fixed,
+            pos: &st.world.pos,
+            fixed: &st.world.fixed,
             contacts: &mobile,
             base_contacts: &fixed,
             outlet_centre: self.geometry.centre(),
@@ -529,11 +580,11 @@ impl Silo {
     }
 
     /// The `k` mobile grains nearest the outlet's centre (fallback when no arch is found).
-    pub fn nearest_outlet(&self, k: usize) -> Vec<usize> {
+    pub fn nearest_outlet(&self, st: &SiloState, k: usize) -> Vec<usize> {
         let c = [self.geometry.centre(), 0.0];
-        let mut idx: Vec<usize> = (0..self.world.len()).collect();
+        let mut idx: Vec<usize> = (0..st.world.len()).collect();
         let d2 = |g: usize| {
-            let p = self.world.pos[g];
+            let p = st.world.pos[g];
             (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)
         };
         idx.sort_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)));
@@ -544,8 +595,8 @@ impl Silo {
     /// Guard against a broken integration: non-finite values, overlaps far
     /// beyond any physical one, grains outside the silo. Costs one pass over
     /// the grains and the contacts: call it every so many steps.
-    pub fn check_sanity(&self) -> Result<(), SiloError> {
-        let w = &self.world;
+    pub fn check_sanity(&self, st: &SiloState) -> Result<(), SiloError> {
+        let w = &st.world;
         let fail = |grain, quantity, value, why| SiloError::Numerical {
             step: w.steps,
             grain,
@@ -569,7 +620,7 @@ impl Silo {
             if x < -RADIUS || x > self.geometry.width + RADIUS {
                 return Err(fail(k, "x", x, "outside the side walls"));
             }
-            if y < self.tracker.relocate_below - 10.0 {
+            if y < self.relocate_below - 10.0 {
                 return Err(fail(k, "y", y, "far below the outlet, never relocated"));
             }
         }
@@ -599,11 +650,6 @@ impl Silo {
             }
         }
         Ok(())
-    }
-
-    /// Number of mobile grains whose centre is above the base.
-    pub fn grains_inside(&self) -> usize {
-        self.world.pos.iter().filter(|p| p[1] > 0.0).count()
     }
 }
 

@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Laboratory time unit: `tau = sqrt(d/g)` with `d = 1 mm`, `g = 9.81 m/s^2`.
-pub const TAU_SECONDS: f64 = 0.010096;
-/// One `d/tau` in mm/s (`d = 1 mm`): `1 / 0.010096 s`.
+/// Laboratory time unit: `tau = sqrt(d/g)` with `d = 1 mm`, `g = 9.81 m/s^2`
+/// (the one of `silo_results::units`).
+pub use silo_results::units::TAU_S as TAU_SECONDS;
+/// One `d/tau` in mm/s (`d = 1 mm`): `1 / tau`.
 pub const MM_PER_S_PER_D_TAU: f64 = 1.0 / TAU_SECONDS;
 
 /// One mobile grain.

@@ -167,11 +167,7 @@ fn array(s: &mut String, ty: &str, name: &str, comps: usize, fill: impl FnOnce(&
 /// Writes via a temporary file and a rename, so a reader (or a run that
 /// stops) never sees a half-written file.
 fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))
+    silo_results::io::write_atomic(path, text.as_bytes())
 }
 
 /// A `.pvd` collection (ParaView time series), rewritten after every

@@ -13,60 +13,13 @@
 
 use crate::config::{Config, RestEnergy};
 use crate::engine::Params;
-use crate::silo::{arch, BottomLoads, Geometry, Silo, SiloError};
+use crate::series::seeds::replica_seed;
+use crate::silo::{arch, BottomLoads, Geometry, Silo, SiloError, SiloState};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-/// Laboratory units: `d = 1 mm`, `g = 9.81 m/s^2`.
-pub mod lab {
-    /// `tau = sqrt(d/g)` in seconds.
-    pub const TAU_S: f64 = 0.010_096_375_546_923_96;
-    /// `(d/tau)^2 = g d` in mm^2/s^2 (kinetic energy per unit mass).
-    pub const ENERGY_MM2_S2: f64 = 9810.0;
-}
-
-/// One avalanche, as written to `avalanches.csv`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Avalanche {
-    /// Replica (independent silo) it belongs to.
-    pub replica: u32,
-    /// Index within its replica, from 0.
-    pub index: u32,
-    /// Grains that passed the outlet since the flow was started.
-    pub size: u64,
-    /// The first avalanche after opening (left out of the statistics by default).
-    pub transient: bool,
-    /// Whether the blocking arch broken after it was found (false: the three
-    /// grains nearest the outlet were removed instead).
-    pub arch_found: bool,
-    /// When the flow was started (outlet opened or arch broken), tau.
-    pub start_tau: f64,
-    pub first_passage_tau: Option<f64>,
-    pub last_passage_tau: Option<f64>,
-    /// `T`: from the first to the last passage.
-    pub duration_tau: f64,
-    pub duration_s: f64,
-    /// When the clog was detected (end of the quiet window), tau.
-    pub clog_tau: f64,
-    /// `(s - 1) / T`; empty for `s <= 1`.
-    pub flow_rate_per_tau: Option<f64>,
-    pub flow_rate_per_s: Option<f64>,
-    /// Mean translational kinetic energy of the grains inside the silo while
-    /// it flowed (first to last passage), m g d; empty when `T = 0`.
-    pub kinetic_energy: Option<f64>,
-    pub kinetic_energy_mm2_s2: Option<f64>,
-    /// The same for the rotational energy.
-    pub rotational_energy: Option<f64>,
-    pub rotational_energy_mm2_s2: Option<f64>,
-    /// The same for the pile alone (relocated grains still falling excluded).
-    pub pile_energy: Option<f64>,
-    pub pile_energy_mm2_s2: Option<f64>,
-    /// Grains in the blocking arch found at the clog (0 if none).
-    pub arch_grains: u32,
-    /// Grains removed to restart the flow.
-    pub removed_grains: u32,
-}
+use silo_results::units as lab;
+pub use silo_results::Avalanche;
 
 /// Where the protocol of one silo stands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -128,28 +81,61 @@ pub enum Event {
 /// Steps between two sanity checks of the state (a check costs about one step).
 pub const SANITY_EVERY: u64 = 1000;
 
-/// One silo running the protocol until it holds its share of avalanches.
-pub struct Replica {
+/// The parameters of the protocol, built once from the configuration.
+#[derive(Clone, Debug)]
+pub struct ProtocolParams {
+    /// `E_rest` (m g d): the settling criterion, and the clog criterion
+    /// under [`RestEnergy::PerGrain`].
+    pub e_rest: f64,
+    pub rest_energy: RestEnergy,
+    pub removal: arch::Removal,
+    /// Steps the kinetic energy must stay at or below the threshold.
+    pub window: u64,
+    pub settle_max_steps: u64,
+    /// Steps one avalanche may flow before the run gives up on a clog.
+    pub flow_max_steps: u64,
+    pub max_zero_run: u32,
+    pub include_transient: bool,
+    /// The fill: grains and the packing of the region they are dropped in.
+    pub grains: usize,
+    pub fill_packing: f64,
+    /// The series seed (each replica's generator is derived from it).
+    pub seed: u64,
+}
+
+impl ProtocolParams {
+    pub fn new(cfg: &Config) -> Self {
+        let dt = cfg.dt();
+        Self {
+            e_rest: cfg.rest_energy(),
+            rest_energy: cfg.protocol.rest_energy,
+            removal: cfg.protocol.removal,
+            window: cfg.protocol.clog_window,
+            settle_max_steps: (cfg.settle_max_tau() / dt).ceil() as u64,
+            flow_max_steps: (cfg.avalanche_max_tau() / dt).ceil() as u64,
+            max_zero_run: cfg.protocol.max_zero_run,
+            include_transient: cfg.protocol.include_transient,
+            grains: cfg.silo.grains as usize,
+            fill_packing: cfg.silo.fill_packing,
+            seed: cfg.seed,
+        }
+    }
+}
+
+/// Everything of a replica that evolves: with the configuration it was made
+/// from, it continues the run bit for bit. A checkpoint stores it as it is
+/// (the field order is the checkpoint's layout: see `checkpoint::FORMAT`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ReplicaState {
     pub index: u32,
-    pub silo: Silo,
-    pub rng: ChaCha8Rng,
-    pub phase: Phase,
     /// Avalanches this replica must record (not counting its transient).
     pub target: u64,
+    pub silo: SiloState,
+    pub rng: ChaCha8Rng,
+    pub phase: Phase,
     pub records: Vec<Avalanche>,
-    e_rest: f64,
-    rest_energy: RestEnergy,
-    removal: arch::Removal,
-    /// The threshold of the clog criterion: `e_rest`, or under
-    /// [`RestEnergy::Opening`] the opening energy once the outlet is open.
-    clog_threshold: f64,
-    window: u64,
-    settle_max_steps: u64,
-    /// Steps one avalanche may flow before the run gives up on a clog.
-    flow_max_steps: u64,
-    max_zero_run: u32,
-    zero_run: u32,
-    include_transient: bool,
+    /// Avalanches of size 0 in a row.
+    pub zero_run: u32,
     /// Kinetic energy measured when the outlet was opened.
     pub opening_energy: Option<f64>,
     /// Mean kinetic energy over the quiet window that opened the outlet.
@@ -157,75 +143,45 @@ pub struct Replica {
     /// Loads on the closed outlet and the bottom of the settled pile, just
     /// before the outlet opened.
     pub opening_loads: Option<BottomLoads>,
+    /// The settled pile's top, measured when the outlet opened.
+    pub settled_top: Option<f64>,
     pub total_passages: u64,
+}
+
+/// One silo running the protocol until it holds its share of avalanches:
+/// the parameters, the silo (its parameters and scratch), and the state.
+pub struct Replica {
+    pub params: ProtocolParams,
+    pub silo: Silo,
+    pub state: ReplicaState,
     /// Keep the state of the silo at each clog, before the arch is broken
     /// (for snapshots).
     pub keep_clogs: bool,
     pub last_clog: Option<ClogState>,
 }
 
-/// Everything of a replica that evolves: with the configuration it was made
-/// from, it continues the run bit for bit (checkpoints).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct ReplicaState {
-    pub index: u32,
-    pub target: u64,
-    pub world: crate::engine::World,
-    pub passed: Vec<bool>,
-    pub in_flight: Vec<bool>,
-    pub open: bool,
-    pub rng: ChaCha8Rng,
-    pub phase: Phase,
-    pub records: Vec<Avalanche>,
-    pub zero_run: u32,
-    pub opening_energy: Option<f64>,
-    pub opening_mean: Option<f64>,
-    pub opening_loads: Option<BottomLoads>,
-    pub settled_top: Option<f64>,
-    pub total_passages: u64,
-}
-
-impl Replica {
-    /// The state to checkpoint (a copy; the replica is untouched).
-    pub fn state(&self) -> ReplicaState {
-        ReplicaState {
-            index: self.index,
-            target: self.target,
-            world: self.silo.world.clone(),
-            passed: self.silo.tracker.passed.clone(),
-            in_flight: self.silo.tracker.in_flight.clone(),
-            open: self.silo.open,
-            rng: self.rng.clone(),
-            phase: self.phase.clone(),
-            records: self.records.clone(),
-            zero_run: self.zero_run,
-            opening_energy: self.opening_energy,
-            opening_mean: self.opening_mean,
-            opening_loads: self.opening_loads,
-            settled_top: self.silo.settled_top,
-            total_passages: self.total_passages,
-        }
-    }
-
-    /// The replica of `cfg` continued from `state`.
-    pub fn restore(cfg: &Config, state: ReplicaState) -> Result<Self, ProtocolError> {
-        let mut r = Self::build(cfg, state.index, state.target);
-        r.silo.world = state.world;
-        r.silo.tracker.passed = state.passed;
-        r.silo.tracker.in_flight = state.in_flight;
-        r.silo.open = state.open;
-        r.rng = state.rng;
-        r.phase = state.phase;
-        r.records = state.records;
-        r.zero_run = state.zero_run;
-        r.opening_energy = state.opening_energy;
-        r.opening_mean = state.opening_mean;
-        r.opening_loads = state.opening_loads;
-        r.silo.settled_top = state.settled_top;
-        r.total_passages = state.total_passages;
-        r.clog_threshold = r.threshold_after_opening();
-        Ok(r)
-    }
+/// The silo of `cfg`: its geometry, the engine's parameters, the reinjection.
+fn silo_of(cfg: &Config) -> Silo {
+    let geometry = Geometry {
+        width: cfg.silo.width,
+        outlet: cfg.silo.outlet,
+        base_spacing: cfg.silo.base_spacing,
+        convention: cfg.silo.outlet_convention,
+    };
+    let mut params = Params::new(
+        &cfg.contact,
+        cfg.dt(),
+        cfg.protocol.gravity,
+        cfg.numerics.skin,
+    )
+    .with_wall_friction(cfg.silo.wall_friction);
+    params.isa = cfg.numerics.isa;
+    let mut silo = Silo::new(geometry, params, cfg.silo.relocate_below);
+    silo.reinjection = cfg.silo.reinjection;
+    silo.reinjection_gap = cfg.silo.reinjection_gap;
+    silo.reinjection_height = cfg.silo.reinjection_height;
+    silo.energy_every = cfg.protocol.energy_every;
+    silo
 }
 
 /// The silo at the moment a clog was detected, with its blocking arch.
@@ -241,97 +197,87 @@ pub struct ClogState {
     pub avalanche: u32,
 }
 
-/// The seed of replica `k`: SplitMix64 of the series seed and the index, so
-/// that replicas are independent and a series is the same on any machine.
-pub fn replica_seed(seed: u64, k: u32) -> u64 {
-    let mut z = seed ^ (u64::from(k) + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 impl Replica {
     /// Build the silo of `cfg` and fill it (the grains start falling at the
     /// first step). `target` is this replica's share of the avalanches.
     pub fn new(cfg: &Config, index: u32, target: u64) -> Result<Self, ProtocolError> {
-        let mut r = Self::build(cfg, index, target);
-        r.silo
-            .fill(cfg.silo.grains as usize, cfg.silo.fill_packing, &mut r.rng)?;
-        Ok(r)
-    }
-
-    /// The empty silo of `cfg` with its generator, before the fill.
-    fn build(cfg: &Config, index: u32, target: u64) -> Self {
-        let geometry = Geometry {
-            width: cfg.silo.width,
-            outlet: cfg.silo.outlet,
-            base_spacing: cfg.silo.base_spacing,
-            convention: cfg.silo.outlet_convention,
-        };
-        let dt = cfg.dt();
-        let mut params = Params::new(&cfg.contact, dt, cfg.protocol.gravity, cfg.numerics.skin)
-            .with_wall_friction(cfg.silo.wall_friction);
-        params.isa = cfg.numerics.isa;
-        let mut silo = Silo::new(geometry, params, cfg.silo.relocate_below);
-        silo.reinjection = cfg.silo.reinjection;
-        silo.reinjection_gap = cfg.silo.reinjection_gap;
-        silo.reinjection_height = cfg.silo.reinjection_height;
-        silo.energy_every = cfg.protocol.energy_every;
-        Self {
+        let silo = silo_of(cfg);
+        let mut state = ReplicaState {
             index,
-            silo,
+            target,
+            silo: silo.empty(),
             rng: ChaCha8Rng::seed_from_u64(replica_seed(cfg.seed, index)),
             phase: Phase::Settling {
                 quiet: 0,
                 quiet_sum: 0.0,
             },
-            target,
             records: vec![],
-            e_rest: cfg.rest_energy(),
-            rest_energy: cfg.protocol.rest_energy,
-            removal: cfg.protocol.removal,
-            clog_threshold: cfg.rest_energy(),
-            window: cfg.protocol.clog_window,
-            settle_max_steps: (cfg.settle_max_tau() / dt).ceil() as u64,
-            flow_max_steps: (cfg.avalanche_max_tau() / dt).ceil() as u64,
-            max_zero_run: cfg.protocol.max_zero_run,
             zero_run: 0,
-            include_transient: cfg.protocol.include_transient,
             opening_energy: None,
             opening_mean: None,
             opening_loads: None,
+            settled_top: None,
             total_passages: 0,
+        };
+        let params = ProtocolParams::new(cfg);
+        silo.fill(
+            &mut state.silo,
+            params.grains,
+            params.fill_packing,
+            &mut state.rng,
+        )?;
+        Ok(Self::with_state(params, silo, state))
+    }
+
+    /// The replica of `cfg` continued from `state` (a checkpoint's).
+    pub fn restore(cfg: &Config, state: ReplicaState) -> Self {
+        Self::with_state(ProtocolParams::new(cfg), silo_of(cfg), state)
+    }
+
+    fn with_state(params: ProtocolParams, silo: Silo, state: ReplicaState) -> Self {
+        Self {
+            params,
+            silo,
+            state,
             keep_clogs: false,
             last_clog: None,
         }
     }
 
+    pub fn index(&self) -> u32 {
+        self.state.index
+    }
+
+    /// Simulated time, tau.
+    pub fn time(&self) -> f64 {
+        self.state.silo.time(self.silo.params.dt)
+    }
+
     pub fn e_rest(&self) -> f64 {
-        self.e_rest
+        self.params.e_rest
     }
 
-    /// The threshold of the clog criterion (the settling uses `e_rest`).
+    /// The threshold of the clog criterion: `E_rest`, or under
+    /// [`RestEnergy::Opening`] the opening mean once the outlet has opened
+    /// (the settling always uses `E_rest`).
     pub fn clog_threshold(&self) -> f64 {
-        self.clog_threshold
-    }
-
-    fn threshold_after_opening(&self) -> f64 {
-        match (self.rest_energy, self.opening_mean) {
+        match (self.params.rest_energy, self.state.opening_mean) {
             (RestEnergy::Opening, Some(mean)) => mean,
-            _ => self.e_rest,
+            _ => self.params.e_rest,
         }
     }
 
     /// Avalanches recorded that count towards the target.
     pub fn counted(&self) -> u64 {
-        self.records
+        self.state
+            .records
             .iter()
-            .filter(|a| self.include_transient || !a.transient)
+            .filter(|a| self.params.include_transient || !a.transient)
             .count() as u64
     }
 
     pub fn is_finished(&self) -> bool {
-        self.phase == Phase::Finished
+        self.state.phase == Phase::Finished
     }
 
     /// Run to the end, calling `on_step` after every step (for progress and
@@ -349,37 +295,39 @@ impl Replica {
 
     /// One time step of the protocol.
     pub fn advance(&mut self) -> Result<Option<Event>, ProtocolError> {
-        let step = self.silo.step(&mut self.rng)?;
-        let steps = self.silo.world.steps;
+        let (p, st) = (&self.params, &mut self.state);
+        let step = self.silo.step(&mut st.silo, st.settled_top, &mut st.rng)?;
+        let steps = st.silo.world.steps;
         if steps.is_multiple_of(SANITY_EVERY) {
-            self.silo.check_sanity()?;
-            if let Phase::Flowing(f) = &self.phase {
-                if steps - f.start_step > self.flow_max_steps {
+            self.silo.check_sanity(&st.silo)?;
+            if let Phase::Flowing(f) = &st.phase {
+                if steps - f.start_step > p.flow_max_steps {
                     let dt = self.silo.params.dt;
                     return Err(ProtocolError::NoClog {
-                        replica: self.index,
+                        replica: st.index,
                         start: f.start_step as f64 * dt,
-                        max_tau: self.flow_max_steps as f64 * dt,
+                        max_tau: p.flow_max_steps as f64 * dt,
                         passages: f.passages,
                     });
                 }
             }
         }
-        match &mut self.phase {
+        let threshold = self.clog_threshold();
+        let (p, st) = (&self.params, &mut self.state);
+        match &mut st.phase {
             Phase::Settling { quiet, quiet_sum } => {
-                if step.kinetic_energy <= self.e_rest {
+                if step.kinetic_energy <= p.e_rest {
                     *quiet += 1;
                     *quiet_sum += step.kinetic_energy;
                 } else {
                     (*quiet, *quiet_sum) = (0, 0.0);
                 }
-                if *quiet >= self.window {
-                    self.opening_mean = Some(*quiet_sum / *quiet as f64);
-                    self.clog_threshold = self.threshold_after_opening();
-                    self.opening_loads = Some(self.silo.bottom_loads());
-                    self.silo.open_outlet();
-                    self.opening_energy = Some(step.kinetic_energy);
-                    self.phase = Phase::Flowing(Flow {
+                if *quiet >= p.window {
+                    st.opening_mean = Some(*quiet_sum / *quiet as f64);
+                    st.opening_loads = Some(self.silo.bottom_loads(&st.silo));
+                    st.settled_top = Some(self.silo.open_outlet(&mut st.silo));
+                    st.opening_energy = Some(step.kinetic_energy);
+                    st.phase = Phase::Flowing(Flow {
                         start_step: steps,
                         ..Flow::default()
                     });
@@ -387,11 +335,11 @@ impl Replica {
                         kinetic_energy: step.kinetic_energy,
                     }));
                 }
-                if steps >= self.settle_max_steps {
+                if steps >= p.settle_max_steps {
                     return Err(ProtocolError::NotSettled {
-                        max_tau: self.settle_max_steps as f64 * self.silo.params.dt,
+                        max_tau: p.settle_max_steps as f64 * self.silo.params.dt,
                         ke: step.kinetic_energy,
-                        e_rest: self.e_rest,
+                        e_rest: p.e_rest,
                     });
                 }
                 Ok(None)
@@ -411,13 +359,13 @@ impl Replica {
                         flow.at_first = flow.running;
                     }
                     flow.passages += u64::from(step.passages);
-                    self.total_passages += u64::from(step.passages);
+                    st.total_passages += u64::from(step.passages);
                     flow.last_step = steps;
                     flow.at_last = flow.running;
                 }
-                let quiet_now = step.kinetic_energy <= self.clog_threshold;
+                let quiet_now = step.kinetic_energy <= threshold;
                 flow.quiet = if quiet_now { flow.quiet + 1 } else { 0 };
-                if flow.quiet < self.window {
+                if flow.quiet < p.window {
                     return Ok(None);
                 }
                 let flow = std::mem::take(flow);
@@ -430,30 +378,31 @@ impl Replica {
     /// The silo is clogged: record the avalanche, break the arch, go on.
     fn clogged(&mut self, flow: Flow) -> Result<Event, ProtocolError> {
         // No record from a broken state.
-        self.silo.check_sanity()?;
+        let st = &mut self.state;
+        self.silo.check_sanity(&st.silo)?;
         let dt = self.silo.params.dt;
-        let steps = self.silo.world.steps;
-        let arch = self.silo.blocking_arch();
+        let steps = st.silo.world.steps;
+        let arch = self.silo.blocking_arch(&mut st.silo);
         if self.keep_clogs {
-            let w = &self.silo.world;
+            let w = &st.silo.world;
             self.last_clog = Some(ClogState {
                 time_tau: steps as f64 * dt,
                 pos: w.pos.clone(),
                 vel: w.vel.clone(),
                 omega: w.omega.clone(),
                 arch: arch.clone().unwrap_or_default(),
-                avalanche: self.records.len() as u32,
+                avalanche: st.records.len() as u32,
             });
         }
         let removed = match &arch {
             Some(a) => arch::grains_to_remove(
-                self.removal,
+                self.params.removal,
                 a,
-                &self.silo.world.pos,
+                &st.silo.world.pos,
                 [self.silo.geometry.centre(), 0.0],
-                &mut self.rng,
+                &mut st.rng,
             ),
-            None => self.silo.nearest_outlet(3),
+            None => self.silo.nearest_outlet(&st.silo, 3),
         };
         let record = self.record(
             &flow,
@@ -462,24 +411,23 @@ impl Replica {
             dt,
             steps,
         );
+        let st = &mut self.state;
         for &g in &removed {
-            self.silo.relocate_on_top(g, &mut self.rng);
+            self.silo
+                .relocate_on_top(&mut st.silo, g, st.settled_top, &mut st.rng);
         }
 
-        self.zero_run = if record.size == 0 {
-            self.zero_run + 1
-        } else {
-            0
-        };
-        if self.zero_run >= self.max_zero_run {
+        st.zero_run = if record.size == 0 { st.zero_run + 1 } else { 0 };
+        if st.zero_run >= self.params.max_zero_run {
             return Err(ProtocolError::ZeroRun {
-                replica: self.index,
-                run: self.zero_run,
+                replica: st.index,
+                run: st.zero_run,
                 time: steps as f64 * dt,
             });
         }
-        self.records.push(record.clone());
-        self.phase = if self.counted() >= self.target {
+        st.records.push(record.clone());
+        let finished = self.counted() >= self.state.target;
+        self.state.phase = if finished {
             Phase::Finished
         } else {
             Phase::Flowing(Flow {
@@ -512,10 +460,10 @@ impl Replica {
         let lab = |v: Option<f64>| v.map(|e| e * lab::ENERGY_MM2_S2);
         let (ke, rot, pile) = (mean(0), mean(1), mean(2));
         Avalanche {
-            replica: self.index,
-            index: self.records.len() as u32,
+            replica: self.state.index,
+            index: self.state.records.len() as u32,
             size,
-            transient: self.records.is_empty(),
+            transient: self.state.records.is_empty(),
             arch_found: arch_len.is_some(),
             start_tau: flow.start_step as f64 * dt,
             first_passage_tau: first,
@@ -534,27 +482,5 @@ impl Replica {
             arch_grains: arch_len.unwrap_or(0) as u32,
             removed_grains: removed as u32,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lab_units() {
-        assert!((lab::TAU_S - (1e-3f64 / 9.81).sqrt()).abs() < 1e-15);
-        assert!((lab::ENERGY_MM2_S2 - 9.81 * 1e3).abs() < 1e-9);
-    }
-
-    #[test]
-    fn replica_seeds_differ() {
-        let s: Vec<u64> = (0..8).map(|k| replica_seed(1, k)).collect();
-        for i in 0..8 {
-            for j in i + 1..8 {
-                assert_ne!(s[i], s[j]);
-            }
-        }
-        assert_ne!(replica_seed(1, 0), replica_seed(2, 0));
     }
 }

@@ -1,14 +1,20 @@
 //! Pictures of the silo: frames for `silo-render` from the simulator's state,
 //! snapshots of clogged silos (the study's Fig. 1), movies of discharges on
 //! one clock, and ParaView frames during a run.
+//!
+//! This layer sits above the series: a run knows nothing of rendering, and
+//! the caller registers the picture outputs ([`VtkFrames`], [`ClogSnapshots`])
+//! it wants.
 
 use crate::config::Config;
 use crate::engine::contact::RADIUS;
-use crate::protocol::{ClogState, Event, Phase, Replica};
-use crate::series::write_atomic;
-use anyhow::{Context, Result};
+use crate::series::outputs::{Frequency, MakeOutput, Output};
+use crate::series::protocol::{ClogState, Event, Phase, Replica};
+use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use silo_render::{Frame, Grain, MovieOptions, MovieWriter, PvdWriter, RenderOptions};
+use silo_results::io::write_atomic;
+use silo_results::layout::{SNAPSHOTS_DIR, VTK_DIR};
 use std::path::{Path, PathBuf};
 
 /// Contacts of each grain (grains, fixed grains and walls), counted from the
@@ -40,7 +46,7 @@ fn frame_of(
     arch: &[usize],
 ) -> Frame {
     let g = &r.silo.geometry;
-    let fixed = r.silo.world.fixed.clone();
+    let fixed = r.state.silo.world.fixed.clone();
     let contacts = contact_counts(pos, &fixed, g.width);
     Frame {
         time_tau,
@@ -63,8 +69,8 @@ fn frame_of(
 
 /// The replica's silo as it is now.
 pub fn frame_now(r: &Replica) -> Frame {
-    let w = &r.silo.world;
-    frame_of(r, r.silo.time(), &w.pos, &w.vel, &w.omega, &[])
+    let w = &r.state.silo.world;
+    frame_of(r, r.time(), &w.pos, &w.vel, &w.omega, &[])
 }
 
 /// The replica's silo at its last clog, arch highlighted.
@@ -96,8 +102,12 @@ pub fn write_snapshot(
     Ok((png, svg))
 }
 
+/// The most frames a movie may have.
+pub const MAX_FRAMES: f64 = 100_000.0;
+
 /// Settle and open each silo, then record a movie of their discharges on the
-/// same clock of simulated time: one frame every `frame_tau` for `duration_tau`.
+/// same clock of simulated time: one frame every `frame_tau` for `duration_tau`
+/// (at most [`MAX_FRAMES`] frames).
 pub fn movie(
     cfgs: &[Config],
     duration_tau: f64,
@@ -105,16 +115,28 @@ pub fn movie(
     opts: MovieOptions,
     progress: bool,
 ) -> Result<usize> {
+    if !(frame_tau.is_finite() && frame_tau > 0.0) {
+        bail!("invalid frame interval {frame_tau} tau: must be a positive number");
+    }
+    if !(duration_tau.is_finite() && duration_tau >= 0.0) {
+        bail!("invalid movie duration {duration_tau} tau: must be a non-negative number");
+    }
+    if duration_tau / frame_tau > MAX_FRAMES {
+        bail!(
+            "a movie of {duration_tau} tau at one frame every {frame_tau} tau has {:.3e} frames, above the limit of {MAX_FRAMES}",
+            duration_tau / frame_tau
+        );
+    }
     let mut silos = cfgs
         .iter()
         .map(|c| Replica::new(c, 0, u64::MAX))
         .collect::<Result<Vec<_>, _>>()?;
     for r in &mut silos {
-        while matches!(r.phase, Phase::Settling { .. }) {
+        while matches!(r.state.phase, Phase::Settling { .. }) {
             r.advance()?;
         }
     }
-    let opened: Vec<f64> = silos.iter().map(|r| r.silo.time()).collect();
+    let opened: Vec<f64> = silos.iter().map(|r| r.time()).collect();
     let frames = (duration_tau / frame_tau).round() as u64 + 1;
     let bar = if progress {
         ProgressBar::new(frames)
@@ -130,7 +152,7 @@ pub fn movie(
         let t = k as f64 * frame_tau;
         let mut set = Vec::with_capacity(silos.len());
         for (r, t0) in silos.iter_mut().zip(&opened) {
-            while r.silo.time() - t0 < t - 0.5 * r.silo.params.dt {
+            while r.time() - t0 < t - 0.5 * r.silo.params.dt {
                 r.advance()?;
             }
             let mut f = frame_now(r);
@@ -146,33 +168,85 @@ pub fn movie(
 
 /// ParaView output of one replica during a run: a `.vtp` every `every`
 /// steps and a `.pvd` collection kept valid after each.
-pub struct VtkOutput {
+pub struct VtkFrames {
     pvd: PvdWriter,
     every: u64,
 }
 
-impl VtkOutput {
+impl VtkFrames {
     pub fn new(dir: &Path, replica: u32, every: u64) -> Result<Self> {
-        let sub = dir.join("vtk");
+        let sub = dir.join(VTK_DIR);
         std::fs::create_dir_all(&sub)
             .with_context(|| format!("cannot create {}", sub.display()))?;
         let pvd = PvdWriter::new(sub.join(format!("replica-{replica:03}.pvd")))?;
         Ok(Self { pvd, every })
     }
 
-    pub fn on_step(&mut self, r: &Replica) -> Result<()> {
-        if r.silo.world.steps.is_multiple_of(self.every) {
-            self.pvd.write_frame(&frame_now(r))?;
+    /// The output maker to register with a run: frames every `every` steps.
+    pub fn every(every: u64) -> Box<MakeOutput<'static>> {
+        Box::new(move |dir: &Path, r: &Replica| -> Result<Box<dyn Output>> {
+            Ok(Box::new(Self::new(dir, r.index(), every)?))
+        })
+    }
+}
+
+impl Output for VtkFrames {
+    fn frequency(&self) -> Frequency {
+        Frequency {
+            steps: Some(self.every),
+            ..Frequency::default()
         }
-        Ok(())
+    }
+
+    fn write(&mut self, r: &Replica, _: Option<&Event>) -> Result<()> {
+        self.pvd.write_frame(&frame_now(r)).map(|_| ())
+    }
+}
+
+/// Snapshots of one replica at each clog, arch highlighted:
+/// `snapshots/replica-K/clog-NNNN.png` and `.svg`.
+pub struct ClogSnapshots {
+    dir: PathBuf,
+    opts: RenderOptions,
+}
+
+impl ClogSnapshots {
+    /// The output maker to register with a run.
+    pub fn maker() -> Box<MakeOutput<'static>> {
+        Box::new(|dir: &Path, _: &Replica| -> Result<Box<dyn Output>> {
+            Ok(Box::new(Self {
+                dir: dir.to_path_buf(),
+                opts: RenderOptions::clogged(900, 1200),
+            }))
+        })
+    }
+}
+
+impl Output for ClogSnapshots {
+    fn frequency(&self) -> Frequency {
+        Frequency {
+            avalanches: true,
+            ..Frequency::default()
+        }
+    }
+
+    fn keeps_clogs(&self) -> bool {
+        true
+    }
+
+    fn write(&mut self, r: &Replica, _: Option<&Event>) -> Result<()> {
+        match &r.last_clog {
+            Some(c) => clog_snapshot(&self.dir, r, c, &self.opts),
+            None => Ok(()),
+        }
     }
 }
 
 /// Snapshots of one replica at each clog: `snapshots/replica-K/clog-NNNN.png` and `.svg`.
 pub fn clog_snapshot(dir: &Path, r: &Replica, c: &ClogState, opts: &RenderOptions) -> Result<()> {
     let sub = dir
-        .join("snapshots")
-        .join(format!("replica-{:03}", r.index));
+        .join(SNAPSHOTS_DIR)
+        .join(format!("replica-{:03}", r.index()));
     std::fs::create_dir_all(&sub).with_context(|| format!("cannot create {}", sub.display()))?;
     write_snapshot(
         &[frame_at_clog(r, c)],

@@ -14,12 +14,13 @@
 //! resumed, with a warning that they cannot be verified.
 
 use crate::config::Config;
-use crate::protocol::{Avalanche, ReplicaState};
-use crate::series::{provenance, write_atomic};
+use crate::series::protocol::ReplicaState;
+use crate::series::PROVENANCE;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use silo_results::io::write_atomic;
+use silo_results::layout::checkpoint_path;
+use std::path::Path;
 
 /// Version of the checkpoint layout; bump when [`ReplicaState`] changes.
 /// Format 4: the layout of format 3, then a checksum.
@@ -42,8 +43,10 @@ pub fn checksum(bytes: &[u8]) -> u64 {
     })
 }
 
+/// A checkpoint file: a header, then the state as it is (`S` is the
+/// replica's state, or a reference to it when saving).
 #[derive(Serialize, Deserialize)]
-struct Checkpoint {
+struct Checkpoint<S = ReplicaState> {
     format: u32,
     silo_version: String,
     git_commit: String,
@@ -51,30 +54,34 @@ struct Checkpoint {
     config: String,
     /// Wall time spent on this replica before the checkpoint.
     wall_seconds: f64,
-    state: ReplicaState,
+    state: S,
 }
 
-pub fn checkpoint_path(dir: &Path, replica: u32) -> PathBuf {
-    dir.join("checkpoint")
-        .join(format!("replica-{replica:03}.bin"))
-}
-
-pub fn log_path(dir: &Path, replica: u32) -> PathBuf {
-    dir.join("replicas")
-        .join(format!("replica-{replica:03}.csv"))
+impl<S> Checkpoint<S> {
+    /// The same checkpoint with its state converted, in the current format
+    /// (the upgrades of older layouts).
+    fn upgraded<T>(self, f: impl FnOnce(S) -> Result<T>) -> Result<Checkpoint<T>> {
+        Ok(Checkpoint {
+            format: FORMAT,
+            silo_version: self.silo_version,
+            git_commit: self.git_commit,
+            config: self.config,
+            wall_seconds: self.wall_seconds,
+            state: f(self.state)?,
+        })
+    }
 }
 
 /// Write the checkpoint of one replica; returns its size in bytes.
-pub fn save(dir: &Path, cfg: &Config, state: ReplicaState, wall_seconds: f64) -> Result<usize> {
+pub fn save(dir: &Path, cfg: &Config, state: &ReplicaState, wall_seconds: f64) -> Result<usize> {
     let path = checkpoint_path(dir, state.index);
     let parent = path.parent().expect("checkpoint has a folder");
     std::fs::create_dir_all(parent)
         .with_context(|| format!("cannot create {}", parent.display()))?;
-    let (version, commit) = provenance();
     let ck = Checkpoint {
         format: FORMAT,
-        silo_version: version.into(),
-        git_commit: commit.into(),
+        silo_version: PROVENANCE.version.into(),
+        git_commit: PROVENANCE.commit.into(),
         config: cfg.to_toml(),
         wall_seconds,
         state,
@@ -110,7 +117,7 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
             return Err(e).with_context(|| format!("cannot read checkpoint {}", path.display()))
         }
     };
-    let (version, _) = provenance();
+    let version = PROVENANCE.version;
     let damaged = |why: &str| {
         anyhow::anyhow!(
             "checkpoint {} is damaged ({why}): refusing to resume from it. Delete it to run this replica again from its start (the same results, in more time), or start the run again in a new directory",
@@ -169,12 +176,15 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
             (decode(&bytes)?, Some(unverified(FORMAT_UNCHECKED)))
         }
         Some((FORMAT_UNCHECKED_V2, v)) if v == version => {
-            let old: legacy::V2Checkpoint = bincode::deserialize(&bytes)
+            let old: Checkpoint<legacy::V2State> = bincode::deserialize(&bytes)
                 .map_err(|e| damaged(&format!("cannot decode it: {e}")))?;
-            (old.upgrade(), Some(unverified(FORMAT_UNCHECKED_V2)))
+            (
+                old.upgraded(|s| Ok(s.upgrade()))?,
+                Some(unverified(FORMAT_UNCHECKED_V2)),
+            )
         }
         Some((FORMAT_UNCHECKED_V1, v)) if v == version => {
-            let old: legacy::V1Checkpoint = bincode::deserialize(&bytes)
+            let old: Checkpoint<legacy::V1State> = bincode::deserialize(&bytes)
                 .map_err(|e| damaged(&format!("cannot decode it: {e}")))?;
             let settling = matches!(old.state.phase, legacy::V1Phase::Settling { .. });
             let mut warning = unverified(FORMAT_UNCHECKED_V1);
@@ -182,7 +192,8 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
                 warning += "; it was taken while the fill settled, so this replica's opening_mean_kinetic_energy (summary.json) counts only the quiet steps after it";
             }
             (
-                old.upgrade().map_err(|e| damaged(&format!("{e:#}")))?,
+                old.upgraded(legacy::V1State::upgrade)
+                    .map_err(|e| damaged(&format!("{e:#}")))?,
                 Some(warning),
             )
         }
@@ -249,23 +260,14 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
 mod legacy {
     use crate::engine::neighbours::NeighbourList;
     use crate::engine::Walls;
-    use crate::protocol::{Avalanche, Flow, Phase, ReplicaState};
+    use crate::series::protocol::{Avalanche, Flow, Phase, ReplicaState};
+    use crate::silo::SiloState;
     use anyhow::{Context, Result};
     use rand_chacha::ChaCha8Rng;
     use serde::{Deserialize, Serialize};
 
     #[derive(Deserialize)]
-    pub struct V2Checkpoint {
-        format: u32,
-        silo_version: String,
-        git_commit: String,
-        config: String,
-        wall_seconds: f64,
-        state: V2State,
-    }
-
-    #[derive(Deserialize)]
-    struct V2State {
+    pub struct V2State {
         index: u32,
         target: u64,
         world: crate::engine::World,
@@ -282,46 +284,30 @@ mod legacy {
         total_passages: u64,
     }
 
-    impl V2Checkpoint {
-        /// The checkpoint in the current layout (no opening loads).
-        pub fn upgrade(self) -> super::Checkpoint {
-            let s = self.state;
-            let _ = self.format;
-            super::Checkpoint {
-                format: super::FORMAT,
-                silo_version: self.silo_version,
-                git_commit: self.git_commit,
-                config: self.config,
-                wall_seconds: self.wall_seconds,
-                state: ReplicaState {
-                    index: s.index,
-                    target: s.target,
+    impl V2State {
+        /// The state in the current layout (no opening loads).
+        pub fn upgrade(self) -> ReplicaState {
+            let s = self;
+            ReplicaState {
+                index: s.index,
+                target: s.target,
+                silo: SiloState {
                     world: s.world,
                     passed: s.passed,
                     in_flight: s.in_flight,
                     open: s.open,
-                    rng: s.rng,
-                    phase: s.phase,
-                    records: s.records,
-                    zero_run: s.zero_run,
-                    opening_energy: s.opening_energy,
-                    opening_mean: s.opening_mean,
-                    opening_loads: None,
-                    settled_top: s.settled_top,
-                    total_passages: s.total_passages,
                 },
+                rng: s.rng,
+                phase: s.phase,
+                records: s.records,
+                zero_run: s.zero_run,
+                opening_energy: s.opening_energy,
+                opening_mean: s.opening_mean,
+                opening_loads: None,
+                settled_top: s.settled_top,
+                total_passages: s.total_passages,
             }
         }
-    }
-
-    #[derive(Deserialize)]
-    pub struct V1Checkpoint {
-        format: u32,
-        silo_version: String,
-        git_commit: String,
-        config: String,
-        wall_seconds: f64,
-        pub state: V1State,
     }
 
     #[derive(Serialize, Deserialize)]
@@ -382,10 +368,10 @@ mod legacy {
         total_passages: u64,
     }
 
-    impl V1Checkpoint {
-        /// The checkpoint in the current layout.
-        pub fn upgrade(self) -> Result<super::Checkpoint> {
-            let s = self.state;
+    impl V1State {
+        /// The state in the current layout.
+        pub fn upgrade(self) -> Result<ReplicaState> {
+            let s = self;
             let w = &s.world;
             let now = WorldNow {
                 pos: &w.pos,
@@ -404,98 +390,32 @@ mod legacy {
             };
             let world = bincode::deserialize(&bincode::serialize(&now)?)
                 .context("cannot upgrade the grains' state")?;
-            let _ = self.format;
-            Ok(super::Checkpoint {
-                format: super::FORMAT,
-                silo_version: self.silo_version,
-                git_commit: self.git_commit,
-                config: self.config,
-                wall_seconds: self.wall_seconds,
-                state: ReplicaState {
-                    index: s.index,
-                    target: s.target,
+            Ok(ReplicaState {
+                index: s.index,
+                target: s.target,
+                silo: SiloState {
                     world,
                     passed: s.passed,
                     in_flight: s.in_flight,
                     open: s.open,
-                    rng: s.rng,
-                    phase: match s.phase {
-                        V1Phase::Settling { quiet } => Phase::Settling {
-                            quiet,
-                            quiet_sum: 0.0,
-                        },
-                        V1Phase::Flowing(f) => Phase::Flowing(f),
-                        V1Phase::Finished => Phase::Finished,
-                    },
-                    records: s.records,
-                    zero_run: s.zero_run,
-                    opening_energy: s.opening_energy,
-                    opening_mean: None,
-                    opening_loads: None,
-                    settled_top: None,
-                    total_passages: s.total_passages,
                 },
+                rng: s.rng,
+                phase: match s.phase {
+                    V1Phase::Settling { quiet } => Phase::Settling {
+                        quiet,
+                        quiet_sum: 0.0,
+                    },
+                    V1Phase::Flowing(f) => Phase::Flowing(f),
+                    V1Phase::Finished => Phase::Finished,
+                },
+                records: s.records,
+                zero_run: s.zero_run,
+                opening_energy: s.opening_energy,
+                opening_mean: None,
+                opening_loads: None,
+                settled_top: None,
+                total_passages: s.total_passages,
             })
         }
-    }
-}
-
-/// The append-only log of one replica's avalanches (CSV, a row per
-/// avalanche, flushed and synced as each is recorded).
-pub struct AvalancheLog {
-    file: std::fs::File,
-}
-
-/// What [`AvalancheLog::open`] had to mend.
-#[derive(Debug, Default, PartialEq)]
-pub struct Repair {
-    /// The last line had no end (killed while writing it).
-    pub torn_line: bool,
-    /// Complete rows beyond the checkpoint, dropped (they will be recomputed identically).
-    pub extra_rows: usize,
-}
-
-impl AvalancheLog {
-    /// Open the log of `replica` so that it holds exactly `records` (the
-    /// checkpoint's), repairing a torn last line or rows written after it.
-    pub fn open(dir: &Path, replica: u32, records: &[Avalanche]) -> Result<(Self, Repair)> {
-        let path = log_path(dir, replica);
-        let parent = path.parent().expect("log has a folder");
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("cannot create {}", parent.display()))?;
-        let expected = crate::series::avalanches_csv(records)?;
-        let mut repair = Repair::default();
-        match std::fs::read(&path) {
-            Ok(existing) if existing == expected => {}
-            Ok(existing) => {
-                repair.torn_line = !existing.is_empty() && !existing.ends_with(b"\n");
-                let rows = |b: &[u8]| b.split(|&c| c == b'\n').filter(|l| !l.is_empty()).count();
-                repair.extra_rows =
-                    rows(&existing).saturating_sub(rows(&expected) + usize::from(repair.torn_line));
-                write_atomic(&path, &expected)?;
-            }
-            Err(_) => write_atomic(&path, &expected)?,
-        }
-        let file = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .with_context(|| format!("cannot open {}", path.display()))?;
-        Ok((Self { file }, repair))
-    }
-
-    /// Append one avalanche, flushed to disk.
-    pub fn append(&mut self, a: &Avalanche) -> Result<()> {
-        let mut w = csv::WriterBuilder::new()
-            .has_headers(false)
-            .from_writer(vec![]);
-        w.serialize(a)?;
-        let row = w.into_inner()?;
-        self.file
-            .write_all(&row)
-            .context("cannot append to the avalanche log")?;
-        self.file
-            .sync_data()
-            .context("cannot sync the avalanche log")?;
-        Ok(())
     }
 }

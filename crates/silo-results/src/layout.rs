@@ -1,0 +1,51 @@
+//! The folder of one series, file by file:
+//!
+//! ```text
+//! config.toml        the complete configuration it ran with
+//! avalanches.csv     one row per avalanche (see `avalanche`)
+//! summary.json       the series statistics (see `summary`); written last
+//! provenance.json    version, commit and command line of every session
+//! checkpoint/        replica-KKK.bin while it runs (removed at the end)
+//! replicas/          replica-KKK.csv, each replica's log of avalanches
+//! snapshots/         pictures of clogs (on request)
+//! vtk/               ParaView frames (on request)
+//! ```
+
+use std::path::{Path, PathBuf};
+
+pub const CONFIG_FILE: &str = "config.toml";
+pub const AVALANCHES_FILE: &str = "avalanches.csv";
+pub const SUMMARY_FILE: &str = "summary.json";
+pub const PROVENANCE_FILE: &str = "provenance.json";
+/// Every file a series writes into its folder.
+pub const SERIES_FILES: [&str; 4] = [CONFIG_FILE, AVALANCHES_FILE, SUMMARY_FILE, PROVENANCE_FILE];
+
+pub const CHECKPOINT_DIR: &str = "checkpoint";
+pub const REPLICAS_DIR: &str = "replicas";
+pub const SNAPSHOTS_DIR: &str = "snapshots";
+pub const VTK_DIR: &str = "vtk";
+/// Every folder a series writes into its folder.
+pub const SERIES_DIRS: [&str; 4] = [CHECKPOINT_DIR, REPLICAS_DIR, SNAPSHOTS_DIR, VTK_DIR];
+
+/// Where `silo analyze` writes, inside the folder it analyses.
+pub const ANALYSIS_DIR: &str = "analysis";
+
+/// Replica `k`'s checkpoint.
+pub fn checkpoint_path(series: &Path, replica: u32) -> PathBuf {
+    series
+        .join(CHECKPOINT_DIR)
+        .join(format!("replica-{replica:03}.bin"))
+}
+
+/// Replica `k`'s log of avalanches.
+pub fn replica_log_path(series: &Path, replica: u32) -> PathBuf {
+    series
+        .join(REPLICAS_DIR)
+        .join(format!("replica-{replica:03}.csv"))
+}
+
+/// Whether `dir` holds a finished series: `summary.json` is written last,
+/// so with it the folder is complete.
+pub fn is_finished_series(dir: &Path) -> bool {
+    dir.join(SUMMARY_FILE).is_file() && dir.join(AVALANCHES_FILE).is_file()
+}

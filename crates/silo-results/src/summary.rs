@@ -1,0 +1,198 @@
+//! `summary.json`: the parameters, statistics and cost of one finished
+//! series. [`Summary`] is what the simulator writes; [`Brief`] is the lenient
+//! view of the fields that readers use (a folder may come from another
+//! version or program); both spell the fields the same, which a test checks.
+
+use crate::avalanche::Avalanche;
+use crate::estimators::{
+    duration_weighted_mean, flow_rate, geometric_check, mean_sem, GeometricCheck,
+};
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    pub silo_version: String,
+    pub git_commit: String,
+    pub outlet: f64,
+    pub gravity: f64,
+    pub grains: u32,
+    pub width: f64,
+    pub seed: u64,
+    pub replicas: u32,
+    pub dt: f64,
+    /// `E_rest` (m g d).
+    pub e_rest: f64,
+    /// Kinetic energy measured when each replica's outlet opened (m g d).
+    pub opening_kinetic_energy: Vec<f64>,
+    /// Each replica's mean kinetic energy over the quiet window that opened
+    /// its outlet (m g d): the clog threshold under `rest_energy = "opening"`.
+    pub opening_mean_kinetic_energy: Vec<f64>,
+    /// The threshold each replica's clogs were detected against (m g d).
+    pub clog_threshold: Vec<f64>,
+    /// Pressure on the closed outlet of each replica's settled pile: the
+    /// vertical load on the plug over the outlet's free span (m g / d).
+    pub outlet_pressure: Vec<f64>,
+    /// Mean pressure on the bottom of each settled pile: the load on base
+    /// and plug over the width (m g / d).
+    pub bottom_pressure: Vec<f64>,
+    /// The weight of the grains over the width, `N Gamma / W` (m g / d): the
+    /// bottom pressure if the walls carry nothing.
+    pub weight_per_width: f64,
+    pub clog_window_steps: u64,
+    pub clog_window_tau: f64,
+    pub transients_excluded: bool,
+    #[serde(flatten)]
+    pub stats: SeriesStats,
+    /// Every avalanche recorded, transients included.
+    pub avalanches_recorded: u64,
+    pub grains_passed: u64,
+    pub simulated_tau: f64,
+    pub grain_steps: u64,
+    pub wall_seconds: f64,
+    pub grain_steps_per_second: f64,
+}
+
+/// The statistics of a series, as `summary.json` gives them (MODEL.md §5).
+/// `NaN` (written `null`) where a quantity is not defined.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeriesStats {
+    /// Avalanches counted in the statistics.
+    pub avalanches: u64,
+    pub mean_size: f64,
+    /// Standard error of the mean size (sample standard deviation / sqrt(n)).
+    pub mean_size_sem: f64,
+    /// `Q = sum(s - 1) / sum(T)` over avalanches with `s >= 2`, per tau and
+    /// per second (from `duration_s`).
+    pub flow_rate_per_tau: Option<f64>,
+    pub flow_rate_per_s: Option<f64>,
+    /// Duration-weighted mean of the avalanches' kinetic energies, m g d
+    /// (weights in tau) and mm^2/s^2 (weights in seconds).
+    pub kinetic_energy: Option<f64>,
+    pub kinetic_energy_mm2_s2: Option<f64>,
+    pub rotational_energy_mm2_s2: Option<f64>,
+    pub pile_energy_mm2_s2: Option<f64>,
+    pub zero_avalanches: u64,
+    pub arches_not_found: u64,
+    /// The test of the exponential law `n(s) = p^s (1 - p)`.
+    pub exponential: Option<GeometricCheck>,
+}
+
+impl SeriesStats {
+    /// Statistics over the avalanches that count (transients excluded unless
+    /// `include_transient`), with the estimators the analysis uses.
+    pub fn of(records: &[Avalanche], include_transient: bool) -> Self {
+        let rows: Vec<&Avalanche> = records
+            .iter()
+            .filter(|a| include_transient || !a.transient)
+            .collect();
+        let column =
+            |f: fn(&Avalanche) -> Option<f64>| rows.iter().map(|a| f(a)).collect::<Vec<_>>();
+        let sizes: Vec<u64> = rows.iter().map(|a| a.size).collect();
+        let sizes_f: Vec<f64> = sizes.iter().map(|&s| s as f64).collect();
+        let tau = column(|a| Some(a.duration_tau));
+        let seconds = column(|a| Some(a.duration_s));
+        let ms = mean_sem(&sizes_f);
+        let value = |r: Option<crate::estimators::Ratio>| r.map(|r| r.value);
+        let weighted_s =
+            |f: fn(&Avalanche) -> Option<f64>| value(duration_weighted_mean(&column(f), &seconds));
+        Self {
+            avalanches: rows.len() as u64,
+            mean_size: ms.map_or(f64::NAN, |m| m.0),
+            mean_size_sem: ms.and_then(|m| m.1).unwrap_or(f64::NAN),
+            flow_rate_per_tau: value(flow_rate(&sizes, &tau)),
+            flow_rate_per_s: value(flow_rate(&sizes, &seconds)),
+            kinetic_energy: value(duration_weighted_mean(&column(|a| a.kinetic_energy), &tau)),
+            kinetic_energy_mm2_s2: weighted_s(|a| a.kinetic_energy_mm2_s2),
+            rotational_energy_mm2_s2: weighted_s(|a| a.rotational_energy_mm2_s2),
+            pile_energy_mm2_s2: weighted_s(|a| a.pile_energy_mm2_s2),
+            zero_avalanches: rows.iter().filter(|a| a.size == 0).count() as u64,
+            arches_not_found: rows.iter().filter(|a| !a.arch_found).count() as u64,
+            exponential: geometric_check(&sizes),
+        }
+    }
+}
+
+/// The fields of `summary.json` that readers use, each `None` where the file
+/// lacks it (another version's or program's) or holds `null`; unknown
+/// fields are ignored.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Brief {
+    pub outlet: Option<f64>,
+    pub gravity: Option<f64>,
+    pub avalanches: Option<u64>,
+    pub mean_size: Option<f64>,
+    pub mean_size_sem: Option<f64>,
+    pub flow_rate_per_s: Option<f64>,
+    pub kinetic_energy_mm2_s2: Option<f64>,
+    pub e_rest: Option<f64>,
+    pub grain_steps: Option<u64>,
+    pub wall_seconds: Option<f64>,
+}
+
+impl Brief {
+    /// Parse a `summary.json` file.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a valid summary object", path.display()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn keys(v: &serde_json::Value) -> Vec<String> {
+        v.as_object().unwrap().keys().cloned().collect()
+    }
+
+    #[test]
+    fn the_brief_reads_fields_the_summary_writes() {
+        let s = Summary {
+            silo_version: String::new(),
+            git_commit: String::new(),
+            outlet: 3.0,
+            gravity: 1.0,
+            grains: 1,
+            width: 1.0,
+            seed: 1,
+            replicas: 1,
+            dt: 1.0,
+            e_rest: 1.0,
+            opening_kinetic_energy: vec![],
+            opening_mean_kinetic_energy: vec![],
+            clog_threshold: vec![],
+            outlet_pressure: vec![],
+            bottom_pressure: vec![],
+            weight_per_width: 1.0,
+            clog_window_steps: 1,
+            clog_window_tau: 1.0,
+            transients_excluded: true,
+            stats: SeriesStats::of(&[], false),
+            avalanches_recorded: 0,
+            grains_passed: 0,
+            simulated_tau: 0.0,
+            grain_steps: 0,
+            wall_seconds: 0.0,
+            grain_steps_per_second: 0.0,
+        };
+        let written = keys(&serde_json::to_value(&s).unwrap());
+        for k in keys(&serde_json::to_value(Brief::default()).unwrap()) {
+            assert!(written.contains(&k), "summary.json has no field {k}");
+        }
+    }
+
+    #[test]
+    fn the_statistics_of_no_avalanche_are_undefined_not_zero() {
+        let s = SeriesStats::of(&[], false);
+        assert_eq!(s.avalanches, 0);
+        assert!(s.mean_size.is_nan() && s.mean_size_sem.is_nan());
+        assert_eq!(s.flow_rate_per_tau, None);
+        assert_eq!(s.exponential, None);
+    }
+}
