@@ -1,43 +1,97 @@
 //! The figures of MODEL.md §7 (numbers 2 to 13), built from the analysis
 //! results and drawn by [`crate::plot`] as SVG and PNG.
+//!
+//! One function per figure, named after what it shows; figures that differ
+//! only in an axis share one function with that axis as a parameter:
+//! - fig. 2, 3: [`size_with_limit`] (`<s>` against `Γ^0.5` or `Q`);
+//! - fig. 4a, 4b: [`normalised_size`] (`<s>/<s0>` against `Q` or `E_k^0.5`);
+//! - fig. 4c: [`energy_vs_flow_rate`];
+//! - fig. 5: [`collapse_scans`];
+//! - fig. 6: [`size_vs_outlet`];
+//! - fig. 7: [`k_vs_gravity`];
+//! - fig. 8, 9: [`arch_breaking`] (`p_b` against `D` or `E_k`);
+//! - fig. 10 to 13: [`power_law_scaling`] (`Q` or `E_k` against `Γ` or `D - 1`).
 
+use crate::collapse::Scan;
+use crate::fit::{ExpLaw, LinearFit};
 use crate::plot::{write_figure, Figure, Line, Panel, Pt, Series};
 use crate::stats::SeriesResult;
-use crate::study::{distinct, same};
+use crate::study::{distinct, same, LimitSize};
 use crate::AnalysisReport;
 use anyhow::Result;
 use plotters::style::BLACK;
 use std::path::Path;
 
-/// `n` points evenly spaced over `[a, b]` (log-spaced if `log`).
-fn samples(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
+/// `n` points evenly spaced over `[a, b]`.
+fn samples(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..n)
-        .map(|i| {
-            let t = i as f64 / (n - 1) as f64;
-            if log {
-                (a.ln() + t * (b.ln() - a.ln())).exp()
-            } else {
-                a + t * (b - a)
-            }
-        })
+        .map(|i| a + i as f64 / (n - 1) as f64 * (b - a))
         .collect()
 }
 
 /// Series grouped by outlet or gravity: (key, members).
 type Groups<'a> = [(f64, Vec<&'a SeriesResult>)];
 
-fn by_outlet(r: &AnalysisReport) -> Vec<(f64, Vec<&SeriesResult>)> {
-    distinct(r.series.iter().map(|s| s.outlet))
-        .into_iter()
-        .map(|d| (d, r.series.iter().filter(|s| same(s.outlet, d)).collect()))
-        .collect()
+/// How the series of a panel are grouped: one point series per outlet or per gravity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Per {
+    Outlet,
+    Gravity,
 }
 
-fn by_gravity(r: &AnalysisReport) -> Vec<(f64, Vec<&SeriesResult>)> {
-    distinct(r.series.iter().map(|s| s.gravity))
-        .into_iter()
-        .map(|g| (g, r.series.iter().filter(|s| same(s.gravity, g)).collect()))
-        .collect()
+impl Per {
+    fn key(self, s: &SeriesResult) -> f64 {
+        match self {
+            Per::Outlet => s.outlet,
+            Per::Gravity => s.gravity,
+        }
+    }
+
+    /// The legend's title.
+    fn legend(self) -> &'static str {
+        match self {
+            Per::Outlet => "outlet",
+            Per::Gravity => "gravity",
+        }
+    }
+
+    /// A group's legend entry: "D = 3" or "Γ = 0.1".
+    fn label(self, key: f64) -> String {
+        match self {
+            Per::Outlet => format!("D = {key}"),
+            Per::Gravity => format!("Γ = {key}"),
+        }
+    }
+}
+
+/// The analysis results, with the series grouped once for all figures.
+struct Study<'a> {
+    r: &'a AnalysisReport,
+    outlets: Vec<(f64, Vec<&'a SeriesResult>)>,
+    gravities: Vec<(f64, Vec<&'a SeriesResult>)>,
+}
+
+impl<'a> Study<'a> {
+    fn new(r: &'a AnalysisReport) -> Self {
+        let group = |per: Per| {
+            distinct(r.series.iter().map(|s| per.key(s)))
+                .into_iter()
+                .map(|k| (k, r.series.iter().filter(|s| same(per.key(s), k)).collect()))
+                .collect()
+        };
+        Study {
+            r,
+            outlets: group(Per::Outlet),
+            gravities: group(Per::Gravity),
+        }
+    }
+
+    fn groups(&self, per: Per) -> &Groups<'a> {
+        match per {
+            Per::Outlet => &self.outlets,
+            Per::Gravity => &self.gravities,
+        }
+    }
 }
 
 /// Points `(x, y)` of a group, with errors, for the series where both exist.
@@ -66,6 +120,7 @@ fn pts(
     out
 }
 
+/// A column of the series table with its error: what a figure plots.
 type Get = fn(&SeriesResult) -> (Option<f64>, Option<f64>);
 const MEAN: Get = |s| (s.mean_size, s.mean_size_sem);
 const FLOW: Get = |s| (s.flow_rate_per_s, s.flow_rate_per_s_err);
@@ -104,33 +159,34 @@ pub fn fmt_point(outlet: Option<f64>, gravity: Option<f64>) -> String {
     }
 }
 
-fn d_label(d: f64) -> String {
-    format!("D = {d}")
-}
-
-fn g_label(g: f64) -> String {
-    format!("Γ = {g}")
-}
-
-/// One point series per group, with a fitted line per group.
+/// A panel with one point series per group (`per`), each with the lines
+/// `line` gives for its key and points; `hidden` counts the points the log
+/// axes cannot show.
 #[allow(clippy::too_many_arguments)]
-fn grouped(
-    panel: &mut Panel,
-    groups: &Groups,
-    label: fn(f64) -> String,
-    x: Get,
-    y: Get,
+fn grouped_panel(
+    study: &Study,
+    per: Per,
+    (x_label, y_label): (&str, &str),
+    (x_log, y_log): (bool, bool),
+    (x, y): (Get, Get),
     line: impl Fn(f64, &[Pt]) -> Vec<Line>,
     hidden: &mut usize,
-) {
-    for (i, (key, members)) in groups.iter().enumerate() {
-        let mut s = Series::new(label(*key), i);
-        s.points = pts(members, x, y, (panel.x_log, panel.y_log), hidden);
+) -> Panel {
+    let mut panel = Panel::new("", x_label, y_label, x_log, y_log);
+    panel.legend_title = per.legend().into();
+    for (i, (key, members)) in study.groups(per).iter().enumerate() {
+        let mut s = Series::new(per.label(*key), i);
+        s.points = pts(members, x, y, (x_log, y_log), hidden);
         s.lines = line(*key, &s.points);
         // Without a fitted law, a thin guide line makes each group readable.
         s.connect = s.lines.is_empty();
         panel.series.push(s);
     }
+    panel
+}
+
+fn no_lines(_: f64, _: &[Pt]) -> Vec<Line> {
+    Vec::new()
 }
 
 fn x_span(points: &[Pt]) -> Option<(f64, f64)> {
@@ -158,192 +214,228 @@ fn power_line(r: &AnalysisReport, relation: &str, group: &str, points: &[Pt]) ->
     }
 }
 
-fn no_lines(_: f64, _: &[Pt]) -> Vec<Line> {
-    Vec::new()
+/// `k exp(rate D^2)` drawn over the D range of its points.
+fn exp_line(law: Option<ExpLaw>, points: &[Pt], dashed: bool) -> Vec<Line> {
+    match (law, x_span(points)) {
+        (Some(l), Some((a, b))) => vec![Line {
+            pts: samples(a, b, 40)
+                .into_iter()
+                .map(|d| (d, l.eval(d * d)))
+                .collect(),
+            dashed,
+        }],
+        _ => Vec::new(),
+    }
 }
 
-pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
-    let mut figs = Vec::new();
-    let mut warnings = Vec::new();
-    let outlets = by_outlet(r);
-    let gravities = by_gravity(r);
-    let mut fig = |stem: &str, title: &str, caption: &str, panels: Vec<Panel>, hidden: usize| {
-        if hidden > 0 {
-            warnings.push(format!(
-                "{stem}: {hidden} point(s) with non-positive values not shown on the log axis"
-            ));
-        }
-        figs.push(Figure {
-            stem: stem.into(),
-            title: title.into(),
-            caption: caption.into(),
-            panels,
-            size: None,
-        });
+/// A figure without a fixed pixel size.
+fn figure(stem: &str, title: &str, caption: &str, panels: Vec<Panel>) -> Figure {
+    Figure {
+        stem: stem.into(),
+        title: title.into(),
+        caption: caption.into(),
+        panels,
+        size: None,
+    }
+}
+
+/// A figure and the number of its points that its log axes cannot show.
+struct Drawn {
+    figure: Figure,
+    hidden: usize,
+}
+
+/// The x axis of [`size_with_limit`]: the variable `ln <s>` is fitted on
+/// and extrapolated to 0 along.
+#[derive(Debug, Clone, Copy)]
+enum LimitAxis {
+    /// Fig. 2: `Γ^0.5`, the study's limit `<s0>` (MODEL.md §6.1).
+    SqrtGravity,
+    /// Fig. 3: the flow rate `Q`, the `Q -> 0` extrapolation.
+    FlowRate,
+}
+
+/// Figures 2 and 3: `<s>` per outlet against `Γ^0.5` or `Q`, with the
+/// weighted fit `ln <s> = a + b x`, dashed its extrapolation to `x = 0`, and
+/// an open marker at the limit `exp(a)`.
+fn size_with_limit(study: &Study, axis: LimitAxis) -> Drawn {
+    let (stem, title, caption, x_label, x) = match axis {
+        LimitAxis::SqrtGravity => (
+            "fig02_s_vs_sqrt_gamma",
+            "Mean avalanche size vs Γ^0.5",
+            "Points: <s> ± sem per (D, Γ). Lines: weighted fit ln<s> = a + b Γ^0.5, dashed: extrapolation to Γ → 0; open markers: <s0> = exp(a).",
+            "Γ^0.5",
+            SQRT_G,
+        ),
+        LimitAxis::FlowRate => (
+            "fig03_s_vs_q",
+            "Mean avalanche size vs flow rate",
+            "Points: <s> vs Q = Σ(s-1)/ΣT. Lines: weighted fit ln<s> = c + d Q, dashed: extrapolation to Q → 0; open markers: exp(c).",
+            "Q (grains/s)",
+            FLOW,
+        ),
     };
-
-    // 2. <s> vs Gamma^0.5, with ln<s> = a + b Gamma^0.5 and its extrapolation.
-    let mut h = 0;
-    let mut p = Panel::new("", "Γ^0.5", "<s> (grains)", false, true);
-    p.legend_title = "outlet".into();
-    for (i, (d, members)) in outlets.iter().enumerate() {
-        let mut s = Series::new(d_label(*d), i);
-        s.points = pts(members, SQRT_G, MEAN, (false, true), &mut h);
-        if let (Some(l), Some((lo, hi))) = (r.limit(*d), x_span(&s.points)) {
-            if let Some(f) = l.fit_gamma {
-                let line = |a: f64, b: f64| {
-                    samples(a, b, 30, false)
-                        .into_iter()
-                        .map(|x| (x, f.predict(x).exp()))
-                        .collect()
-                };
-                s.lines.push(Line {
-                    pts: line(0.0, lo),
-                    dashed: true,
-                });
-                s.lines.push(Line {
-                    pts: line(lo, hi),
-                    dashed: false,
-                });
-                s.open_points.push(Pt {
-                    x: 0.0,
-                    y: f.a.exp(),
-                    xerr: None,
-                    yerr: l.s0_gamma_err,
-                });
-            }
+    let fit_of = |l: &LimitSize| match axis {
+        LimitAxis::SqrtGravity => l.fit_gamma.map(|f| (f, l.s0_gamma_err)),
+        LimitAxis::FlowRate => l.fit_flow.map(|f| (f, l.s0_flow_err)),
+    };
+    let mut hidden = 0;
+    let mut p = Panel::new("", x_label, "<s> (grains)", false, true);
+    p.legend_title = Per::Outlet.legend().into();
+    for (i, (d, members)) in study.outlets.iter().enumerate() {
+        let mut s = Series::new(Per::Outlet.label(*d), i);
+        s.points = pts(members, x, MEAN, (false, true), &mut hidden);
+        if let (Some((f, limit_err)), Some((lo, hi))) =
+            (study.r.limit(*d).and_then(fit_of), x_span(&s.points))
+        {
+            add_extrapolated_fit(&mut s, &f, limit_err, (lo, hi));
         }
         p.series.push(s);
     }
-    fig(
-        "fig02_s_vs_sqrt_gamma",
-        "Mean avalanche size vs Γ^0.5",
-        "Points: <s> ± sem per (D, Γ). Lines: weighted fit ln<s> = a + b Γ^0.5, dashed: extrapolation to Γ → 0; open markers: <s0> = exp(a).",
-        vec![p],
-        h,
-    );
-
-    // 3. <s> vs Q, with the Q -> 0 extrapolation.
-    let mut h = 0;
-    let mut p = Panel::new("", "Q (grains/s)", "<s> (grains)", false, true);
-    p.legend_title = "outlet".into();
-    for (i, (d, members)) in outlets.iter().enumerate() {
-        let mut s = Series::new(d_label(*d), i);
-        s.points = pts(members, FLOW, MEAN, (false, true), &mut h);
-        if let (Some(l), Some((lo, hi))) = (r.limit(*d), x_span(&s.points)) {
-            if let Some(f) = l.fit_flow {
-                let line = |a: f64, b: f64| {
-                    samples(a, b, 30, false)
-                        .into_iter()
-                        .map(|x| (x, f.predict(x).exp()))
-                        .collect()
-                };
-                s.lines.push(Line {
-                    pts: line(0.0, lo),
-                    dashed: true,
-                });
-                s.lines.push(Line {
-                    pts: line(lo, hi),
-                    dashed: false,
-                });
-                s.open_points.push(Pt {
-                    x: 0.0,
-                    y: f.a.exp(),
-                    xerr: None,
-                    yerr: l.s0_flow_err,
-                });
-            }
-        }
-        p.series.push(s);
+    Drawn {
+        figure: figure(stem, title, caption, vec![p]),
+        hidden,
     }
-    fig(
-        "fig03_s_vs_q",
-        "Mean avalanche size vs flow rate",
-        "Points: <s> vs Q = Σ(s-1)/ΣT. Lines: weighted fit ln<s> = c + d Q, dashed: extrapolation to Q → 0; open markers: exp(c).",
-        vec![p],
-        h,
-    );
+}
 
-    // 4. Normalised curves and E_k vs Q.
-    let mut h = 0;
-    let mut p = Panel::new("", "Q (grains/s)", "<s>/<s0>", false, true);
-    p.legend_title = "outlet".into();
-    grouped(
-        &mut p, &outlets, d_label, FLOW, NORMALISED, no_lines, &mut h,
+/// The fit `exp(a + b x)` over the points' span `(lo, hi)`, dashed from
+/// `x = 0` to `lo`, and the limit `exp(a)` (error `limit_err`) as an open marker.
+fn add_extrapolated_fit(
+    s: &mut Series,
+    f: &LinearFit,
+    limit_err: Option<f64>,
+    (lo, hi): (f64, f64),
+) {
+    let line = |a: f64, b: f64, dashed: bool| Line {
+        pts: samples(a, b, 30)
+            .into_iter()
+            .map(|x| (x, f.predict(x).exp()))
+            .collect(),
+        dashed,
+    };
+    s.lines.push(line(0.0, lo, true));
+    s.lines.push(line(lo, hi, false));
+    s.open_points.push(Pt {
+        x: 0.0,
+        y: f.a.exp(),
+        xerr: None,
+        yerr: limit_err,
+    });
+}
+
+/// The x axis of [`normalised_size`].
+#[derive(Debug, Clone, Copy)]
+enum NormalisedAxis {
+    /// Fig. 4a: the flow rate `Q`.
+    FlowRate,
+    /// Fig. 4b: `E_k^0.5`.
+    SqrtEnergy,
+}
+
+/// Figures 4a and 4b: `<s>/<s0>(D)` per outlet against `Q` or `E_k^0.5`;
+/// the curves of all outlets should collapse.
+fn normalised_size(study: &Study, axis: NormalisedAxis) -> Drawn {
+    let (stem, title, caption, x_label, x) = match axis {
+        NormalisedAxis::FlowRate => (
+            "fig04a_norm_s_vs_q",
+            "Normalised avalanche size vs flow rate",
+            "<s>/<s0>(D) vs Q: the curves of all outlets should collapse.",
+            "Q (grains/s)",
+            FLOW,
+        ),
+        NormalisedAxis::SqrtEnergy => (
+            "fig04b_norm_s_vs_sqrt_ek",
+            "Normalised avalanche size vs kinetic energy^0.5",
+            "<s>/<s0>(D) vs the square root of the duration-weighted mean kinetic energy of the grains in the silo.",
+            "E_k^0.5 (mm/s)",
+            SQRT_E,
+        ),
+    };
+    let mut hidden = 0;
+    let mut p = grouped_panel(
+        study,
+        Per::Outlet,
+        (x_label, "<s>/<s0>"),
+        (false, true),
+        (x, NORMALISED),
+        no_lines,
+        &mut hidden,
     );
     p.hlines.push((1.0, "<s> = <s0>".into()));
-    fig(
-        "fig04a_norm_s_vs_q",
-        "Normalised avalanche size vs flow rate",
-        "<s>/<s0>(D) vs Q: the curves of all outlets should collapse.",
-        vec![p],
-        h,
+    Drawn {
+        figure: figure(stem, title, caption, vec![p]),
+        hidden,
+    }
+}
+
+/// Figure 4c: `E_k` against `Q` per outlet (log-log), with the power law
+/// fitted over all series.
+fn energy_vs_flow_rate(study: &Study) -> Drawn {
+    let mut hidden = 0;
+    let mut p = grouped_panel(
+        study,
+        Per::Outlet,
+        ("Q (grains/s)", "E_k (mm²/s²)"),
+        (true, true),
+        (FLOW, ENERGY),
+        no_lines,
+        &mut hidden,
     );
-    let mut h = 0;
-    let mut p = Panel::new("", "E_k^0.5 (mm/s)", "<s>/<s0>", false, true);
-    p.legend_title = "outlet".into();
-    grouped(
-        &mut p, &outlets, d_label, SQRT_E, NORMALISED, no_lines, &mut h,
-    );
-    p.hlines.push((1.0, "<s> = <s0>".into()));
-    fig(
-        "fig04b_norm_s_vs_sqrt_ek",
-        "Normalised avalanche size vs kinetic energy^0.5",
-        "<s>/<s0>(D) vs the square root of the duration-weighted mean kinetic energy of the grains in the silo.",
-        vec![p],
-        h,
-    );
-    let mut h = 0;
-    let mut p = Panel::new("", "Q (grains/s)", "E_k (mm²/s²)", true, true);
-    p.legend_title = "outlet".into();
-    grouped(&mut p, &outlets, d_label, FLOW, ENERGY, no_lines, &mut h);
     let mut all = Series::new("fit, all D", 0);
     all.color = BLACK;
     all.marker = 3;
     let every: Vec<Pt> = p.series.iter().flat_map(|s| s.points.clone()).collect();
-    all.lines = power_line(r, "E_k vs Q", "all", &every);
+    all.lines = power_line(study.r, "E_k vs Q", "all", &every);
     p.series.push(all);
-    fig(
-        "fig04c_ek_vs_q",
-        "Kinetic energy vs flow rate",
-        "E_k vs Q (log-log); line: power-law fit over all series.",
-        vec![p],
-        h,
-    );
+    Drawn {
+        figure: figure(
+            "fig04c_ek_vs_q",
+            "Kinetic energy vs flow rate",
+            "E_k vs Q (log-log); line: power-law fit over all series.",
+            vec![p],
+        ),
+        hidden,
+    }
+}
 
-    // 5. Collapse scans.
-    let scan_series = |scan: &crate::collapse::Scan, label: String, i: usize| {
-        let mut s = Series::new(label, i);
-        s.marker = 0; // only the open marker at the minimum
-        let mut cur: Vec<(f64, f64)> = Vec::new();
-        for (v, sc) in scan.grid.iter().zip(&scan.scores) {
-            match sc.score {
-                Some(y) => cur.push((*v, y)),
-                None if !cur.is_empty() => s.lines.push(Line {
-                    pts: std::mem::take(&mut cur),
-                    dashed: false,
-                }),
-                None => {}
-            }
-        }
-        if !cur.is_empty() {
-            s.lines.push(Line {
-                pts: cur,
+/// One collapse scan as a line (broken where a score is insufficient) with
+/// an open marker at its minimum.
+fn scan_series(scan: &Scan, label: String, i: usize) -> Series {
+    let mut s = Series::new(label, i);
+    s.marker = 0; // only the open marker at the minimum
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for (v, sc) in scan.grid.iter().zip(&scan.scores) {
+        match sc.score {
+            Some(y) => cur.push((*v, y)),
+            None if !cur.is_empty() => s.lines.push(Line {
+                pts: std::mem::take(&mut cur),
                 dashed: false,
-            });
+            }),
+            None => {}
         }
-        // A flat scan has no minimum worth marking.
-        if let Some((v, y)) = scan.best.filter(|_| !scan.flat) {
-            s.open_points.push(Pt {
-                x: v,
-                y,
-                xerr: None,
-                yerr: None,
-            });
-        }
-        s
-    };
-    let c = &r.collapse;
+    }
+    if !cur.is_empty() {
+        s.lines.push(Line {
+            pts: cur,
+            dashed: false,
+        });
+    }
+    // A flat scan has no minimum worth marking.
+    if let Some((v, y)) = scan.best.filter(|_| !scan.flat) {
+        s.open_points.push(Pt {
+            x: v,
+            y,
+            xerr: None,
+            yerr: None,
+        });
+    }
+    s
+}
+
+/// Figure 5: the collapse score of `<s>/<s0>` against (a) `β` in
+/// `Q* = Γ^0.5 D^β`, (b) `α` in `Q* = Γ^α D^β` and (c) `γ` in `E_k^γ`.
+fn collapse_scans(study: &Study) -> Drawn {
+    let c = &study.r.collapse;
     let scan_panel = |caption: &str, x_label: &str, grid: &[f64]| {
         let mut p = Panel::new(caption, x_label, "collapse score", false, false);
         p.x_extent = grid.to_vec();
@@ -370,37 +462,28 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
     let mut pc = scan_panel(&format!("(c) E_k^γ{flat}"), "γ", &c.energy_scan.grid);
     pc.series
         .push(scan_series(&c.energy_scan, "E_k^γ".into(), 3));
-    fig(
-        "fig05_collapse_scan",
-        "Collapse quality of <s>/<s0> (lower is better)",
-        "Mean |Δ(<s>/<s0>)| over pairs in log-spaced bins of the trial variable; open marker: minimum; gaps: too few filled bins.",
-        vec![pa, pb, pc],
-        0,
-    );
+    Drawn {
+        figure: figure(
+            "fig05_collapse_scan",
+            "Collapse quality of <s>/<s0> (lower is better)",
+            "Mean |Δ(<s>/<s0>)| over pairs in log-spaced bins of the trial variable; open marker: minimum; gaps: too few filled bins.",
+            vec![pa, pb, pc],
+        ),
+        hidden: 0,
+    }
+}
 
-    // 6. <s> vs D per Gamma, with k1 exp(k2 D^2) and the <s0> curve.
-    let mut h = 0;
-    let mut p = Panel::new("", "D (grain diameters)", "<s> (grains)", false, true);
-    p.legend_title = "gravity".into();
-    let exp_line =
-        |law: Option<crate::fit::ExpLaw>, pts: &[Pt], dashed: bool| match (law, x_span(pts)) {
-            (Some(l), Some((a, b))) => {
-                vec![Line {
-                    pts: samples(a, b, 40, false)
-                        .into_iter()
-                        .map(|d| (d, l.eval(d * d)))
-                        .collect(),
-                    dashed,
-                }]
-            }
-            _ => Vec::new(),
-        };
-    grouped(
-        &mut p,
-        &gravities,
-        g_label,
-        OUTLET,
-        MEAN,
+/// Figure 6: `<s>` against `D` per gravity with the fits `k1 exp(k2 D²)`,
+/// and in black `<s0>(D)` with its fit `p1 exp(p2 D²)` (dashed).
+fn size_vs_outlet(study: &Study) -> Drawn {
+    let r = study.r;
+    let mut hidden = 0;
+    let mut p = grouped_panel(
+        study,
+        Per::Gravity,
+        ("D (grain diameters)", "<s> (grains)"),
+        (false, true),
+        (OUTLET, MEAN),
         |g, pts| {
             let law = r
                 .k_fits
@@ -410,7 +493,7 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
                 .and_then(|k| k.law);
             exp_line(law, pts, false)
         },
-        &mut h,
+        &mut hidden,
     );
     let mut s0 = Series::new("<s0>", 0);
     s0.color = BLACK;
@@ -429,18 +512,22 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
         .collect();
     s0.lines = exp_line(r.k_fits.s0.law, &s0.open_points, true);
     p.series.push(s0);
-    fig(
-        "fig06_s_vs_d",
-        "Mean avalanche size vs outlet size",
-        "<s> vs D per Γ with weighted fits <s> = k1 exp(k2 D²); black: <s0>(D) with p1 exp(p2 D²) (dashed).",
-        vec![p],
-        h,
-    );
+    Drawn {
+        figure: figure(
+            "fig06_s_vs_d",
+            "Mean avalanche size vs outlet size",
+            "<s> vs D per Γ with weighted fits <s> = k1 exp(k2 D²); black: <s0>(D) with p1 exp(p2 D²) (dashed).",
+            vec![p],
+        ),
+        hidden,
+    }
+}
 
-    // 7. k1 and k2 vs Gamma.
-    let mut h = 0;
-    let ks: Vec<_> = r
-        .k_fits
+/// Figure 7: (a) `k1` and (b) `k2` of `<s> = k1 exp(k2 D²)` against `Γ`,
+/// with `p1` and `p2` of the `<s0>(D)` fit as reference lines.
+fn k_vs_gravity(study: &Study) -> Drawn {
+    let k = &study.r.k_fits;
+    let ks: Vec<_> = k
         .per_gravity
         .iter()
         .filter_map(|k| Some((k.gravity?, k.law?)))
@@ -457,7 +544,7 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
             yerr: l.prefactor_err,
         })
         .collect();
-    h += ks.len() - s.points.len();
+    let hidden = ks.len() - s.points.len();
     p1.series.push(s);
     let mut p2 = Panel::new("(b) k2", "Γ", "k2 (1/d²)", true, false);
     let mut s = Series::new("k2", 1);
@@ -471,106 +558,169 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
         })
         .collect();
     p2.series.push(s);
-    if let Some(l) = r.k_fits.s0.law {
+    if let Some(l) = k.s0.law {
         p1.hlines.push((l.prefactor, "p1 (<s0> fit)".into()));
         p2.hlines.push((l.rate, "p2 (<s0> fit)".into()));
     }
-    fig(
-        "fig07_k_vs_gamma",
-        "Parameters of <s> = k1 exp(k2 D²) vs gravity",
-        "k1 and k2 with fit errors; dashed: p1, p2 of the <s0>(D) fit.",
-        vec![p1, p2],
-        h,
-    );
+    Drawn {
+        figure: figure(
+            "fig07_k_vs_gamma",
+            "Parameters of <s> = k1 exp(k2 D²) vs gravity",
+            "k1 and k2 with fit errors; dashed: p1, p2 of the <s0>(D) fit.",
+            vec![p1, p2],
+        ),
+        hidden,
+    }
+}
 
-    // 8, 9. Arch-breaking probability.
-    let mut h = 0;
-    let mut p = Panel::new("", "D (grain diameters)", "p_b", false, false);
-    p.legend_title = "gravity".into();
-    grouped(&mut p, &gravities, g_label, OUTLET, PB, no_lines, &mut h);
-    p.hlines.push((0.0, "p_b = 0".into()));
-    fig("fig08_pb_vs_d", "Arch-breaking probability vs outlet size", "p_b = (<s> - <s0>)/(<s> + 1) with propagated errors; negative values are shown as they are.", vec![p], h);
-    let mut h = 0;
-    let mut p = Panel::new("", "E_k (mm²/s²)", "p_b", true, false);
-    p.legend_title = "outlet".into();
-    grouped(&mut p, &outlets, d_label, ENERGY, PB, no_lines, &mut h);
-    p.hlines.push((0.0, "p_b = 0".into()));
-    fig(
-        "fig09_pb_vs_ek",
-        "Arch-breaking probability vs kinetic energy",
-        "p_b vs E_k per outlet.",
-        vec![p],
-        h,
-    );
+/// The x axis of [`arch_breaking`].
+#[derive(Debug, Clone, Copy)]
+enum ArchBreakingAxis {
+    /// Fig. 8: the outlet `D`, one series per gravity.
+    Outlet,
+    /// Fig. 9: `E_k` (log axis), one series per outlet.
+    Energy,
+}
 
-    // 10-13. Flow and energy scalings.
-    let mut scaling = |stem: &str,
-                       title: &str,
-                       caption: &str,
-                       (xl, yl): (&str, &str),
-                       x: Get,
-                       y: Get,
-                       relation: &str,
-                       per_d: bool| {
-        let mut h = 0;
-        let mut p = Panel::new("", xl, yl, true, true);
-        p.legend_title = if per_d { "outlet" } else { "gravity" }.into();
-        let (groups, label): (&Groups, fn(f64) -> String) = if per_d {
-            (&outlets, d_label)
-        } else {
-            (&gravities, g_label)
-        };
-        grouped(
-            &mut p,
-            groups,
-            label,
-            x,
-            y,
-            |k, pts| power_line(r, relation, &label(k).replace(' ', ""), pts),
-            &mut h,
-        );
-        fig(stem, title, caption, vec![p], h);
+/// Figures 8 and 9: the arch-breaking probability `p_b` against `D` or `E_k`.
+fn arch_breaking(study: &Study, axis: ArchBreakingAxis) -> Drawn {
+    let (stem, title, caption, x_label, x_log, x, per) = match axis {
+        ArchBreakingAxis::Outlet => (
+            "fig08_pb_vs_d",
+            "Arch-breaking probability vs outlet size",
+            "p_b = (<s> - <s0>)/(<s> + 1) with propagated errors; negative values are shown as they are.",
+            "D (grain diameters)",
+            false,
+            OUTLET,
+            Per::Gravity,
+        ),
+        ArchBreakingAxis::Energy => (
+            "fig09_pb_vs_ek",
+            "Arch-breaking probability vs kinetic energy",
+            "p_b vs E_k per outlet.",
+            "E_k (mm²/s²)",
+            true,
+            ENERGY,
+            Per::Outlet,
+        ),
     };
-    scaling(
-        "fig10_q_vs_gamma",
-        "Flow rate vs gravity",
-        "Q vs Γ (log-log) with power-law fits per D (Beverloo: exponent 0.5).",
-        ("Γ", "Q (grains/s)"),
-        GRAVITY,
-        FLOW,
-        "Q vs Gamma",
-        true,
+    let mut hidden = 0;
+    let mut p = grouped_panel(
+        study,
+        per,
+        (x_label, "p_b"),
+        (x_log, false),
+        (x, PB),
+        no_lines,
+        &mut hidden,
     );
-    scaling(
-        "fig11_q_vs_d_minus_1",
-        "Flow rate vs outlet size",
-        "Q vs D - 1 (log-log) with power-law fits per Γ (Beverloo: exponent 1.5).",
-        ("D - 1 (grain diameters)", "Q (grains/s)"),
-        D_MINUS_1,
-        FLOW,
-        "Q vs D-1",
-        false,
+    p.hlines.push((0.0, "p_b = 0".into()));
+    Drawn {
+        figure: figure(stem, title, caption, vec![p]),
+        hidden,
+    }
+}
+
+/// The quantity of [`power_law_scaling`] (its y axis).
+#[derive(Debug, Clone, Copy)]
+enum Scaled {
+    FlowRate,
+    Energy,
+}
+
+/// The variable of [`power_law_scaling`] (its x axis).
+#[derive(Debug, Clone, Copy)]
+enum ScaledAgainst {
+    /// `Γ`, one series (and fit) per outlet.
+    Gravity,
+    /// `D - 1`, one series (and fit) per gravity.
+    OutletMinus1,
+}
+
+/// Figures 10 to 13: `Q` or `E_k` against `Γ` or `D - 1` (log-log), with
+/// the power law fitted to each group (MODEL.md §6.6).
+fn power_law_scaling(study: &Study, y: Scaled, x: ScaledAgainst) -> Drawn {
+    use Scaled::*;
+    use ScaledAgainst::*;
+    let (stem, title, caption) = match (y, x) {
+        (FlowRate, Gravity) => (
+            "fig10_q_vs_gamma",
+            "Flow rate vs gravity",
+            "Q vs Γ (log-log) with power-law fits per D (Beverloo: exponent 0.5).",
+        ),
+        (FlowRate, OutletMinus1) => (
+            "fig11_q_vs_d_minus_1",
+            "Flow rate vs outlet size",
+            "Q vs D - 1 (log-log) with power-law fits per Γ (Beverloo: exponent 1.5).",
+        ),
+        (Energy, Gravity) => (
+            "fig12_ek_vs_gamma",
+            "Kinetic energy vs gravity",
+            "E_k vs Γ (log-log) with power-law fits per D.",
+        ),
+        (Energy, OutletMinus1) => (
+            "fig13_ek_vs_d_minus_1",
+            "Kinetic energy vs outlet size",
+            "E_k vs D - 1 (log-log) with power-law fits per Γ.",
+        ),
+    };
+    let (y_name, y_label, y_get) = match y {
+        FlowRate => ("Q", "Q (grains/s)", FLOW),
+        Energy => ("E_k", "E_k (mm²/s²)", ENERGY),
+    };
+    let (x_name, x_label, x_get, per) = match x {
+        Gravity => ("Gamma", "Γ", GRAVITY, Per::Outlet),
+        OutletMinus1 => ("D-1", "D - 1 (grain diameters)", D_MINUS_1, Per::Gravity),
+    };
+    // As in `scalings.csv`: relation "Q vs Gamma", group "D=3".
+    let relation = format!("{y_name} vs {x_name}");
+    let mut hidden = 0;
+    let p = grouped_panel(
+        study,
+        per,
+        (x_label, y_label),
+        (true, true),
+        (x_get, y_get),
+        |k, pts| power_line(study.r, &relation, &per.label(k).replace(' ', ""), pts),
+        &mut hidden,
     );
-    scaling(
-        "fig12_ek_vs_gamma",
-        "Kinetic energy vs gravity",
-        "E_k vs Γ (log-log) with power-law fits per D.",
-        ("Γ", "E_k (mm²/s²)"),
-        GRAVITY,
-        ENERGY,
-        "E_k vs Gamma",
-        true,
-    );
-    scaling(
-        "fig13_ek_vs_d_minus_1",
-        "Kinetic energy vs outlet size",
-        "E_k vs D - 1 (log-log) with power-law fits per Γ.",
-        ("D - 1 (grain diameters)", "E_k (mm²/s²)"),
-        D_MINUS_1,
-        ENERGY,
-        "E_k vs D-1",
-        false,
-    );
+    Drawn {
+        figure: figure(stem, title, caption, vec![p]),
+        hidden,
+    }
+}
+
+/// Every figure, in the report's order, and a warning for each figure with
+/// points its log axes cannot show.
+pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
+    let study = Study::new(r);
+    let drawn = [
+        size_with_limit(&study, LimitAxis::SqrtGravity),
+        size_with_limit(&study, LimitAxis::FlowRate),
+        normalised_size(&study, NormalisedAxis::FlowRate),
+        normalised_size(&study, NormalisedAxis::SqrtEnergy),
+        energy_vs_flow_rate(&study),
+        collapse_scans(&study),
+        size_vs_outlet(&study),
+        k_vs_gravity(&study),
+        arch_breaking(&study, ArchBreakingAxis::Outlet),
+        arch_breaking(&study, ArchBreakingAxis::Energy),
+        power_law_scaling(&study, Scaled::FlowRate, ScaledAgainst::Gravity),
+        power_law_scaling(&study, Scaled::FlowRate, ScaledAgainst::OutletMinus1),
+        power_law_scaling(&study, Scaled::Energy, ScaledAgainst::Gravity),
+        power_law_scaling(&study, Scaled::Energy, ScaledAgainst::OutletMinus1),
+    ];
+    let mut figs = Vec::new();
+    let mut warnings = Vec::new();
+    for Drawn { figure, hidden } in drawn {
+        if hidden > 0 {
+            warnings.push(format!(
+                "{}: {hidden} point(s) with non-positive values not shown on the log axis",
+                figure.stem
+            ));
+        }
+        figs.push(figure);
+    }
     (figs, warnings)
 }
 
