@@ -478,6 +478,51 @@ where
     .map_err(err)
 }
 
+/// One-standard-error bars of `pts`, clamped to the frame `[x0, x1] x [y0, y1]`
+/// (a log axis cannot show `y - err <= 0`).
+fn draw_error_bars<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    pts: &[Pt],
+    style: ShapeStyle,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<()>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let clamp_y = |v: f64| v.clamp(y0, y1);
+    let clamp_x = |v: f64| v.clamp(x0, x1);
+    for pt in pts {
+        if let Some(e) = pt.yerr {
+            chart
+                .draw_series(std::iter::once(ErrorBar::new_vertical(
+                    pt.x,
+                    clamp_y(pt.y - e),
+                    pt.y,
+                    clamp_y(pt.y + e),
+                    style,
+                    8,
+                )))
+                .map_err(err)?;
+        }
+        if let Some(e) = pt.xerr {
+            chart
+                .draw_series(std::iter::once(ErrorBar::new_horizontal(
+                    pt.y,
+                    clamp_x(pt.x - e),
+                    pt.x,
+                    clamp_x(pt.x + e),
+                    style,
+                    8,
+                )))
+                .map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
 fn draw_chart<DB, X, Y>(area: &DrawingArea<DB, Shift>, p: &Panel, xc: X, yc: Y) -> Result<()>
 where
     DB: DrawingBackend,
@@ -532,9 +577,6 @@ where
             .draw_series(DashedLineSeries::new(vec![(*v, y0), (*v, y1)], 6, 4, grey))
             .map_err(err)?;
     }
-    // Keep error bars inside the frame (a log axis cannot show y - err <= 0).
-    let clamp_y = |v: f64| v.clamp(y0, y1);
-    let clamp_x = |v: f64| v.clamp(x0, x1);
     for s in &p.series {
         for l in &s.lines {
             let pts: Vec<(f64, f64)> = l
@@ -562,60 +604,10 @@ where
                 .draw_series(LineSeries::new(guide, s.color.mix(0.6).stroke_width(1)))
                 .map_err(err)?;
         }
-        for pt in &s.points {
-            if let Some(e) = pt.yerr {
-                chart
-                    .draw_series(std::iter::once(ErrorBar::new_vertical(
-                        pt.x,
-                        clamp_y(pt.y - e),
-                        pt.y,
-                        clamp_y(pt.y + e),
-                        bar,
-                        8,
-                    )))
-                    .map_err(err)?;
-            }
-            if let Some(e) = pt.xerr {
-                chart
-                    .draw_series(std::iter::once(ErrorBar::new_horizontal(
-                        pt.y,
-                        clamp_x(pt.x - e),
-                        pt.x,
-                        clamp_x(pt.x + e),
-                        bar,
-                        8,
-                    )))
-                    .map_err(err)?;
-            }
-        }
+        draw_error_bars(&mut chart, &s.points, bar, (x0, x1), (y0, y1))?;
         let filled: Vec<(f64, f64)> = s.points.iter().map(|p| (p.x, p.y)).collect();
         draw_markers(&mut chart, &filled, s.marker, s.color.filled())?;
-        for pt in &s.open_points {
-            if let Some(e) = pt.yerr {
-                chart
-                    .draw_series(std::iter::once(ErrorBar::new_vertical(
-                        pt.x,
-                        clamp_y(pt.y - e),
-                        pt.y,
-                        clamp_y(pt.y + e),
-                        bar,
-                        8,
-                    )))
-                    .map_err(err)?;
-            }
-            if let Some(e) = pt.xerr {
-                chart
-                    .draw_series(std::iter::once(ErrorBar::new_horizontal(
-                        pt.y,
-                        clamp_x(pt.x - e),
-                        pt.x,
-                        clamp_x(pt.x + e),
-                        bar,
-                        8,
-                    )))
-                    .map_err(err)?;
-            }
-        }
+        draw_error_bars(&mut chart, &s.open_points, bar, (x0, x1), (y0, y1))?;
         let open: Vec<(f64, f64)> = s.open_points.iter().map(|p| (p.x, p.y)).collect();
         draw_markers(&mut chart, &open, s.marker, s.color.stroke_width(2))?;
     }
