@@ -496,28 +496,14 @@ where
     let clamp_x = |v: f64| v.clamp(x0, x1);
     for pt in pts {
         if let Some(e) = pt.yerr {
-            chart
-                .draw_series(std::iter::once(ErrorBar::new_vertical(
-                    pt.x,
-                    clamp_y(pt.y - e),
-                    pt.y,
-                    clamp_y(pt.y + e),
-                    style,
-                    8,
-                )))
-                .map_err(err)?;
+            let (lo, hi) = (clamp_y(pt.y - e), clamp_y(pt.y + e));
+            let bar = ErrorBar::new_vertical(pt.x, lo, pt.y, hi, style, 8);
+            chart.draw_series(std::iter::once(bar)).map_err(err)?;
         }
         if let Some(e) = pt.xerr {
-            chart
-                .draw_series(std::iter::once(ErrorBar::new_horizontal(
-                    pt.y,
-                    clamp_x(pt.x - e),
-                    pt.x,
-                    clamp_x(pt.x + e),
-                    style,
-                    8,
-                )))
-                .map_err(err)?;
+            let (lo, hi) = (clamp_x(pt.x - e), clamp_x(pt.x + e));
+            let bar = ErrorBar::new_horizontal(pt.y, lo, pt.x, hi, style, 8);
+            chart.draw_series(std::iter::once(bar)).map_err(err)?;
         }
     }
     Ok(())
