@@ -40,7 +40,7 @@ impl Cell {
     }
 }
 
-fn num(v: Option<f64>) -> Cell {
+pub fn num(v: Option<f64>) -> Cell {
     Cell::Num(v)
 }
 

@@ -5,12 +5,8 @@ use super::{Comparison, Scale, Sensitivity, VariantResult, Verdict, MOVES_SE};
 use crate::figures::fmt_point;
 use crate::plot::{Figure, Panel, Pt, Series};
 use crate::study::{distinct, same};
-use crate::tables::{Cell, Table};
+use crate::tables::{num, Cell, Table};
 use std::fmt::Write as _;
-
-fn num(v: Option<f64>) -> Cell {
-    Cell::Num(v)
-}
 
 /// `sensitivity.csv` / `.json`'s rows.
 pub fn table(s: &Sensitivity) -> Table {
@@ -166,45 +162,40 @@ pub fn figure(s: &Sensitivity) -> Figure {
     );
     pb.legend_title = "outlet".into();
     pb.empty_note = "no slope: a variant and the baseline need two Γ at one D".into();
-    let add = |series: &mut Series, r: Option<&Comparison>, y: f64| {
-        let Some(r) = r else { return };
-        let (Some(d), Some(e)) = (r.difference, r.difference_err) else {
-            return;
-        };
-        let pt = Pt {
-            x: d,
-            y,
-            xerr: Some(e),
-            yerr: None,
-        };
-        if r.verdict == Verdict::Moves {
-            series.points.push(pt);
-        } else {
-            series.open_points.push(pt);
-        }
+    // One series per point (`(D, Gamma)` in (a), `D` in (b)): the change of
+    // `quantity` in each variant's row; filled where it moves.
+    let series = |quantity: &str, at: &[(Option<f64>, Option<f64>)]| -> Vec<Series> {
+        at.iter()
+            .enumerate()
+            .map(|(k, &(d, g))| {
+                let mut series = Series::new(fmt_point(d, g), k);
+                for (i, v) in others.iter().enumerate() {
+                    let Some(r) = row(s, &v.name, quantity, d, g) else {
+                        continue;
+                    };
+                    let (Some(diff), Some(e)) = (r.difference, r.difference_err) else {
+                        continue;
+                    };
+                    let pt = Pt {
+                        x: diff,
+                        y: y_of(i) + offset(k, at.len()),
+                        xerr: Some(e),
+                        yerr: None,
+                    };
+                    if r.verdict == Verdict::Moves {
+                        series.points.push(pt);
+                    } else {
+                        series.open_points.push(pt);
+                    }
+                }
+                series
+            })
+            .collect()
     };
-    for (k, &(d, g)) in points.iter().enumerate() {
-        let mut series = Series::new(fmt_point(Some(d), Some(g)), k);
-        for (i, v) in others.iter().enumerate() {
-            add(
-                &mut series,
-                row(s, &v.name, "<s>", Some(d), Some(g)),
-                y_of(i) + offset(k, points.len()),
-            );
-        }
-        pa.series.push(series);
-    }
-    for (k, &d) in outlets.iter().enumerate() {
-        let mut series = Series::new(fmt_point(Some(d), None), k);
-        for (i, v) in others.iter().enumerate() {
-            add(
-                &mut series,
-                row(s, &v.name, "slope", Some(d), None),
-                y_of(i) + offset(k, outlets.len()),
-            );
-        }
-        pb.series.push(series);
-    }
+    let at_points: Vec<_> = points.iter().map(|&(d, g)| (Some(d), Some(g))).collect();
+    pa.series = series("<s>", &at_points);
+    let at_outlets: Vec<_> = outlets.iter().map(|&d| (Some(d), None)).collect();
+    pb.series = series("slope", &at_outlets);
     let width = 1100 + 600 + label_area;
     let height = (160 + 40 * rows as u32).max(600);
     Figure {
