@@ -2,7 +2,7 @@
 //! warnings) and the terminal summary.
 
 use crate::figures;
-use crate::fit::LinearFit;
+use crate::fit::{ExpLaw, LinearFit};
 use crate::sensitivity;
 use crate::tables::{self, Cell, Table};
 use crate::AnalysisReport;
@@ -69,50 +69,46 @@ fn chi(f: &LinearFit) -> String {
 /// The fitted laws in words, one line each.
 pub fn laws(r: &AnalysisReport) -> Vec<String> {
     let mut out = Vec::new();
+    // "D = 3: ln<s> = a ± σ + (b ± σ) Γ^0.5, χ²/dof = c  ⇒  <s0> = v ± σ".
+    let ln_s_law = |outlet: f64, f: &LinearFit, x: &str, limit: &str, value: String| {
+        format!(
+            "D = {outlet}: ln<s> = {} + ({}) {x}{}  ⇒  {limit} = {value}",
+            fmt_pm(f.a, f.sigma_a),
+            fmt_pm(f.b, f.sigma_b),
+            chi(f),
+        )
+    };
     for l in &r.limits {
         if let Some(f) = &l.fit_gamma {
-            out.push(format!(
-                "D = {}: ln<s> = {} + ({}) Γ^0.5{}  ⇒  <s0> = {}",
-                l.outlet,
-                fmt_pm(f.a, f.sigma_a),
-                fmt_pm(f.b, f.sigma_b),
-                chi(f),
-                opt_pm(l.s0_gamma, l.s0_gamma_err)
-            ));
+            let s0 = opt_pm(l.s0_gamma, l.s0_gamma_err);
+            out.push(ln_s_law(l.outlet, f, "Γ^0.5", "<s0>", s0));
         }
         if let Some(f) = &l.fit_flow {
-            out.push(format!(
-                "D = {}: ln<s> = {} + ({}) Q·s{}  ⇒  <s0>(Q→0) = {}{}",
-                l.outlet,
-                fmt_pm(f.a, f.sigma_a),
-                fmt_pm(f.b, f.sigma_b),
-                chi(f),
-                opt_pm(l.s0_flow, l.s0_flow_err),
-                if l.methods_differ == Some(true) {
-                    "  (differs from the Γ → 0 value)"
-                } else {
-                    ""
-                }
-            ));
+            let differs = if l.methods_differ == Some(true) {
+                "  (differs from the Γ → 0 value)"
+            } else {
+                ""
+            };
+            let s0 = opt_pm(l.s0_flow, l.s0_flow_err) + differs;
+            out.push(ln_s_law(l.outlet, f, "Q·s", "<s0>(Q→0)", s0));
         }
     }
-    for k in &r.k_fits.per_gravity {
-        if let (Some(g), Some(l)) = (k.gravity, &k.law) {
-            out.push(format!(
-                "Γ = {g}: <s> = {} exp(({}) D²){}",
-                fmt_pm(l.prefactor, l.prefactor_err),
-                fmt_pm(l.rate, l.rate_err),
-                chi(&l.line)
-            ));
-        }
-    }
-    if let Some(l) = &r.k_fits.s0.law {
-        out.push(format!(
-            "<s0> = {} exp(({}) D²){}",
+    // "Γ = 0.1: <s> = k1 ± σ exp((k2 ± σ) D²), χ²/dof = c".
+    let exp_law = |y: &str, l: &ExpLaw| {
+        format!(
+            "{y} = {} exp(({}) D²){}",
             fmt_pm(l.prefactor, l.prefactor_err),
             fmt_pm(l.rate, l.rate_err),
             chi(&l.line)
-        ));
+        )
+    };
+    for k in &r.k_fits.per_gravity {
+        if let (Some(g), Some(l)) = (k.gravity, &k.law) {
+            out.push(format!("Γ = {g}: {}", exp_law("<s>", l)));
+        }
+    }
+    if let Some(l) = &r.k_fits.s0.law {
+        out.push(exp_law("<s0>", l));
     }
     for s in &r.scalings {
         if let Some(l) = &s.law {
