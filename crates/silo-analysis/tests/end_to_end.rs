@@ -2,6 +2,8 @@
 
 mod common;
 
+use common::read_csv;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use silo_analysis::{analyze, AnalysisOptions, AnalysisReport};
@@ -25,16 +27,6 @@ const FIGURES: [&str; 14] = [
     "fig13_ek_vs_d_minus_1",
 ];
 const TABLES: [&str; 5] = ["series", "limit_sizes", "k_fits", "scalings", "collapse"];
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let h = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r
-        .records()
-        .map(|x| x.unwrap().iter().map(String::from).collect())
-        .collect();
-    (h, rows)
-}
 
 fn col<'a>(h: &[String], row: &'a [String], name: &str) -> &'a str {
     &row[h

@@ -2,6 +2,8 @@
 
 mod common;
 
+use common::read_csv;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use silo_analysis::sensitivity::{
@@ -33,16 +35,6 @@ fn rows<'a>(r: &'a AnalysisReport, variant: &str, quantity: &str) -> Vec<&'a Com
         .iter()
         .filter(|c| c.variant == variant && c.quantity == quantity)
         .collect()
-}
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let h = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r
-        .records()
-        .map(|x| x.unwrap().iter().map(String::from).collect())
-        .collect();
-    (h, rows)
 }
 
 fn write_three_variants(dir: &Path, n: usize) {
