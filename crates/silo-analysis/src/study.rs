@@ -242,51 +242,47 @@ pub fn k_fits(series: &[SeriesResult], limits: &[LimitSize], opts: &AnalysisOpti
     let per_gravity = distinct(series.iter().map(|s| s.gravity))
         .into_iter()
         .map(|g| {
-            let mut p = Points::default();
-            for s in series
+            let at_g = series
                 .iter()
                 .filter(|s| same(s.gravity, g) && usable(s, opts))
-            {
-                p.push(
-                    &format!("D={}", s.outlet),
-                    Some(s.outlet * s.outlet),
-                    s.mean_size,
-                    s.mean_size_sem,
-                    "<s>",
-                );
-            }
-            let mut warnings = Vec::new();
-            p.warnings(
-                &format!("Γ={g}: fit of <s> = k1 exp(k2 D^2)"),
-                &mut warnings,
-            );
-            DFit {
-                gravity: Some(g),
-                points: p.len(),
-                law: fit::exp_law(&p.x, &p.y, Some(&p.err), opts.scale_fit_errors),
-                warnings,
-            }
+                .map(|s| (s.outlet, s.mean_size, s.mean_size_sem));
+            let what = format!("Γ={g}: fit of <s> = k1 exp(k2 D^2)");
+            d_squared_fit(Some(g), at_g, "<s>", &what, opts)
         })
         .collect();
+    let s0_points = limits.iter().map(|l| (l.outlet, l.s0, l.s0_err));
+    let s0 = d_squared_fit(
+        None,
+        s0_points,
+        "<s0>",
+        "fit of <s0> = p1 exp(p2 D^2)",
+        opts,
+    );
+    KFits { per_gravity, s0 }
+}
+
+/// The weighted fit of `ln y` on `D^2` over points `(D, y, err of y)` of
+/// the quantity `name`; `what` names the fit in the warnings about points
+/// left out.
+fn d_squared_fit(
+    gravity: Option<f64>,
+    points: impl Iterator<Item = (f64, Option<f64>, Option<f64>)>,
+    name: &str,
+    what: &str,
+    opts: &AnalysisOptions,
+) -> DFit {
     let mut p = Points::default();
-    for l in limits {
-        p.push(
-            &format!("D={}", l.outlet),
-            Some(l.outlet * l.outlet),
-            l.s0,
-            l.s0_err,
-            "<s0>",
-        );
+    for (d, y, err) in points {
+        p.push(&format!("D={d}"), Some(d * d), y, err, name);
     }
     let mut warnings = Vec::new();
-    p.warnings("fit of <s0> = p1 exp(p2 D^2)", &mut warnings);
-    let s0 = DFit {
-        gravity: None,
+    p.warnings(what, &mut warnings);
+    DFit {
+        gravity,
         points: p.len(),
         law: fit::exp_law(&p.x, &p.y, Some(&p.err), opts.scale_fit_errors),
         warnings,
-    };
-    KFits { per_gravity, s0 }
+    }
 }
 
 /// One power-law fit of §6.6.
