@@ -137,17 +137,30 @@ pub fn power_law(
     scale_by_chi2: bool,
 ) -> Option<PowerLaw> {
     let lx: Vec<f64> = x.iter().map(|v| v.ln()).collect();
-    let ly: Vec<f64> = y.iter().map(|v| v.ln()).collect();
-    let ls: Option<Vec<f64>> = sigma_y.map(|s| s.iter().zip(y).map(|(s, y)| s / y).collect());
-    let line = weighted_linear(&lx, &ly, ls.as_deref(), scale_by_chi2)?;
-    let prefactor = line.a.exp();
+    let (line, prefactor, prefactor_err) = fit_ln_y(&lx, y, sigma_y, scale_by_chi2)?;
     Some(PowerLaw {
         exponent: line.b,
         exponent_err: line.sigma_b,
         prefactor,
-        prefactor_err: line.sigma_a.map(|s| prefactor * s),
+        prefactor_err,
         line,
     })
+}
+
+/// The weighted fit `ln y = a + b x`, weights `(sigma_y / y)^-2` (the
+/// variance of `ln y` to first order), with the prefactor `exp(a)` and its
+/// error `exp(a) sigma_a`.
+fn fit_ln_y(
+    x: &[f64],
+    y: &[f64],
+    sigma_y: Option<&[f64]>,
+    scale_by_chi2: bool,
+) -> Option<(LinearFit, f64, Option<f64>)> {
+    let ly: Vec<f64> = y.iter().map(|v| v.ln()).collect();
+    let ls: Option<Vec<f64>> = sigma_y.map(|s| s.iter().zip(y).map(|(s, y)| s / y).collect());
+    let line = weighted_linear(x, &ly, ls.as_deref(), scale_by_chi2)?;
+    let prefactor = line.a.exp();
+    Some((line, prefactor, line.sigma_a.map(|s| prefactor * s)))
 }
 
 /// `y = c exp(k x)`, fitted as `ln y = ln c + k x`.
@@ -174,13 +187,10 @@ pub fn exp_law(
     sigma_y: Option<&[f64]>,
     scale_by_chi2: bool,
 ) -> Option<ExpLaw> {
-    let ly: Vec<f64> = y.iter().map(|v| v.ln()).collect();
-    let ls: Option<Vec<f64>> = sigma_y.map(|s| s.iter().zip(y).map(|(s, y)| s / y).collect());
-    let line = weighted_linear(x, &ly, ls.as_deref(), scale_by_chi2)?;
-    let prefactor = line.a.exp();
+    let (line, prefactor, prefactor_err) = fit_ln_y(x, y, sigma_y, scale_by_chi2)?;
     Some(ExpLaw {
         prefactor,
-        prefactor_err: line.sigma_a.map(|s| prefactor * s),
+        prefactor_err,
         rate: line.b,
         rate_err: line.sigma_b,
         line,
