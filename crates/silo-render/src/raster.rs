@@ -52,6 +52,24 @@ fn paint(c: Rgba) -> Paint<'static> {
     p
 }
 
+/// Strokes `path` (when there is one: a degenerate path is `None`) with a
+/// line `width` pixels wide.
+fn stroke(
+    pm: &mut Pixmap,
+    path: Option<tiny_skia::Path>,
+    width: f32,
+    c: Rgba,
+    mask: Option<&Mask>,
+) {
+    if let Some(path) = path {
+        let stroke = Stroke {
+            width,
+            ..Default::default()
+        };
+        pm.stroke_path(&path, &paint(c), &stroke, Transform::identity(), mask);
+    }
+}
+
 fn rasterise(scene: &Scene) -> Result<Pixmap> {
     let mut pm = Pixmap::new(scene.width, scene.height)
         .ok_or_else(|| anyhow!("cannot allocate a {}x{} image", scene.width, scene.height))?;
@@ -86,13 +104,13 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
             // Outline inside the rim, so the disk keeps its true size.
             let ro = r - 0.5 * outline_w;
             if ro > 0.0 {
-                if let Some(path) = PathBuilder::from_circle(*cx, *cy, ro) {
-                    let stroke = Stroke {
-                        width: *outline_w,
-                        ..Default::default()
-                    };
-                    pm.stroke_path(&path, &paint(*outline), &stroke, id, mask);
-                }
+                stroke(
+                    pm,
+                    PathBuilder::from_circle(*cx, *cy, ro),
+                    *outline_w,
+                    *outline,
+                    mask,
+                );
             }
         }
         Shape::Ring {
@@ -102,13 +120,13 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
             width,
             colour,
         } => {
-            if let Some(path) = PathBuilder::from_circle(*cx, *cy, r.max(0.01)) {
-                let stroke = Stroke {
-                    width: *width,
-                    ..Default::default()
-                };
-                pm.stroke_path(&path, &paint(*colour), &stroke, id, mask);
-            }
+            stroke(
+                pm,
+                PathBuilder::from_circle(*cx, *cy, r.max(0.01)),
+                *width,
+                *colour,
+                mask,
+            );
         }
         Shape::Line {
             x1,
@@ -121,13 +139,7 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
             let mut pb = PathBuilder::new();
             pb.move_to(*x1, *y1);
             pb.line_to(*x2, *y2);
-            if let Some(path) = pb.finish() {
-                let stroke = Stroke {
-                    width: *width,
-                    ..Default::default()
-                };
-                pm.stroke_path(&path, &paint(*colour), &stroke, id, mask);
-            }
+            stroke(pm, pb.finish(), *width, *colour, mask);
         }
         Shape::Polygon { points, fill } => {
             let mut pb = PathBuilder::new();
