@@ -117,6 +117,20 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// A straight line from `(x1, y1)` to `(x2, y2)`.
+    pub fn line(x1: f32, y1: f32, x2: f32, y2: f32, width: f32, colour: Rgba) -> Self {
+        Shape::Line {
+            x1,
+            y1,
+            x2,
+            y2,
+            width,
+            colour,
+        }
+    }
+}
+
 pub struct Scene {
     pub width: u32,
     pub height: u32,
@@ -477,14 +491,7 @@ fn fit_size(text: &str, size: f32, max_w: f32) -> f32 {
 
 fn frame_lines(x: f32, y: f32, w: f32, h: f32) -> Vec<Shape> {
     let c = opaque(FRAME_COLOUR);
-    let l = |x1, y1, x2, y2| Shape::Line {
-        x1,
-        y1,
-        x2,
-        y2,
-        width: 1.0,
-        colour: c,
-    };
+    let l = |x1, y1, x2, y2| Shape::line(x1, y1, x2, y2, 1.0, c);
     vec![
         l(x, y, x + w, y),
         l(x + w, y, x + w, y + h),
@@ -578,23 +585,10 @@ fn panel(
         let (xa, xb) = (c - 0.5 * frame.outlet, c + 0.5 * frame.outlet);
         let w = m.len(0.1).max(1.5);
         let col = opaque(OUTLET_COLOUR);
-        out.push(Shape::Line {
-            x1: m.x(xa),
-            y1: m.y(-0.85),
-            x2: m.x(xb),
-            y2: m.y(-0.85),
-            width: w,
-            colour: col,
-        });
-        for x in [xa, xb] {
-            out.push(Shape::Line {
-                x1: m.x(x),
-                y1: m.y(-0.55),
-                x2: m.x(x),
-                y2: m.y(-1.15),
-                width: w,
-                colour: col,
-            });
+        let (y_line, y_tick_top, y_tick_bottom) = (m.y(-0.85), m.y(-0.55), m.y(-1.15));
+        out.push(Shape::line(m.x(xa), y_line, m.x(xb), y_line, w, col));
+        for x in [m.x(xa), m.x(xb)] {
+            out.push(Shape::line(x, y_tick_top, x, y_tick_bottom, w, col));
         }
     }
     out
@@ -649,14 +643,7 @@ fn colour_bar(bar: &Bar, x_left: f32, panel_y: f32, ph: f32, fs: f32) -> (Vec<Sh
             fill: opaque(map.start()),
         });
     }
-    let edge = |x1, y1, x2, y2| Shape::Line {
-        x1,
-        y1,
-        x2,
-        y2,
-        width: 1.0,
-        colour: text,
-    };
+    let edge = |x1, y1, x2, y2| Shape::line(x1, y1, x2, y2, 1.0, text);
     out.push(edge(bar_x, top, bar_x + bw, top));
     out.push(edge(bar_x + bw, top, bar_x + bw, bottom));
     out.push(edge(bar_x + bw, bottom, bar_x, bottom));
