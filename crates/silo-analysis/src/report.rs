@@ -3,6 +3,7 @@
 
 use crate::figures;
 use crate::fit::{ExpLaw, LinearFit};
+use crate::plot::Figure;
 use crate::sensitivity;
 use crate::tables::{self, Cell, Table};
 use crate::AnalysisReport;
@@ -58,6 +59,18 @@ fn esc(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// A figure in the report: its SVG, title and caption, and links to both files.
+fn html_figure(f: &Figure, h: &mut String) {
+    let _ = writeln!(
+        h,
+        "<figure id=\"{0}\"><img src=\"{0}.svg\" alt=\"{1}\"><figcaption><b>{1}.</b> {2} \
+         [<a href=\"{0}.svg\">SVG</a>, <a href=\"{0}.png\">PNG</a>]</figcaption></figure>",
+        f.stem,
+        esc(&f.title),
+        esc(&f.caption)
+    );
 }
 
 fn chi(f: &LinearFit) -> String {
@@ -238,14 +251,7 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
     if r.options.figures {
         let (figs, _) = figures::all_figures(r);
         for f in &figs {
-            let _ = writeln!(
-                h,
-                "<figure id=\"{0}\"><img src=\"{0}.svg\" alt=\"{1}\"><figcaption><b>{1}.</b> {2} \
-                 [<a href=\"{0}.svg\">SVG</a>, <a href=\"{0}.png\">PNG</a>]</figcaption></figure>",
-                f.stem,
-                esc(&f.title),
-                esc(&f.caption)
-            );
+            html_figure(f, &mut h);
         }
     } else {
         h.push_str("<p>Figures were not requested (option <code>figures = false</code>).</p>\n");
@@ -428,15 +434,7 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
         );
     }
     if r.options.figures {
-        let f = sensitivity::figure(s);
-        let _ = writeln!(
-            h,
-            "<figure id=\"{0}\"><img src=\"{0}.svg\" alt=\"{1}\"><figcaption><b>{1}.</b> {2} \
-             [<a href=\"{0}.svg\">SVG</a>, <a href=\"{0}.png\">PNG</a>]</figcaption></figure>",
-            f.stem,
-            esc(&f.title),
-            esc(&f.caption)
-        );
+        html_figure(&sensitivity::figure(s), h);
     }
     let moves: Vec<&sensitivity::Comparison> = s
         .rows
