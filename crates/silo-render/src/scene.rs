@@ -1,12 +1,22 @@
 //! Layout: turns frames and options into a list of shapes in pixel
 //! coordinates (y down). The PNG rasteriser and the SVG writer both draw this
 //! one scene, so the two outputs agree.
+//!
+//! This file holds the shapes and the layout of the whole image; one silo's
+//! panel is drawn in `scene/panel.rs`, the colour bar in `scene/colour_bar.rs`.
 
-use crate::colour::{format_sig, speed_value, ColourMap, ColourNorm, Rgb};
-use crate::frame::{Frame, FIXED_DIAMETER, TAU_SECONDS};
+use crate::colour::{format_sig, ColourMap, ColourNorm, Rgb};
+use crate::frame::{Frame, TAU_SECONDS};
 use crate::options::{RenderOptions, View};
 use crate::text::text_width;
 use anyhow::{ensure, Result};
+
+mod colour_bar;
+mod panel;
+
+use colour_bar::Bar;
+pub use panel::outline_for;
+use panel::panel;
 
 pub type Rgba = [u8; 4];
 
@@ -25,9 +35,6 @@ pub const FRAME_COLOUR: Rgb = [170, 170, 170];
 /// Wall thickness as drawn, grain diameters (the wall itself is the plane
 /// x = 0 or x = W; the drawn slab lies outside the silo).
 const WALL_DRAWN: f64 = 0.3;
-/// Width of the arch ring, grain diameters (drawn inside the grain).
-const ARCH_RING: f64 = 0.18;
-
 pub fn opaque(c: Rgb) -> Rgba {
     [c[0], c[1], c[2], 255]
 }
@@ -227,22 +234,6 @@ fn window(frame: &Frame, view: View) -> Result<Window> {
     Ok(w)
 }
 
-/// Relative luminance (sRGB, rough) in [0, 1].
-fn luminance(c: Rgb) -> f64 {
-    (0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64) / 255.0
-}
-
-/// Outline of a mobile grain: light on dark grains, dark on light ones, so
-/// that neighbours of the same colour (a pile at rest is one colour) stay
-/// separate disks.
-pub fn outline_for(fill: Rgb) -> Rgba {
-    if luminance(fill) < 0.45 {
-        [255, 255, 255, 120]
-    } else {
-        [0, 0, 0, 90]
-    }
-}
-
 fn caption(frame: &Frame) -> String {
     let t = frame.time_tau;
     format!(
@@ -257,46 +248,6 @@ fn caption(frame: &Frame) -> String {
 /// Default font size: scales with the image area, readable from 300 px up.
 fn default_font_px(w: u32, h: u32) -> f32 {
     (0.021 * (w as f32 * h as f32).sqrt()).clamp(8.0, 40.0)
-}
-
-/// Most ticks a bar of this length holds without crowding.
-const MAX_TICKS: usize = 9;
-
-struct Bar {
-    norm: ColourNorm,
-    ticks: Vec<(f64, String)>,
-    secondary: Option<Vec<(f64, String)>>,
-    tick_size: f32,
-    prim_w: f32,
-    sec_w: f32,
-    clip_lo: bool,
-    clip_hi: bool,
-}
-
-impl Bar {
-    fn bar_w(fs: f32) -> f32 {
-        fs
-    }
-    fn tick_len(fs: f32) -> f32 {
-        0.3 * fs
-    }
-    fn gap(fs: f32) -> f32 {
-        0.25 * fs
-    }
-    fn rot_w(fs: f32) -> f32 {
-        1.4 * fs
-    }
-    fn width(&self, fs: f32) -> f32 {
-        let side =
-            |w: f32| Self::tick_len(fs) + Self::gap(fs) + w + Self::gap(fs) + Self::rot_w(fs);
-        Self::bar_w(fs)
-            + side(self.prim_w)
-            + if self.secondary.is_some() {
-                side(self.sec_w)
-            } else {
-                0.0
-            }
-    }
 }
 
 pub fn build(frames: &[Frame], opts: &RenderOptions) -> Result<Scene> {
@@ -325,38 +276,9 @@ pub fn build(frames: &[Frame], opts: &RenderOptions) -> Result<Scene> {
         frames,
     )?;
 
-    let bar = opts.colour_bar.then(|| {
-        let tick_size = 0.85 * fs;
-        // Widths from the densest tick set; the set itself is chosen
-        // once the bar's length is known (below).
-        let ticks = norm.ticks(MAX_TICKS);
-        let secondary = if opts.lab_units {
-            norm.mm_per_s_factor(frames)
-                .map(|f| norm.ticks_scaled(f, MAX_TICKS))
-        } else {
-            None
-        };
-        let widest = |t: &[(f64, String)]| {
-            t.iter()
-                .map(|(_, l)| text_width(l, tick_size))
-                .fold(0.0f32, f32::max)
-        };
-        let values = || {
-            frames
-                .iter()
-                .flat_map(|f| f.grains.iter().map(move |g| speed_value(norm.unit, f, g)))
-        };
-        Bar {
-            prim_w: widest(&ticks),
-            sec_w: secondary.as_deref().map(widest).unwrap_or(0.0),
-            ticks,
-            secondary,
-            tick_size,
-            clip_lo: values().any(|v| v < norm.lo),
-            clip_hi: values().any(|v| v > norm.hi),
-            norm: norm.clone(),
-        }
-    });
+    let bar = opts
+        .colour_bar
+        .then(|| Bar::new(&norm, frames, opts.lab_units, fs));
     let bar_block = bar.as_ref().map(|b| b.width(fs) + bar_gap).unwrap_or(0.0);
 
     // One scale for all panels, so silos side by side are comparable, and
@@ -453,16 +375,9 @@ pub fn build(frames: &[Frame], opts: &RenderOptions) -> Result<Scene> {
 
     let mut bar_rect = None;
     if let Some(mut bar) = bar {
-        let bar_len = ph - 1.6 * Bar::bar_w(fs);
-        let max_n = ((bar_len / (2.0 * bar.tick_size)) as usize).clamp(2, MAX_TICKS);
-        bar.ticks = norm.ticks(max_n);
-        if bar.secondary.is_some() {
-            bar.secondary = norm
-                .mm_per_s_factor(frames)
-                .map(|f| norm.ticks_scaled(f, max_n));
-        }
+        bar.choose_ticks(&norm, frames, ph, fs);
         let x = px - panel_gap + bar_gap;
-        let (bar_shapes, rect) = colour_bar(&bar, x, panel_y, ph, fs);
+        let (bar_shapes, rect) = bar.shapes(x, panel_y, ph, fs);
         shapes.extend(bar_shapes);
         bar_rect = Some(rect);
     }
@@ -498,206 +413,4 @@ fn frame_lines(x: f32, y: f32, w: f32, h: f32) -> Vec<Shape> {
         l(x + w, y + h, x, y + h),
         l(x, y + h, x, y),
     ]
-}
-
-fn panel(
-    frame: &Frame,
-    win: &Window,
-    m: &PanelGeometry,
-    norm: &ColourNorm,
-    opts: &RenderOptions,
-) -> Vec<Shape> {
-    let mut out = Vec::new();
-    // Grains entirely outside the window are left out (smaller SVGs).
-    let visible = |x: f64, y: f64, r: f64| {
-        x + r >= win.x0 && x - r <= win.x1 && y + r >= win.y0 && y - r <= win.y1
-    };
-    let outline_w = m.len(0.04).max(0.6);
-
-    if opts.show_walls {
-        let wall = |xa: f64, xb: f64| Shape::Rect {
-            x: m.x(xa),
-            y: m.y(win.y1 + 1.0),
-            w: m.len(xb - xa),
-            h: m.len(win.y1 + 1.0 + 0.5),
-            fill: opaque(WALL_COLOUR),
-        };
-        out.push(wall(-WALL_DRAWN, 0.0));
-        out.push(wall(frame.width, frame.width + WALL_DRAWN));
-    }
-
-    if opts.show_fixed {
-        let r = 0.5 * FIXED_DIAMETER;
-        for (i, p) in frame.fixed.iter().enumerate() {
-            if visible(p[0], p[1], r) {
-                out.push(Shape::Grain {
-                    cx: m.x(p[0]),
-                    cy: m.y(p[1]),
-                    r: m.len(r),
-                    fill: opaque(FIXED_COLOUR),
-                    outline: opaque(FIXED_OUTLINE),
-                    outline_w,
-                    class: GrainClass::Fixed,
-                    index: i,
-                    value: f64::NAN,
-                });
-            }
-        }
-    }
-
-    let mut rings = Vec::new();
-    for (i, g) in frame.grains.iter().enumerate() {
-        let r = 0.5 * g.diameter;
-        if !visible(g.pos[0], g.pos[1], r) {
-            continue;
-        }
-        let fill = norm.colour(frame, g);
-        let arch = opts.highlight_arch && frame.in_arch(i);
-        out.push(Shape::Grain {
-            cx: m.x(g.pos[0]),
-            cy: m.y(g.pos[1]),
-            r: m.len(r),
-            fill: opaque(fill),
-            outline: outline_for(fill),
-            outline_w,
-            class: GrainClass::Mobile { arch },
-            index: i,
-            value: speed_value(norm.unit, frame, g),
-        });
-        if arch {
-            // Inside the rim, so it does not spill onto the neighbours.
-            let w = m.len(ARCH_RING * g.diameter).max(1.5).min(m.len(r));
-            rings.push(Shape::Ring {
-                cx: m.x(g.pos[0]),
-                cy: m.y(g.pos[1]),
-                r: m.len(r) - 0.5 * w,
-                width: w,
-                colour: opaque(ARCH_COLOUR),
-            });
-        }
-    }
-    // Rings after all disks: a later neighbour's outline never covers them.
-    out.extend(rings);
-
-    if opts.show_outlet {
-        // Dimension line under the base from rim surface to rim surface.
-        let c = 0.5 * frame.width;
-        let (xa, xb) = (c - 0.5 * frame.outlet, c + 0.5 * frame.outlet);
-        let w = m.len(0.1).max(1.5);
-        let col = opaque(OUTLET_COLOUR);
-        let (y_line, y_tick_top, y_tick_bottom) = (m.y(-0.85), m.y(-0.55), m.y(-1.15));
-        out.push(Shape::line(m.x(xa), y_line, m.x(xb), y_line, w, col));
-        for x in [m.x(xa), m.x(xb)] {
-            out.push(Shape::line(x, y_tick_top, x, y_tick_bottom, w, col));
-        }
-    }
-    out
-}
-
-fn colour_bar(bar: &Bar, x_left: f32, panel_y: f32, ph: f32, fs: f32) -> (Vec<Shape>, [f32; 4]) {
-    let mut out = Vec::new();
-    let (bw, tl, gap, rot_w) = (
-        Bar::bar_w(fs),
-        Bar::tick_len(fs),
-        Bar::gap(fs),
-        Bar::rot_w(fs),
-    );
-    let text = opaque(TEXT_COLOUR);
-    let mut x = x_left;
-    let sec_label_x = x;
-    if bar.secondary.is_some() {
-        x += rot_w + gap + bar.sec_w + gap + tl;
-    }
-    let bar_x = x;
-    let tri = 0.8 * bw;
-    let (top, bottom) = (panel_y + tri, panel_y + ph - tri);
-    let h = (bottom - top).max(1.0);
-    let ypos = |t: f64| bottom - (t as f32) * h;
-    let map = bar.norm.map;
-
-    out.push(Shape::Gradient {
-        x: bar_x,
-        y: top,
-        w: bw,
-        h,
-        map,
-    });
-    // Triangles (as matplotlib's "extend") where speeds fall outside the range.
-    if bar.clip_hi {
-        out.push(Shape::Polygon {
-            points: vec![
-                [bar_x, top],
-                [bar_x + bw, top],
-                [bar_x + 0.5 * bw, top - tri],
-            ],
-            fill: opaque(map.end()),
-        });
-    }
-    if bar.clip_lo {
-        out.push(Shape::Polygon {
-            points: vec![
-                [bar_x, bottom],
-                [bar_x + bw, bottom],
-                [bar_x + 0.5 * bw, bottom + tri],
-            ],
-            fill: opaque(map.start()),
-        });
-    }
-    let edge = |x1, y1, x2, y2| Shape::line(x1, y1, x2, y2, 1.0, text);
-    out.push(edge(bar_x, top, bar_x + bw, top));
-    out.push(edge(bar_x + bw, top, bar_x + bw, bottom));
-    out.push(edge(bar_x + bw, bottom, bar_x, bottom));
-    out.push(edge(bar_x, bottom, bar_x, top));
-
-    // Vertical centring of tick labels: digits are ~0.73 em tall.
-    let dy = 0.36 * bar.tick_size;
-    let xr = bar_x + bw;
-    for (t, label) in &bar.ticks {
-        let y = ypos(*t);
-        out.push(edge(xr, y, xr + tl, y));
-        out.push(Shape::Text {
-            x: xr + tl + gap,
-            y: y + dy,
-            text: label.clone(),
-            size: bar.tick_size,
-            colour: text,
-            anchor: Anchor::Start,
-            vertical: false,
-        });
-    }
-    out.push(Shape::Text {
-        x: xr + tl + gap + bar.prim_w + gap + 1.0 * fs,
-        y: top + 0.5 * h,
-        text: bar.norm.label().to_string(),
-        size: fit_size(bar.norm.label(), fs, h),
-        colour: text,
-        anchor: Anchor::Middle,
-        vertical: true,
-    });
-    if let Some(sec) = &bar.secondary {
-        for (t, label) in sec {
-            let y = ypos(*t);
-            out.push(edge(bar_x - tl, y, bar_x, y));
-            out.push(Shape::Text {
-                x: bar_x - tl - gap,
-                y: y + dy,
-                text: label.clone(),
-                size: bar.tick_size,
-                colour: text,
-                anchor: Anchor::End,
-                vertical: false,
-            });
-        }
-        let label = "speed (mm/s)";
-        out.push(Shape::Text {
-            x: sec_label_x + 1.0 * fs,
-            y: top + 0.5 * h,
-            text: label.to_string(),
-            size: fit_size(label, fs, h),
-            colour: text,
-            anchor: Anchor::Middle,
-            vertical: true,
-        });
-    }
-    (out, [bar_x, top, bw, h])
 }
