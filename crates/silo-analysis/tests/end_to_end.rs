@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::read_csv;
+use common::{assert_warns, read_csv};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -199,14 +199,12 @@ fn sparse_sweep_warns_and_does_not_panic() {
     common::write_series(t.path(), &mut rng, 4.0, 1.0, 100);
     let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
     check_outputs(&r);
-    let has = |s: &str| r.warnings.iter().any(|w| w.contains(s));
-    assert!(has("only 3 avalanches"), "{:#?}", r.warnings);
-    assert!(
-        has("D=4: fit of ln<s> vs Γ^0.5: 1 usable point(s), no fit"),
-        "{:#?}",
-        r.warnings
+    assert_warns(&r.warnings, "only 3 avalanches");
+    assert_warns(
+        &r.warnings,
+        "D=4: fit of ln<s> vs Γ^0.5: 1 usable point(s), no fit",
     );
-    assert!(has("D=4: no <s0>"), "{:#?}", r.warnings);
+    assert_warns(&r.warnings, "D=4: no <s0>");
     let l4 = r.limit(4.0).unwrap();
     assert!(l4.s0.is_none() && l4.fit_gamma.is_none());
 
@@ -346,14 +344,6 @@ fn duplicate_series_and_summary_mismatch_are_flagged() {
     .unwrap();
     let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
     assert_eq!(r.series.len(), 3);
-    assert!(
-        r.warnings.iter().any(|w| w.contains("same parameters")),
-        "{:#?}",
-        r.warnings
-    );
-    assert!(
-        r.warnings.iter().any(|w| w.contains("mean_size = 12345")),
-        "{:#?}",
-        r.warnings
-    );
+    assert_warns(&r.warnings, "same parameters");
+    assert_warns(&r.warnings, "mean_size = 12345");
 }

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::read_csv;
+use common::{assert_warns, read_csv};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -384,22 +384,19 @@ fn a_variant_missing_the_baseline_point_is_reported() {
 
     let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
     check_variant_outputs(&r);
-    let has = |s: &str| r.warnings.iter().any(|w| w.contains(s));
-    assert!(
-        has("protocol.removal=nearest: the baseline has no series at D=3 Γ=3"),
-        "{:#?}",
-        r.warnings
+    assert_warns(
+        &r.warnings,
+        "protocol.removal=nearest: the baseline has no series at D=3 Γ=3",
     );
-    assert!(
-        has("silo.grains=1050,silo.width=30.0: no finished series at D=3 Γ=1"),
-        "{:#?}",
-        r.warnings
+    assert_warns(
+        &r.warnings,
+        "silo.grains=1050,silo.width=30.0: no finished series at D=3 Γ=1",
     );
-    assert!(has("1 unfinished series"), "{:#?}", r.warnings);
-    assert!(
-        has("series/protocol.removal=random/D3_G0.1 skipped"),
-        "the broken file is named: {:#?}",
-        r.warnings
+    assert_warns(&r.warnings, "1 unfinished series");
+    // The broken file is named.
+    assert_warns(
+        &r.warnings,
+        "series/protocol.removal=random/D3_G0.1 skipped",
     );
     let extra: Vec<_> = rows(&r, "protocol.removal=nearest", "<s>")
         .into_iter()

@@ -152,3 +152,11 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
         .collect();
     (h, rows)
 }
+
+/// Panics, listing them all, unless one of `warnings` contains `part`.
+pub fn assert_warns(warnings: &[String], part: &str) {
+    assert!(
+        warnings.iter().any(|w| w.contains(part)),
+        "no warning contains {part:?}: {warnings:#?}"
+    );
+}
