@@ -89,28 +89,15 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
                 pm.fill_rect(r, &paint(*fill), id, mask);
             }
         }
-        Shape::Grain {
-            cx,
-            cy,
-            r,
-            fill,
-            outline,
-            outline_w,
-            ..
-        } => {
-            if let Some(path) = PathBuilder::from_circle(*cx, *cy, *r) {
-                pm.fill_path(&path, &paint(*fill), FillRule::Winding, id, mask);
+        Shape::Grain(g) => {
+            if let Some(path) = PathBuilder::from_circle(g.cx, g.cy, g.r) {
+                pm.fill_path(&path, &paint(g.fill), FillRule::Winding, id, mask);
             }
             // Outline inside the rim, so the disk keeps its true size.
-            let ro = r - 0.5 * outline_w;
+            let ro = g.r - 0.5 * g.outline_w;
             if ro > 0.0 {
-                stroke(
-                    pm,
-                    PathBuilder::from_circle(*cx, *cy, ro),
-                    *outline_w,
-                    *outline,
-                    mask,
-                );
+                let circle = PathBuilder::from_circle(g.cx, g.cy, ro);
+                stroke(pm, circle, g.outline_w, g.outline, mask);
             }
         }
         Shape::Ring {
@@ -128,18 +115,11 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
                 mask,
             );
         }
-        Shape::Line {
-            x1,
-            y1,
-            x2,
-            y2,
-            width,
-            colour,
-        } => {
+        Shape::Line(l) => {
             let mut pb = PathBuilder::new();
-            pb.move_to(*x1, *y1);
-            pb.line_to(*x2, *y2);
-            stroke(pm, pb.finish(), *width, *colour, mask);
+            pb.move_to(l.x1, l.y1);
+            pb.line_to(l.x2, l.y2);
+            stroke(pm, pb.finish(), l.width, l.colour, mask);
         }
         Shape::Polygon { points, fill } => {
             let mut pb = PathBuilder::new();

@@ -61,20 +61,8 @@ pub enum Shape {
         h: f32,
         fill: Rgba,
     },
-    /// One grain: a filled disk to scale with a thin outline on its rim.
-    Grain {
-        cx: f32,
-        cy: f32,
-        r: f32,
-        fill: Rgba,
-        outline: Rgba,
-        outline_w: f32,
-        class: GrainClass,
-        /// Index in `Frame::grains` or `Frame::fixed`.
-        index: usize,
-        /// Coloured value (NaN for fixed grains).
-        value: f64,
-    },
+    /// One grain.
+    Grain(GrainDisk),
     /// A circle stroked with `width` centred on radius `r`.
     Ring {
         cx: f32,
@@ -83,14 +71,7 @@ pub enum Shape {
         width: f32,
         colour: Rgba,
     },
-    Line {
-        x1: f32,
-        y1: f32,
-        x2: f32,
-        y2: f32,
-        width: f32,
-        colour: Rgba,
-    },
+    Line(Segment),
     Polygon {
         points: Vec<[f32; 2]>,
         fill: Rgba,
@@ -124,17 +105,44 @@ pub enum Shape {
     },
 }
 
+/// One grain: a filled disk to scale with a thin outline on its rim.
+#[derive(Clone, Debug)]
+pub struct GrainDisk {
+    pub cx: f32,
+    pub cy: f32,
+    pub r: f32,
+    pub fill: Rgba,
+    pub outline: Rgba,
+    pub outline_w: f32,
+    pub class: GrainClass,
+    /// Index in `Frame::grains` or `Frame::fixed`.
+    pub index: usize,
+    /// Coloured value (NaN for fixed grains).
+    pub value: f64,
+}
+
+/// A straight line from `(x1, y1)` to `(x2, y2)`, `width` pixels wide.
+#[derive(Clone, Debug)]
+pub struct Segment {
+    pub x1: f32,
+    pub y1: f32,
+    pub x2: f32,
+    pub y2: f32,
+    pub width: f32,
+    pub colour: Rgba,
+}
+
 impl Shape {
     /// A straight line from `(x1, y1)` to `(x2, y2)`.
     pub fn line(x1: f32, y1: f32, x2: f32, y2: f32, width: f32, colour: Rgba) -> Self {
-        Shape::Line {
+        Shape::Line(Segment {
             x1,
             y1,
             x2,
             y2,
             width,
             colour,
-        }
+        })
     }
 }
 

@@ -79,18 +79,9 @@ fn write_shape(out: &mut String, shape: &Shape, clip_id: &mut usize) {
                 paint_attr("fill", *fill)
             );
         }
-        Shape::Grain {
-            cx,
-            cy,
-            r,
-            fill,
-            outline,
-            outline_w,
-            class,
-            index,
-            value,
-        } => {
-            let (class, data) = match class {
+        Shape::Grain(g) => {
+            let value = g.value;
+            let (class, data) = match g.class {
                 GrainClass::Mobile { arch: false } => {
                     ("grain mobile", format!(" data-value=\"{value:e}\""))
                 }
@@ -101,9 +92,14 @@ fn write_shape(out: &mut String, shape: &Shape, clip_id: &mut usize) {
             };
             let _ = writeln!(
                 out,
-                r#"<circle class="{class}" data-index="{index}"{data} cx="{cx:.2}" cy="{cy:.2}" r="{r:.3}" {} {} stroke-width="{outline_w:.2}"/>"#,
-                paint_attr("fill", *fill),
-                paint_attr("stroke", *outline),
+                r#"<circle class="{class}" data-index="{}"{data} cx="{:.2}" cy="{:.2}" r="{:.3}" {} {} stroke-width="{:.2}"/>"#,
+                g.index,
+                g.cx,
+                g.cy,
+                g.r,
+                paint_attr("fill", g.fill),
+                paint_attr("stroke", g.outline),
+                g.outline_w,
             );
         }
         Shape::Ring {
@@ -123,18 +119,16 @@ fn write_shape(out: &mut String, shape: &Shape, clip_id: &mut usize) {
                 paint_attr("stroke", *c)
             );
         }
-        Shape::Line {
-            x1,
-            y1,
-            x2,
-            y2,
-            width,
-            colour: c,
-        } => {
+        Shape::Line(l) => {
             let _ = writeln!(
                 out,
-                r#"<line x1="{x1:.2}" y1="{y1:.2}" x2="{x2:.2}" y2="{y2:.2}" {} stroke-width="{width:.2}"/>"#,
-                paint_attr("stroke", *c)
+                r#"<line x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" {} stroke-width="{:.2}"/>"#,
+                l.x1,
+                l.y1,
+                l.x2,
+                l.y2,
+                paint_attr("stroke", l.colour),
+                l.width,
             );
         }
         Shape::Polygon { points, fill } => {

@@ -2,7 +2,7 @@
 //! their outlines, the arch rings and the outlet's dimension line.
 
 use super::{
-    opaque, GrainClass, PanelGeometry, Rgba, Shape, Window, ARCH_COLOUR, FIXED_COLOUR,
+    opaque, GrainClass, GrainDisk, PanelGeometry, Rgba, Shape, Window, ARCH_COLOUR, FIXED_COLOUR,
     FIXED_OUTLINE, OUTLET_COLOUR, WALL_COLOUR, WALL_DRAWN,
 };
 use crate::colour::{speed_value, ColourNorm, Rgb};
@@ -59,7 +59,7 @@ pub fn panel(
         let r = 0.5 * FIXED_DIAMETER;
         for (i, p) in frame.fixed.iter().enumerate() {
             if visible(p[0], p[1], r) {
-                out.push(Shape::Grain {
+                out.push(Shape::Grain(GrainDisk {
                     cx: m.x(p[0]),
                     cy: m.y(p[1]),
                     r: m.len(r),
@@ -69,7 +69,7 @@ pub fn panel(
                     class: GrainClass::Fixed,
                     index: i,
                     value: f64::NAN,
-                });
+                }));
             }
         }
     }
@@ -82,7 +82,7 @@ pub fn panel(
         }
         let fill = norm.colour(frame, g);
         let arch = opts.highlight_arch && frame.in_arch(i);
-        out.push(Shape::Grain {
+        out.push(Shape::Grain(GrainDisk {
             cx: m.x(g.pos[0]),
             cy: m.y(g.pos[1]),
             r: m.len(r),
@@ -92,7 +92,7 @@ pub fn panel(
             class: GrainClass::Mobile { arch },
             index: i,
             value: speed_value(norm.unit, frame, g),
-        });
+        }));
         if arch {
             // Inside the rim, so it does not spill onto the neighbours.
             let w = m.len(ARCH_RING * g.diameter).max(1.5).min(m.len(r));
