@@ -138,7 +138,6 @@ pub const SQRT_E: Get = |s| match s.kinetic_energy_mm2_s2 {
 /// A panel with one point series per group (`per`), each with the lines
 /// `line` gives for its key and points; `hidden` counts the points the log
 /// axes cannot show.
-#[allow(clippy::too_many_arguments)]
 pub fn grouped_panel(
     study: &Study,
     per: Per,
