@@ -2,7 +2,7 @@
 //! PNG labels need no system fonts and the SVG layout (which names the same
 //! font) matches the PNG's.
 
-use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
+use ab_glyph::{Font, FontRef, GlyphId, PxScale, ScaleFont};
 use std::sync::OnceLock;
 
 static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
@@ -22,28 +22,11 @@ fn px_scale(size: f32) -> PxScale {
     PxScale::from(size * f.height_unscaled() / upem)
 }
 
-/// Advance width of `text` at em size `size`, pixels.
-pub fn text_width(text: &str, size: f32) -> f32 {
+/// The glyphs of `text` at em size `size`, each with its pen position x in
+/// pixels (kerning applied), and the pen position after the last glyph.
+fn lay_out(text: &str, size: f32) -> (Vec<(GlyphId, f32)>, f32) {
     let f = font().as_scaled(px_scale(size));
-    let mut w = 0.0;
-    let mut prev = None;
-    for c in text.chars() {
-        let id = f.glyph_id(c);
-        if let Some(p) = prev {
-            w += f.kern(p, id);
-        }
-        w += f.h_advance(id);
-        prev = Some(id);
-    }
-    w
-}
-
-/// Calls `put(u, v, coverage)` for every covered pixel of `text` laid out
-/// with its baseline origin at (0, 0): u to the right, v downwards (pixel
-/// centres at integer + 0.5 offsets are the caller's business).
-pub fn rasterise(text: &str, size: f32, mut put: impl FnMut(i32, i32, f32)) {
-    let scale = px_scale(size);
-    let f = font().as_scaled(scale);
+    let mut glyphs = Vec::new();
     let mut x = 0.0f32;
     let mut prev = None;
     for c in text.chars() {
@@ -51,13 +34,29 @@ pub fn rasterise(text: &str, size: f32, mut put: impl FnMut(i32, i32, f32)) {
         if let Some(p) = prev {
             x += f.kern(p, id);
         }
+        glyphs.push((id, x));
+        x += f.h_advance(id);
+        prev = Some(id);
+    }
+    (glyphs, x)
+}
+
+/// Advance width of `text` at em size `size`, pixels.
+pub fn text_width(text: &str, size: f32) -> f32 {
+    lay_out(text, size).1
+}
+
+/// Calls `put(u, v, coverage)` for every covered pixel of `text` laid out
+/// with its baseline origin at (0, 0): u to the right, v downwards (pixel
+/// centres at integer + 0.5 offsets are the caller's business).
+pub fn rasterise(text: &str, size: f32, mut put: impl FnMut(i32, i32, f32)) {
+    let scale = px_scale(size);
+    for (id, x) in lay_out(text, size).0 {
         let glyph = id.with_scale_and_position(scale, ab_glyph::point(x, 0.0));
         if let Some(outlined) = font().outline_glyph(glyph) {
             let b = outlined.px_bounds();
             outlined
                 .draw(|gx, gy, c| put(b.min.x as i32 + gx as i32, b.min.y as i32 + gy as i32, c));
         }
-        x += f.h_advance(id);
-        prev = Some(id);
     }
 }
