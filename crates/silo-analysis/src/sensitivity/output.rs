@@ -137,7 +137,8 @@ pub fn figure(s: &Sensitivity) -> Figure {
             0.25 - 0.5 * k as f64 / (n - 1) as f64
         }
     };
-    let panel = |caption: &str, x_label: &str, labels: bool| {
+    // Only panel (a) labels the variant rows; (b) sits beside it.
+    let panel = |(caption, x_label): (&str, &str), labels: bool, legend: &str, empty: &str| {
         let mut p = Panel::new(caption, x_label, "", false, false);
         p.y_ticks = ticks
             .iter()
@@ -146,22 +147,28 @@ pub fn figure(s: &Sensitivity) -> Figure {
         p.y_label_area = Some(if labels { label_area } else { 24 });
         p.y_extent = y_extent.clone();
         p.vlines.push((0.0, "baseline".into()));
+        p.legend_title = legend.into();
+        p.empty_note = empty.into();
         p
     };
     let mut pa = panel(
-        "(a) change of ln<s> at each (D, Γ)",
-        "Δ ln<s> (variant − baseline)",
+        (
+            "(a) change of ln<s> at each (D, Γ)",
+            "Δ ln<s> (variant − baseline)",
+        ),
         true,
+        "point",
+        "no variant shares a point with the baseline",
     );
-    pa.legend_title = "point".into();
-    pa.empty_note = "no variant shares a point with the baseline".into();
     let mut pb = panel(
-        "(b) change of the slope of ln<s> vs Γ^0.5",
-        "Δ slope (variant − baseline)",
+        (
+            "(b) change of the slope of ln<s> vs Γ^0.5",
+            "Δ slope (variant − baseline)",
+        ),
         false,
+        "outlet",
+        "no slope: a variant and the baseline need two Γ at one D",
     );
-    pb.legend_title = "outlet".into();
-    pb.empty_note = "no slope: a variant and the baseline need two Γ at one D".into();
     // One series per point (`(D, Gamma)` in (a), `D` in (b)): the change of
     // `quantity` in each variant's row; filled where it moves.
     let series = |quantity: &str, at: &[(Option<f64>, Option<f64>)]| -> Vec<Series> {
