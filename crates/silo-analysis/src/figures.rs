@@ -30,16 +30,6 @@ use parts::{
 use plotters::style::BLACK;
 use std::path::Path;
 
-/// "D=3 Γ=0.1", "D=3" or "Γ=0.1" (as in the warnings).
-pub fn fmt_point(outlet: Option<f64>, gravity: Option<f64>) -> String {
-    match (outlet, gravity) {
-        (Some(d), Some(g)) => format!("D={d} Γ={g}"),
-        (Some(d), None) => format!("D={d}"),
-        (None, Some(g)) => format!("Γ={g}"),
-        (None, None) => String::new(),
-    }
-}
-
 /// A figure without a fixed pixel size.
 fn figure(stem: &str, title: &str, caption: &str, panels: Vec<Panel>) -> Figure {
     Figure {

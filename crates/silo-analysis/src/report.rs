@@ -5,6 +5,7 @@ use crate::figures;
 use crate::fit::{ExpLaw, LinearFit};
 use crate::plot::Figure;
 use crate::sensitivity;
+use crate::study;
 use crate::tables::{self, Cell, Table};
 use crate::AnalysisReport;
 use anyhow::{Context, Result};
@@ -450,7 +451,7 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
                 "<li><code>{}</code>: {} at {}: {} vs {} (z = {:.1})</li>",
                 esc(&c.variant),
                 esc(&c.quantity),
-                esc(&figures::fmt_point(c.outlet, c.gravity)),
+                esc(&study::fmt_point(c.outlet, c.gravity)),
                 esc(&opt_pm(c.value, c.err)),
                 esc(&opt_pm(c.baseline_value, c.baseline_err)),
                 c.z.unwrap_or(f64::NAN)

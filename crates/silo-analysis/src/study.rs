@@ -13,6 +13,16 @@ pub fn same(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
+/// "D=3 Γ=0.1", "D=3" or "Γ=0.1" (as in the warnings).
+pub fn fmt_point(outlet: Option<f64>, gravity: Option<f64>) -> String {
+    match (outlet, gravity) {
+        (Some(d), Some(g)) => format!("D={d} Γ={g}"),
+        (Some(d), None) => format!("D={d}"),
+        (None, Some(g)) => format!("Γ={g}"),
+        (None, None) => String::new(),
+    }
+}
+
 /// Sorted distinct values.
 pub fn distinct(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
     let mut v: Vec<f64> = values.into_iter().collect();

@@ -6,8 +6,7 @@ use super::{
     Comparison, ExponentFit, PointStats, Scale, Sensitivity, SlopeFit, VariantResult, Verdict,
     MOVES_SE,
 };
-use crate::figures::fmt_point;
-use crate::study::same;
+use crate::study::{fmt_point, same};
 
 /// A value with its error and avalanches per series, on one side.
 #[derive(Debug, Clone, Copy, Default)]

@@ -2,9 +2,8 @@
 //! figure `sensitivity.svg`/`.png` and the terminal summary.
 
 use super::{Comparison, Scale, Sensitivity, VariantResult, Verdict, MOVES_SE};
-use crate::figures::fmt_point;
 use crate::plot::{Figure, Panel, Pt, Series};
-use crate::study::{distinct, same};
+use crate::study::{distinct, fmt_point, same};
 use crate::tables::{num, Cell, Table};
 use std::fmt::Write as _;
 
