@@ -52,6 +52,24 @@ fn paint(c: Rgba) -> Paint<'static> {
     p
 }
 
+/// Strokes `path` (when there is one: a degenerate path is `None`) with a
+/// line `width` pixels wide.
+fn stroke(
+    pm: &mut Pixmap,
+    path: Option<tiny_skia::Path>,
+    width: f32,
+    c: Rgba,
+    mask: Option<&Mask>,
+) {
+    if let Some(path) = path {
+        let stroke = Stroke {
+            width,
+            ..Default::default()
+        };
+        pm.stroke_path(&path, &paint(c), &stroke, Transform::identity(), mask);
+    }
+}
+
 fn rasterise(scene: &Scene) -> Result<Pixmap> {
     let mut pm = Pixmap::new(scene.width, scene.height)
         .ok_or_else(|| anyhow!("cannot allocate a {}x{} image", scene.width, scene.height))?;
@@ -71,28 +89,15 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
                 pm.fill_rect(r, &paint(*fill), id, mask);
             }
         }
-        Shape::Grain {
-            cx,
-            cy,
-            r,
-            fill,
-            outline,
-            outline_w,
-            ..
-        } => {
-            if let Some(path) = PathBuilder::from_circle(*cx, *cy, *r) {
-                pm.fill_path(&path, &paint(*fill), FillRule::Winding, id, mask);
+        Shape::Grain(g) => {
+            if let Some(path) = PathBuilder::from_circle(g.cx, g.cy, g.r) {
+                pm.fill_path(&path, &paint(g.fill), FillRule::Winding, id, mask);
             }
             // Outline inside the rim, so the disk keeps its true size.
-            let ro = r - 0.5 * outline_w;
+            let ro = g.r - 0.5 * g.outline_w;
             if ro > 0.0 {
-                if let Some(path) = PathBuilder::from_circle(*cx, *cy, ro) {
-                    let stroke = Stroke {
-                        width: *outline_w,
-                        ..Default::default()
-                    };
-                    pm.stroke_path(&path, &paint(*outline), &stroke, id, mask);
-                }
+                let circle = PathBuilder::from_circle(g.cx, g.cy, ro);
+                stroke(pm, circle, g.outline_w, g.outline, mask);
             }
         }
         Shape::Ring {
@@ -102,32 +107,19 @@ fn draw(pm: &mut Pixmap, shape: &Shape, mask: Option<&Mask>) {
             width,
             colour,
         } => {
-            if let Some(path) = PathBuilder::from_circle(*cx, *cy, r.max(0.01)) {
-                let stroke = Stroke {
-                    width: *width,
-                    ..Default::default()
-                };
-                pm.stroke_path(&path, &paint(*colour), &stroke, id, mask);
-            }
+            stroke(
+                pm,
+                PathBuilder::from_circle(*cx, *cy, r.max(0.01)),
+                *width,
+                *colour,
+                mask,
+            );
         }
-        Shape::Line {
-            x1,
-            y1,
-            x2,
-            y2,
-            width,
-            colour,
-        } => {
+        Shape::Line(l) => {
             let mut pb = PathBuilder::new();
-            pb.move_to(*x1, *y1);
-            pb.line_to(*x2, *y2);
-            if let Some(path) = pb.finish() {
-                let stroke = Stroke {
-                    width: *width,
-                    ..Default::default()
-                };
-                pm.stroke_path(&path, &paint(*colour), &stroke, id, mask);
-            }
+            pb.move_to(l.x1, l.y1);
+            pb.line_to(l.x2, l.y2);
+            stroke(pm, pb.finish(), l.width, l.colour, mask);
         }
         Shape::Polygon { points, fill } => {
             let mut pb = PathBuilder::new();
