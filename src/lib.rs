@@ -5,18 +5,19 @@
 //! - [`silo`]: geometry, fill, outlet, reinjection, arches;
 //! - [`protocol`]: the clogging series of one silo as a state machine;
 //! - [`series`] and [`stats`]: replicas, records, statistics, result files;
-//! - [`config`]: every parameter, validated.
+//! - [`config`]: every parameter, validated;
+//! - [`study`]: sweeps of many series (here or on SLURM), their status, the benchmark;
+//! - [`cli`]: the `silo` command line over all of them.
 
-pub mod bench;
 pub mod checkpoint;
+pub mod cli;
 pub mod config;
 pub mod engine;
 pub mod protocol;
 pub mod series;
 pub mod silo;
-pub mod slurm;
 pub mod stats;
-pub mod sweep;
+pub mod study;
 pub mod visual;
 
 /// The message of a panic's payload (`&str` or `String`; otherwise a

@@ -9,8 +9,9 @@
 //! `.ci/run`), where they fail instead.
 
 use silo::config::Config;
-use silo::slurm::{self, SlurmOptions, TaskState};
-use silo::sweep::{run_sweep, SweepOptions, SweepPlan};
+use silo::study::slurm::{self, SlurmOptions};
+use silo::study::TaskState;
+use silo::study::{run_sweep, SweepOptions, SweepPlan};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -187,7 +188,7 @@ fn copy_of(src: &Path) -> (tempfile::TempDir, PathBuf) {
 }
 
 fn state_of(dir: &Path) -> Vec<TaskState> {
-    slurm::status(dir)
+    silo::study::status(dir)
         .unwrap()
         .series
         .into_iter()
@@ -535,7 +536,7 @@ fn status_tells_done_running_failed_and_to_do_and_a_killed_task_is_redone() {
     assert!(st.contains("4 done, 0 running, 0 failed, 0 to do"), "{st}");
 
     // A local sweep's folder reads too.
-    assert!(slurm::status(local()).unwrap().all_done());
+    assert!(silo::study::status(local()).unwrap().all_done());
 }
 
 // ---------------------------------------------------------------- real SLURM
@@ -678,7 +679,7 @@ fn slurm_array_cancelled_part_way_and_resubmitted_redoes_only_the_unfinished() {
     let first = job_id(&out);
     let t0 = Instant::now();
     loop {
-        let st = slurm::status(&dir).unwrap();
+        let st = silo::study::status(&dir).unwrap();
         let (done, running, _, _) = st.counts();
         if done >= 1 && running >= 1 {
             break;
@@ -690,7 +691,7 @@ fn slurm_array_cancelled_part_way_and_resubmitted_redoes_only_the_unfinished() {
     let c = Command::new("scancel").arg(&first).status().unwrap();
     assert!(c.success());
     wait_for(&first, Duration::from_secs(60));
-    let st = slurm::status(&dir).unwrap();
+    let st = silo::study::status(&dir).unwrap();
     let (done, running, failed, todo) = st.counts();
     eprintln!(
         "slurm: job {first} cancelled after {:.1} s:\n{}",

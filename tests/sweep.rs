@@ -5,7 +5,7 @@
 
 use silo::config::Config;
 use silo::series::{self, RunOptions};
-use silo::sweep::{run_sweep, SweepOptions, SweepPlan};
+use silo::study::{run_sweep, SweepOptions, SweepPlan};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -317,7 +317,7 @@ fn an_interrupted_series_continues_from_its_checkpoints() {
     let partial = PathBuf::from(format!(
         "{}{}",
         folder.display(),
-        silo::sweep::PARTIAL_SUFFIX
+        silo::study::PARTIAL_SUFFIX
     ));
     std::fs::create_dir_all(&partial).unwrap();
     let stop = RunOptions {
@@ -397,17 +397,17 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
 
 /// [`plan`] on one point, with two varied keys and one multi-key variant.
 fn variant_plan() -> SweepPlan {
-    let (_, v) = silo::sweep::parse_vary("protocol.removal=nearest").unwrap();
+    let (_, v) = silo::study::parse_vary("protocol.removal=nearest").unwrap();
     let mut p = plan();
     p.outlets = vec![2.5];
     p.gravities = vec![1.0];
     p.vary.insert("protocol.removal".into(), v);
     p.vary.insert(
         "silo.wall_friction".into(),
-        vec![silo::sweep::parse_value("0.5")],
+        vec![silo::study::parse_value("0.5")],
     );
     p.variants
-        .push(silo::sweep::parse_variant("silo.width=9 silo.grains=70").unwrap());
+        .push(silo::study::parse_variant("silo.width=9 silo.grains=70").unwrap());
     p
 }
 
@@ -467,7 +467,7 @@ fn a_variant_sweep_runs_each_variant_into_its_own_folder_with_the_same_seeds() {
 fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
     let mut p = variant_plan();
     assert_eq!(p.variants().unwrap().len(), 4);
-    p.design = silo::sweep::Design::Full;
+    p.design = silo::study::Design::Full;
     // 2 x 2 products of (base, value) for the two keys, then the variant.
     let names: Vec<String> = p.variants().unwrap().into_iter().map(|v| v.name).collect();
     assert_eq!(
@@ -488,12 +488,12 @@ fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
         ("protocol.removal=keystone/x", "path separator"),
     ] {
         let mut p = plan();
-        let (k, v) = silo::sweep::parse_vary(arg).unwrap();
+        let (k, v) = silo::study::parse_vary(arg).unwrap();
         p.vary.insert(k, v);
         let err = format!("{:#}", p.validate().unwrap_err());
         assert!(err.contains(named), "{arg}: {err}");
     }
-    assert!(silo::sweep::parse_vary("contact.damping").is_err());
-    assert!(silo::sweep::parse_vary("contact.damping=").is_err());
-    assert!(silo::sweep::parse_variant("silo.width=30 silo.width=31").is_err());
+    assert!(silo::study::parse_vary("contact.damping").is_err());
+    assert!(silo::study::parse_vary("contact.damping=").is_err());
+    assert!(silo::study::parse_variant("silo.width=30 silo.width=31").is_err());
 }

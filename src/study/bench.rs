@@ -20,14 +20,26 @@ pub struct BenchOptions {
     pub rest_steps: u64,
     /// Avalanches of the D = 3 series (0: skip it).
     pub series_avalanches: u64,
-    pub outlet: f64,
-    pub gravity: f64,
-    pub dt: f64,
-    pub seed: u64,
-    /// Verlet skin (grain diameters); `None`: the configuration's default.
-    pub skin: Option<f64>,
-    /// Instructions of the step (bit-identical either way).
-    pub isa: crate::engine::Isa,
+    /// The silo timed: [`BenchOptions::standard_silo`] unless changed
+    /// (its outlet, gravity, seed, `numerics.dt`, skin and isa are reported;
+    /// the D = 3 series takes it with its outlet, avalanches and the
+    /// scheduled time step).
+    pub config: Config,
+}
+
+impl BenchOptions {
+    /// The standard silo: the default configuration at D = 5, Gamma = 1,
+    /// dt = 1e-4, seed 1.
+    pub fn standard_silo() -> Config {
+        let mut c = Config {
+            seed: 1,
+            ..Config::default()
+        };
+        c.silo.outlet = 5.0;
+        c.protocol.gravity = 1.0;
+        c.numerics.dt = Some(1e-4);
+        c
+    }
 }
 
 impl Default for BenchOptions {
@@ -37,12 +49,7 @@ impl Default for BenchOptions {
             warmup: 50_000,
             rest_steps: 100_000,
             series_avalanches: 3,
-            outlet: 5.0,
-            gravity: 1.0,
-            dt: 1e-4,
-            seed: 1,
-            skin: None,
-            isa: crate::engine::Isa::Auto,
+            config: Self::standard_silo(),
         }
     }
 }
@@ -88,18 +95,10 @@ pub struct SeriesRest {
     pub share_of_steps: f64,
 }
 
+/// The benchmark's silo with the outlet `outlet`.
 fn bench_config(o: &BenchOptions, outlet: f64) -> Config {
-    let mut c = Config {
-        seed: o.seed,
-        ..Config::default()
-    };
+    let mut c = o.config.clone();
     c.silo.outlet = outlet;
-    c.protocol.gravity = o.gravity;
-    c.numerics.dt = Some(o.dt);
-    if let Some(skin) = o.skin {
-        c.numerics.skin = skin;
-    }
-    c.numerics.isa = o.isa;
     c
 }
 
@@ -112,7 +111,7 @@ fn open(r: &mut Replica) -> Result<()> {
 }
 
 pub fn run(o: &BenchOptions) -> Result<BenchReport> {
-    let cfg = bench_config(o, o.outlet);
+    let cfg = o.config.clone();
     cfg.validate()?;
     let grains = cfg.silo.grains;
 
@@ -183,18 +182,18 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     let (version, commit) = crate::series::provenance();
     Ok(BenchReport {
         grains,
-        outlet: o.outlet,
-        gravity: o.gravity,
-        dt: o.dt,
+        outlet: cfg.silo.outlet,
+        gravity: cfg.protocol.gravity,
+        dt: cfg.dt(),
         skin: cfg.numerics.skin,
-        isa: o.isa,
-        avx2: crate::engine::uses_avx2(o.isa),
+        isa: cfg.numerics.isa,
+        avx2: crate::engine::uses_avx2(cfg.numerics.isa),
         steps: o.steps,
         threads: 1,
         seconds: secs,
         grain_steps_per_second: (o.steps * u64::from(grains)) as f64 / secs,
         grain_steps_per_cpu_second: (o.steps * u64::from(grains)) as f64 / cpu_secs,
-        flow_rate_per_tau: passages as f64 / (o.steps as f64 * o.dt),
+        flow_rate_per_tau: passages as f64 / (o.steps as f64 * cfg.dt()),
         passages,
         neighbour_builds: r.silo.world.neighbours.builds - b0,
         candidate_pairs: r.silo.world.neighbours.pairs.len()

@@ -1,0 +1,92 @@
+//! The flags that set configuration keys (`--outlet`, `--gravity`,
+//! `--seed`, ...), declared once: `silo run` takes them all, and `snapshot`,
+//! `movie` and `bench` set their silos through the same type.
+
+use crate::config::Config;
+use anyhow::Result;
+use clap::Args;
+use std::path::Path;
+
+/// Flags override the configuration file, which overrides the defaults.
+/// Each field is one flag and one key; unset ones change nothing.
+#[derive(Args, Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Outlet width D (grain diameters) [default: 3].
+    #[arg(long, allow_negative_numbers = true)]
+    pub outlet: Option<f64>,
+    /// Gravity Gamma, in units of g [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub gravity: Option<f64>,
+    /// Avalanches to record in the statistics [default: 20].
+    #[arg(long)]
+    pub avalanches: Option<u64>,
+    /// Seed of the series.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Independent silos run in parallel and pooled into one series.
+    #[arg(long)]
+    pub replicas: Option<u32>,
+    /// Number of mobile grains [default: 630].
+    #[arg(long)]
+    pub grains: Option<u32>,
+    /// Silo width W [default: 18].
+    #[arg(long, allow_negative_numbers = true)]
+    pub width: Option<f64>,
+    /// Time step (tau) [default: the schedule of MODEL.md §4].
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+}
+
+impl Overrides {
+    /// Whether any of the flags is given.
+    pub fn any(&self) -> bool {
+        *self != Self::default()
+    }
+
+    /// Set in `cfg` every key whose flag is given.
+    pub fn apply(&self, cfg: &mut Config) {
+        if let Some(v) = self.outlet {
+            cfg.silo.outlet = v;
+        }
+        if let Some(v) = self.gravity {
+            cfg.protocol.gravity = v;
+        }
+        if let Some(v) = self.avalanches {
+            cfg.avalanches = v;
+        }
+        if let Some(v) = self.seed {
+            cfg.seed = v;
+        }
+        if let Some(v) = self.replicas {
+            cfg.replicas = v;
+        }
+        if let Some(v) = self.grains {
+            cfg.silo.grains = v;
+        }
+        if let Some(v) = self.width {
+            cfg.silo.width = v;
+        }
+        if self.dt.is_some() {
+            cfg.numerics.dt = self.dt;
+        }
+    }
+
+    /// `base` with these flags applied, validated (its warnings printed).
+    pub fn validated(&self, base: &Config) -> Result<Config> {
+        let mut c = base.clone();
+        self.apply(&mut c);
+        for w in c.validate()? {
+            eprintln!("warning: {w}");
+        }
+        Ok(c)
+    }
+}
+
+/// The configuration file `path` (any key of a run's config.toml), or the
+/// defaults.
+pub fn base_config(path: Option<&Path>) -> Result<Config> {
+    Ok(match path {
+        Some(p) => Config::from_file(p)?,
+        None => Config::default(),
+    })
+}

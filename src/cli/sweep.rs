@@ -1,0 +1,142 @@
+//! `silo sweep`: a grid of series run here, or written (and submitted) as a
+//! SLURM job array; `silo sweep status DIR`.
+
+use super::checks::{check_stall_after, check_threads};
+use crate::study::slurm::{self, array_spec, SlurmOptions};
+use crate::study::{self, PlanArgs, SweepOptions, SweepPlan, PLAN_FILE};
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// Sweep directory (results go to DIR/series/...).
+    #[arg(long, required = true)]
+    out: Option<PathBuf>,
+    /// Series run at once [default: one per core].
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Start series in plan order (variant by variant) rather than slowest
+    /// first, so a long campaign finishes whole variants early.
+    #[arg(long)]
+    in_plan_order: bool,
+    /// Stop a series (with its checkpoints; a re-run resumes it) when one of
+    /// its replicas records no avalanche for this many seconds of wall time
+    /// [default: never].
+    #[arg(long, value_name = "SECONDS")]
+    stall_after: Option<f64>,
+    #[command(flatten)]
+    slurm: SlurmFlags,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Where a sweep stands: series done, running, failed (with the log to read), to do.
+    Status(StatusArgs),
+}
+
+/// The arguments of `silo sweep status`.
+#[derive(Args)]
+struct StatusArgs {
+    /// The sweep folder.
+    dir: PathBuf,
+}
+
+/// The flags of `silo sweep` for SLURM.
+#[derive(Args)]
+struct SlurmFlags {
+    /// Run nothing here: write DIR/sweep.sbatch, a SLURM job array with one task per series.
+    #[arg(long, display_order = 99)]
+    slurm: bool,
+    /// With --slurm (implied): also submit the unfinished series with sbatch and print the job id.
+    #[arg(long, display_order = 100)]
+    submit: bool,
+    #[command(flatten)]
+    options: SlurmOptions,
+}
+
+impl SlurmFlags {
+    /// Whether the sweep goes to SLURM.
+    fn enabled(&self) -> bool {
+        self.slurm || self.submit
+    }
+}
+
+pub fn main(a: SweepArgs) -> Result<()> {
+    if let Some(SweepAction::Status(s)) = &a.action {
+        print!("{}", study::status(&s.dir)?.table());
+        return Ok(());
+    }
+    let out = a.out.clone().expect("clap requires --out");
+    let grid = a.plan.grid()?;
+    check_threads("--jobs", a.jobs)?;
+    check_stall_after(a.stall_after)?;
+    for w in grid.plan.validate()? {
+        eprintln!("warning: {w}");
+    }
+    if a.slurm.enabled() {
+        let options = grid.slurm.overlaid(&a.slurm.options);
+        return slurm_main(&grid.plan, &out, &options, a.slurm.submit);
+    }
+    let opts = SweepOptions {
+        jobs: a.jobs,
+        progress: !a.quiet && std::io::stderr().is_terminal(),
+        in_plan_order: a.in_plan_order,
+        interrupt: Some(super::interrupt_flag()?),
+        stall_after_s: a.stall_after,
+    };
+    let report = study::run_sweep(&grid.plan, &out, &opts)?;
+    print!("{}", report.table());
+    println!("analyse with: silo analyze {}", out.display());
+    Ok(())
+}
+
+/// `silo sweep ... --slurm [--submit]`: write the job array of `plan` into
+/// `out` with `options`, and submit it if asked. The job runs this binary.
+/// (The plan's warnings are printed already.)
+fn slurm_main(plan: &SweepPlan, out: &Path, options: &SlurmOptions, submit: bool) -> Result<()> {
+    let exe = std::env::current_exe().context("cannot find the silo binary's path")?;
+    let job = slurm::write_job(plan, out, options, &exe)?;
+    println!(
+        "wrote {} ({} tasks, at most {} at once) and {}",
+        job.script.display(),
+        job.tasks,
+        job.options.throttle(),
+        job.dir.join(PLAN_FILE).display()
+    );
+    if !submit {
+        println!(
+            "submit with: sbatch {}   (or add --submit); follow with: silo sweep status {}",
+            job.script.display(),
+            job.dir.display()
+        );
+        return Ok(());
+    }
+    match slurm::submit(&job.dir)? {
+        None => println!(
+            "nothing to submit: every series is finished, running or queued (silo sweep status {})",
+            job.dir.display()
+        ),
+        Some(s) => {
+            println!(
+                "submitted job {} ({} of {} tasks: {}); follow with: silo sweep status {}",
+                s.job_id,
+                s.indices.len(),
+                job.tasks,
+                array_spec(&s.indices),
+                job.dir.display()
+            );
+            println!("job id: {}", s.job_id);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,57 @@
+//! Studies: many series at once, and the benchmark.
+//!
+//! A sweep runs one clogging series for every `(D, Gamma)` of a grid, once
+//! per variant of the base configuration, into one folder, resumable:
+//!
+//! ```text
+//! DIR/sweep.toml              the plan (a valid grid file: it resumes the sweep)
+//! DIR/series/D3_G0.1/         one finished series: config.toml, avalanches.csv, summary.json
+//! DIR/series/D3_G0.1.partial/ a series being run (renamed when finished)
+//! DIR/series/<variant>/D3_G0.1/  the same, in a plan with variants
+//! ```
+//!
+//! - [`plan`]: the grid file and the plan ([`SweepPlan`]), its one set of
+//!   defaults, its series ([`SeriesSpec`]) and their seeds and folders;
+//! - [`variants`]: `--vary`, `--variant`, the design, the variants' names;
+//! - [`run`]: running the series here ([`run_sweep`]), or one alone
+//!   ([`run_series_at`]); [`report`]: what a local sweep did;
+//! - [`slurm`]: the sweep as a SLURM job array (script, submission, tasks);
+//! - [`status`]: where every series of a sweep stands (`silo sweep status`);
+//! - [`bench`]: the standard benchmark (`silo bench`).
+//!
+//! A series is written into `<name>.partial` and renamed to `<name>` when
+//! `summary.json` is written, so a folder `series/<name>` holding
+//! `summary.json` is always complete. A later run of the same plan skips the
+//! finished series and continues or redoes the others; a different plan in
+//! the same folder is refused. Each series gets its own seed (see
+//! [`series_seed`]) and runs single-threaded with its replicas from its
+//! config, so its results depend on nothing but its `config.toml`: not on
+//! the order series run in, nor on the number of jobs, and
+//! `silo run --config series/<name>/config.toml` repeats it exactly. The
+//! same `(D, Gamma)` has the same seed in every variant.
+
+pub mod bench;
+mod folder;
+mod keys;
+pub mod plan;
+pub mod report;
+pub mod run;
+pub mod slurm;
+pub mod status;
+pub mod variants;
+
+pub use plan::{
+    number_list, series_folder, series_seed, Grid, PlanArgs, SeriesSpec, SweepPlan, PARTIAL_SUFFIX,
+    PLAN_FILE, SERIES_DIR,
+};
+pub use report::{Outcome, SeriesReport, SweepReport};
+pub use run::{prepare_dir, run_series_at, run_sweep, SweepOptions};
+pub use status::{status, SeriesStatus, Status, TaskState};
+pub use variants::{parse_value, parse_variant, parse_vary, Design, Variant, BASELINE};
+
+// What the study takes from the layers below, in one place.
+use crate::checkpoint::load as load_checkpoint;
+use crate::series::run_series_observed;
+use crate::series::{
+    write_atomic, RunOptions, CONFIG_FILE, SERIES_DIRS, SERIES_FILES, SUMMARY_FILE,
+};

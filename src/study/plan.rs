@@ -1,0 +1,527 @@
+//! The plan of a sweep: its grid of `(D, Gamma)`, the base configuration
+//! shared by its series, its variants; read from a grid file and the
+//! command line (with one set of defaults: [`SweepPlan::default`]), written
+//! to `DIR/sweep.toml`, and unrolled into series ([`SweepPlan::series`]).
+
+use super::slurm::SlurmOptions;
+use super::variants::{parse_variant, parse_vary, Design};
+use crate::config::Config;
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The plan of a sweep, as written to `DIR/sweep.toml`.
+pub const PLAN_FILE: &str = "sweep.toml";
+/// Folder of the series inside the sweep folder.
+pub const SERIES_DIR: &str = "series";
+/// Suffix of the folder a series is written into until it is finished.
+pub const PARTIAL_SUFFIX: &str = ".partial";
+
+/// The grid of a sweep and the configuration shared by its series.
+///
+/// In `base`, the keys `seed`, `avalanches`, `silo.outlet` and
+/// `protocol.gravity` are replaced per series (so a run's `config.toml` can
+/// serve as a base); every other key applies to all series. Leave
+/// `numerics.dt` and `protocol.settle_max_tau` unset to let them follow
+/// each series' gravity.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepPlan {
+    /// Outlet widths `D` (grain diameters).
+    pub outlets: Vec<f64>,
+    /// Gravities `Gamma` (units of g).
+    pub gravities: Vec<f64>,
+    /// Avalanches per series.
+    #[serde(default = "default_avalanches")]
+    pub avalanches: u64,
+    /// Seed of the sweep; each series derives its own from it.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    #[serde(default)]
+    pub base: Config,
+    /// Dotted configuration keys to vary, each with its values.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub vary: BTreeMap<String, Vec<toml::Value>>,
+    /// Variants that set several keys at once (tables of dotted keys).
+    #[serde(default, rename = "variant", skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<toml::Table>,
+    /// How `vary` combines its keys.
+    #[serde(default)]
+    pub design: Design,
+}
+
+impl Default for SweepPlan {
+    /// An empty grid on the default configuration.
+    fn default() -> Self {
+        Self {
+            outlets: vec![],
+            gravities: vec![],
+            avalanches: default_avalanches(),
+            seed: default_seed(),
+            base: Config::default(),
+            vary: BTreeMap::new(),
+            variants: vec![],
+            design: Design::Ofat,
+        }
+    }
+}
+
+/// Avalanches per series unless the grid file or `--avalanches` says
+/// otherwise: those of a run (`silo run`), 20.
+fn default_avalanches() -> u64 {
+    Config::default().avalanches
+}
+
+/// The sweep's seed unless the grid file or `--seed` says otherwise: that
+/// of a run, 1.
+fn default_seed() -> u64 {
+    Config::default().seed
+}
+
+/// A grid file: the plan and, optionally, `jobs` (which changes no result,
+/// so it is not part of the plan).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GridFile {
+    outlets: Vec<f64>,
+    gravities: Vec<f64>,
+    #[serde(default = "default_avalanches")]
+    avalanches: u64,
+    #[serde(default = "default_seed")]
+    seed: u64,
+    #[serde(default)]
+    base: Config,
+    #[serde(default)]
+    vary: BTreeMap<String, Vec<toml::Value>>,
+    #[serde(default)]
+    variant: Vec<toml::Table>,
+    #[serde(default)]
+    design: Design,
+    jobs: Option<usize>,
+}
+
+/// One series of a sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeriesSpec {
+    /// Name of its variant ([`BASELINE`] in a plan without variants).
+    pub variant: String,
+    /// Outlet width `D`.
+    pub outlet: f64,
+    /// Gravity `Gamma`.
+    pub gravity: f64,
+    /// Folder relative to the sweep folder, e.g. `series/D3_G0.1`.
+    pub folder: String,
+    /// The complete, resolved configuration: exactly the `config.toml` the
+    /// series writes.
+    pub config: Config,
+}
+
+/// The seed of the series `(D, Gamma)` of a sweep with seed `seed`.
+///
+/// SplitMix64 finalisers chained over the sweep seed, then the IEEE bits of
+/// `D`, then those of `Gamma`: deterministic on every machine, independent of
+/// the grid's other values and of its order, and different for neighbouring
+/// values. The top bit is dropped because TOML integers are signed 64-bit,
+/// and the seed must be written to `config.toml`.
+pub fn series_seed(seed: u64, outlet: f64, gravity: f64) -> u64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    mix(mix(mix(seed) ^ outlet.to_bits()) ^ gravity.to_bits()) >> 1
+}
+
+/// The folder of the series `(D, Gamma)`: Rust's shortest `{}` form of each
+/// number, which round-trips, so distinct values give distinct names.
+pub fn series_folder(outlet: f64, gravity: f64) -> String {
+    format!("{SERIES_DIR}/D{outlet}_G{gravity}")
+}
+
+impl SweepPlan {
+    /// Read a grid file: the plan, and its `jobs` if it sets one. Unknown
+    /// keys (in the grid or in `[base]`) are errors.
+    pub fn from_toml_file(path: &Path) -> Result<(Self, Option<usize>)> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read grid {}", path.display()))?;
+        Self::from_toml_str(&text).with_context(|| format!("malformed grid {}", path.display()))
+    }
+
+    /// [`SweepPlan::from_toml_file`] on text.
+    pub fn from_toml_str(text: &str) -> Result<(Self, Option<usize>)> {
+        let g: GridFile = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}", e.message()))?;
+        let plan = Self {
+            outlets: g.outlets,
+            gravities: g.gravities,
+            avalanches: g.avalanches,
+            seed: g.seed,
+            base: g.base,
+            vary: g.vary,
+            variants: g.variant,
+            design: g.design,
+        };
+        Ok((plan, g.jobs))
+    }
+
+    /// Check the grid and every series' configuration, so that a bad `D` or
+    /// `Gamma` is named before anything runs. Returns the configurations'
+    /// warnings, each once.
+    pub fn validate(&self) -> Result<Vec<String>> {
+        self.check_grid()?;
+        let mut warnings: Vec<String> = vec![];
+        for spec in self.series()? {
+            let w = spec.config.validate().with_context(|| {
+                format!(
+                    "invalid grid: the series outlet D = {}, gravity Gamma = {} ({}) is rejected",
+                    spec.outlet, spec.gravity, spec.folder
+                )
+            })?;
+            for w in w {
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+        }
+        if let Some(dt) = self.base.numerics.dt {
+            warnings.push(format!(
+                "the base fixes numerics.dt = {dt} for every gravity instead of following the schedule"
+            ));
+        }
+        Ok(warnings)
+    }
+
+    /// The grid's own values: outlets and gravities given, finite, each
+    /// once; a seed TOML can hold.
+    fn check_grid(&self) -> Result<()> {
+        for (key, values) in [("outlets", &self.outlets), ("gravities", &self.gravities)] {
+            if values.is_empty() {
+                bail!("invalid grid: `{key}` is empty: at least one value is needed");
+            }
+            for (i, v) in values.iter().enumerate() {
+                if !v.is_finite() {
+                    bail!("invalid grid: `{key}[{i}]` = {v} is not a finite number");
+                }
+                if values[..i].iter().any(|w| w.to_bits() == v.to_bits()) {
+                    bail!("invalid grid: `{key}` lists {v} twice");
+                }
+            }
+        }
+        if self.seed > i64::MAX as u64 {
+            bail!(
+                "invalid grid: `seed` = {} is above {} (TOML integers are signed 64-bit)",
+                self.seed,
+                i64::MAX
+            );
+        }
+        Ok(())
+    }
+
+    /// Whether the plan has variants (and so a folder level for them).
+    pub fn has_variants(&self) -> bool {
+        !self.vary.is_empty() || !self.variants.is_empty()
+    }
+
+    /// The series: variants outer (baseline first), then outlets, then gravities.
+    pub fn series(&self) -> Result<Vec<SeriesSpec>> {
+        let nested = self.has_variants();
+        let mut out = vec![];
+        for variant in self.variants()? {
+            for &outlet in &self.outlets {
+                for &gravity in &self.gravities {
+                    let mut c = variant.config.clone();
+                    c.silo.outlet = outlet;
+                    c.protocol.gravity = gravity;
+                    c.avalanches = self.avalanches;
+                    c.seed = series_seed(self.seed, outlet, gravity);
+                    let folder = if nested {
+                        format!("{SERIES_DIR}/{}/D{outlet}_G{gravity}", variant.name)
+                    } else {
+                        series_folder(outlet, gravity)
+                    };
+                    out.push(SeriesSpec {
+                        variant: variant.name.clone(),
+                        outlet,
+                        gravity,
+                        folder,
+                        config: c.resolved(),
+                    });
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The plan as written to `sweep.toml`: the base keys replaced per series
+    /// are left out, so that two plans differing only there are equal.
+    fn written(&self) -> Written<'_> {
+        let mut base = toml::Value::try_from(&self.base).expect("a config always serialises");
+        if let Some(t) = base.as_table_mut() {
+            t.remove("seed");
+            t.remove("avalanches");
+            for (table, key) in [("silo", "outlet"), ("protocol", "gravity")] {
+                if let Some(t) = t.get_mut(table).and_then(|t| t.as_table_mut()) {
+                    t.remove(key);
+                }
+            }
+        }
+        Written {
+            outlets: &self.outlets,
+            gravities: &self.gravities,
+            avalanches: self.avalanches,
+            seed: self.seed,
+            design: self.has_variants().then_some(self.design),
+            vary: &self.vary,
+            base,
+            variant: &self.variants,
+        }
+    }
+
+    /// [`SweepPlan::written`] as a TOML value, to compare plans key by key.
+    pub(crate) fn to_value(&self) -> toml::Value {
+        toml::Value::try_from(self.written()).expect("a plan always serialises")
+    }
+
+    /// The text of `sweep.toml`.
+    pub fn to_toml(&self) -> String {
+        format!(
+            "# silo sweep plan: `silo sweep --grid sweep.toml --out <this folder>` resumes the sweep.\n{}",
+            toml::to_string_pretty(&self.written()).expect("a plan always serialises")
+        )
+    }
+}
+
+/// The plan's keys in the order of [`SweepPlan`], for a readable `sweep.toml`.
+#[derive(Serialize)]
+struct Written<'a> {
+    outlets: &'a [f64],
+    gravities: &'a [f64],
+    avalanches: u64,
+    seed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    design: Option<Design>,
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    vary: &'a BTreeMap<String, Vec<toml::Value>>,
+    base: toml::Value,
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    variant: &'a [toml::Table],
+}
+
+/// A grid file read whole: the plan, its `jobs` (which changes no result,
+/// so it is not part of the plan) and its `[slurm]` table.
+#[derive(Clone, Debug, Default)]
+pub struct Grid {
+    pub plan: SweepPlan,
+    pub jobs: Option<usize>,
+    /// The `#SBATCH` options of the `[slurm]` table (default when absent).
+    pub slurm: SlurmOptions,
+}
+
+impl Grid {
+    /// Read a grid file that may hold a `[slurm]` table.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read grid {}", path.display()))?;
+        let mut table: toml::Table = toml::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}", e.message()))
+            .with_context(|| format!("malformed grid {}", path.display()))?;
+        let slurm = match table.remove("slurm") {
+            Some(v) => v
+                .try_into::<SlurmOptions>()
+                .map_err(|e| anyhow::anyhow!("{}", e.message()))
+                .with_context(|| format!("malformed [slurm] table in {}", path.display()))?,
+            None => SlurmOptions::default(),
+        };
+        let rest = toml::to_string(&table).expect("a TOML table always serialises");
+        let (plan, jobs) = SweepPlan::from_toml_str(&rest)
+            .with_context(|| format!("malformed grid {}", path.display()))?;
+        Ok(Self { plan, jobs, slurm })
+    }
+}
+
+/// A comma-separated list of numbers (`2.5,3,3.5`), as flags take them.
+pub fn number_list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
+        .collect()
+}
+
+/// The flags of `silo sweep` that make its plan: each replaces (or, for
+/// `--vary` and `--variant`, adds to) what the grid file says, which
+/// replaces the defaults of [`SweepPlan::default`].
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct PlanArgs {
+    /// Outlet widths D, comma-separated.
+    #[arg(long, value_parser = number_list, allow_hyphen_values = true)]
+    pub outlets: Option<std::vec::Vec<f64>>,
+    /// Gravities Gamma, comma-separated.
+    #[arg(long, value_parser = number_list, allow_hyphen_values = true)]
+    pub gravities: Option<std::vec::Vec<f64>>,
+    /// Avalanches per series [default: 20, or the grid's].
+    #[arg(long)]
+    pub avalanches: Option<u64>,
+    /// Seed of the sweep; each series derives its own from it and its (D, Gamma).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The grid as TOML (outlets, gravities, avalanches, seed, [base]); flags override it.
+    #[arg(long)]
+    pub grid: Option<PathBuf>,
+    /// Base configuration of every series (any key of a run's config.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Vary a configuration key: KEY=V1,V2,... (repeatable; e.g.
+    /// contact.damping=reduced_mass or silo.wall_friction=0.3,0.6). Each
+    /// variant's series go to DIR/series/<KEY=V>/D.._G../; adds to the grid's [vary].
+    #[arg(long = "vary", value_name = "KEY=V1,V2")]
+    pub vary: Vec<String>,
+    /// Add one variant that sets several keys at once: 'KEY=V KEY2=V2'
+    /// (repeatable; e.g. 'silo.width=30 silo.grains=1050'); adds to the grid's [[variant]].
+    #[arg(long = "variant", value_name = "'KEY=V KEY2=V2'")]
+    pub variant: Vec<String>,
+    /// How --vary keys combine: one factor at a time (the baseline plus each
+    /// value alone) or the full product [default: ofat, or the grid's].
+    #[arg(long, value_enum)]
+    pub design: Option<Design>,
+}
+
+impl PlanArgs {
+    /// The grid (the file's, or the defaults) with the flags applied. The
+    /// plan is not validated yet.
+    pub fn grid(&self) -> Result<Grid> {
+        let mut grid = match &self.grid {
+            Some(p) => Grid::read(p)?,
+            None => Grid::default(),
+        };
+        self.apply(&mut grid.plan)?;
+        Ok(grid)
+    }
+
+    /// Replace (or extend) what the flags set in `plan`.
+    fn apply(&self, plan: &mut SweepPlan) -> Result<()> {
+        if let Some(p) = &self.config {
+            plan.base = Config::from_file(p)?;
+        }
+        if let Some(v) = &self.outlets {
+            plan.outlets = v.clone();
+        }
+        if let Some(v) = &self.gravities {
+            plan.gravities = v.clone();
+        }
+        if let Some(v) = self.avalanches {
+            plan.avalanches = v;
+        }
+        if let Some(v) = self.seed {
+            plan.seed = v;
+        }
+        for arg in &self.vary {
+            let (key, values) = parse_vary(arg)?;
+            plan.vary.entry(key).or_default().extend(values);
+        }
+        for arg in &self.variant {
+            plan.variants.push(parse_variant(arg)?);
+        }
+        if let Some(d) = self.design {
+            plan.design = d;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::keys::differences;
+    use super::*;
+
+    fn plan() -> SweepPlan {
+        SweepPlan {
+            outlets: vec![2.5, 3.0],
+            gravities: vec![0.1, 1.0],
+            avalanches: 10,
+            seed: 7,
+            base: Config::default(),
+            ..SweepPlan::default()
+        }
+    }
+
+    #[test]
+    fn names_seeds_and_schedule() {
+        let s = plan().series().unwrap();
+        let names: Vec<&str> = s.iter().map(|s| s.folder.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "series/D2.5_G0.1",
+                "series/D2.5_G1",
+                "series/D3_G0.1",
+                "series/D3_G1"
+            ]
+        );
+        let mut seeds: Vec<u64> = s.iter().map(|s| s.config.seed).collect();
+        seeds.sort();
+        seeds.dedup();
+        assert_eq!(seeds.len(), 4);
+        assert!(seeds.iter().all(|&x| x <= i64::MAX as u64));
+        assert_eq!(s[0].config.seed, series_seed(7, 2.5, 0.1));
+        assert_ne!(series_seed(7, 2.5, 0.1), series_seed(8, 2.5, 0.1));
+        assert_eq!(
+            s[3].config.numerics.dt,
+            Some(crate::config::scheduled_dt(1.0))
+        );
+        assert_eq!(s[3].config.avalanches, 10);
+    }
+
+    #[test]
+    fn plan_round_trips_and_differences_are_named() {
+        let p = plan();
+        let (back, jobs) = SweepPlan::from_toml_str(&p.to_toml()).unwrap();
+        assert_eq!(back, p);
+        assert_eq!(jobs, None);
+        let mut q = p.clone();
+        q.gravities = vec![0.1, 0.5];
+        q.base.silo.grains = 100;
+        let mut d = vec![];
+        differences(&p.to_value(), &q.to_value(), &mut d);
+        assert_eq!(d.len(), 2, "{d:?}");
+        assert!(
+            d[0].starts_with("base.silo.grains") && d[1].starts_with("gravities"),
+            "{d:?}"
+        );
+        // The keys replaced per series are not part of the plan.
+        let mut r = p.clone();
+        r.base.silo.outlet = 4.0;
+        r.base.seed = 99;
+        let mut d = vec![];
+        differences(&p.to_value(), &r.to_value(), &mut d);
+        assert!(d.is_empty(), "{d:?}");
+    }
+
+    #[test]
+    fn grid_file_takes_jobs_and_rejects_unknown_keys() {
+        let (p, jobs) = SweepPlan::from_toml_str(
+            "outlets = [3]\ngravities = [1]\njobs = 2\n[base.silo]\ngrains = 80\n",
+        )
+        .unwrap();
+        assert_eq!(
+            (p.avalanches, p.seed, p.base.silo.grains, jobs),
+            (20, 1, 80, Some(2))
+        );
+        let e = SweepPlan::from_toml_str("outlets = [3]\ngravities = [1]\nfoo = 1\n").unwrap_err();
+        assert!(format!("{e:#}").contains("foo"), "{e:#}");
+    }
+
+    #[test]
+    fn flags_and_grid_file_share_one_set_of_defaults() {
+        let flags = PlanArgs {
+            outlets: Some(vec![3.0]),
+            gravities: Some(vec![1.0]),
+            ..PlanArgs::default()
+        }
+        .grid()
+        .unwrap()
+        .plan;
+        let (file, _) = SweepPlan::from_toml_str("outlets = [3]\ngravities = [1]\n").unwrap();
+        assert_eq!(flags, file);
+        assert_eq!((flags.avalanches, flags.seed), (20, 1));
+    }
+}

@@ -1,0 +1,174 @@
+//! What a local sweep did: one row per series and a table for the terminal.
+
+use super::plan::SeriesSpec;
+use super::SUMMARY_FILE;
+use serde::Deserialize;
+use std::path::Path;
+
+/// What became of one series.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Run now.
+    Ran,
+    /// Already finished with the expected configuration.
+    Skipped,
+    /// Failed now (the message); its `.partial` folder is left for inspection.
+    Failed(String),
+}
+
+/// One row of the report.
+#[derive(Clone, Debug)]
+pub struct SeriesReport {
+    pub outlet: f64,
+    pub gravity: f64,
+    pub folder: String,
+    pub outcome: Outcome,
+    /// From its `summary.json`, when it has one.
+    pub avalanches: Option<u64>,
+    pub mean_size: Option<f64>,
+    pub mean_size_sem: Option<f64>,
+    pub grain_steps: Option<u64>,
+    pub wall_seconds: Option<f64>,
+}
+
+/// What a sweep did.
+#[derive(Clone, Debug)]
+pub struct SweepReport {
+    /// Every series, in plan order.
+    pub series: Vec<SeriesReport>,
+    /// Series run now.
+    pub run: usize,
+    /// Series already finished.
+    pub skipped: usize,
+    pub wall_seconds: f64,
+    /// Grain-steps simulated now (skipped series not counted).
+    pub grain_steps: u64,
+    /// Warnings of the plan's configurations.
+    pub warnings: Vec<String>,
+}
+
+impl SeriesReport {
+    /// The row of the series `spec` of the sweep in `dir`, with what its
+    /// `summary.json` says.
+    pub(crate) fn read(dir: &Path, spec: &SeriesSpec, outcome: Outcome) -> Self {
+        let brief = read_brief(&dir.join(&spec.folder));
+        let brief = brief.as_ref();
+        SeriesReport {
+            outlet: spec.outlet,
+            gravity: spec.gravity,
+            folder: spec.folder.clone(),
+            outcome,
+            avalanches: brief.and_then(|b| b.avalanches),
+            mean_size: brief.and_then(|b| b.mean_size),
+            mean_size_sem: brief.and_then(|b| b.mean_size_sem),
+            grain_steps: brief.and_then(|b| b.grain_steps),
+            wall_seconds: brief.and_then(|b| b.wall_seconds),
+        }
+    }
+}
+
+impl SweepReport {
+    /// The report of `series` (in plan order), counting those run and skipped.
+    pub(crate) fn new(
+        series: Vec<SeriesReport>,
+        wall_seconds: f64,
+        grain_steps: u64,
+        warnings: Vec<String>,
+    ) -> Self {
+        let count = |o: Outcome| series.iter().filter(|r| r.outcome == o).count();
+        SweepReport {
+            run: count(Outcome::Ran),
+            skipped: count(Outcome::Skipped),
+            series,
+            wall_seconds,
+            grain_steps,
+            warnings,
+        }
+    }
+
+    /// An error naming every failed series (with the table), if any failed.
+    pub(crate) fn check_failures(&self) -> anyhow::Result<()> {
+        let failed: Vec<String> = self
+            .series
+            .iter()
+            .filter_map(|r| match &r.outcome {
+                Outcome::Failed(why) => Some(format!("{}: {why}", r.folder)),
+                _ => None,
+            })
+            .collect();
+        if !failed.is_empty() {
+            anyhow::bail!(
+                "{} of {} series failed (the finished ones are kept; re-running the sweep retries the others):\n{}\n{}",
+                failed.len(),
+                self.series.len(),
+                failed.join("\n"),
+                self.table()
+            );
+        }
+        Ok(())
+    }
+
+    /// A readable table for the terminal: one row per series and a total.
+    pub fn table(&self) -> String {
+        let opt = |v: Option<String>| v.unwrap_or_else(|| "—".into());
+        let mut s = format!(
+            "  {:<24} {:>6} {:>8} {:>8} {:>10} {:>20} {:>12} {:>9}\n",
+            "series", "D", "Gamma", "status", "avalanches", "<s>", "grain-steps", "wall s"
+        );
+        for r in &self.series {
+            let status = match &r.outcome {
+                Outcome::Ran => "ran",
+                Outcome::Skipped => "skipped",
+                Outcome::Failed(_) => "FAILED",
+            };
+            let size = match (r.mean_size, r.mean_size_sem) {
+                (Some(m), Some(e)) => Some(format!("{m:.3} ± {e:.3}")),
+                (Some(m), None) => Some(format!("{m:.3}")),
+                _ => None,
+            };
+            s += &format!(
+                "  {:<24} {:>6} {:>8} {:>8} {:>10} {:>20} {:>12} {:>9}\n",
+                r.folder,
+                r.outlet,
+                r.gravity,
+                status,
+                opt(r.avalanches.map(|a| a.to_string())),
+                opt(size),
+                opt(r.grain_steps.map(|g| format!("{:.3e}", g as f64))),
+                opt(r.wall_seconds.map(|w| format!("{w:.1}"))),
+            );
+        }
+        let failed = self.series.len() - self.run - self.skipped;
+        s += &format!(
+            "  {} series: {} run, {} skipped, {} failed; {:.3e} grain-steps in {:.1} s\n",
+            self.series.len(),
+            self.run,
+            self.skipped,
+            failed,
+            self.grain_steps as f64,
+            self.wall_seconds
+        );
+        for r in &self.series {
+            if let Outcome::Failed(why) = &r.outcome {
+                s += &format!("  {} failed: {why}\n", r.folder);
+            }
+        }
+        s
+    }
+}
+
+/// The fields of `summary.json` the report shows (read leniently: a skipped
+/// series' summary may come from another version).
+#[derive(Deserialize)]
+struct Brief {
+    avalanches: Option<u64>,
+    mean_size: Option<f64>,
+    mean_size_sem: Option<f64>,
+    grain_steps: Option<u64>,
+    wall_seconds: Option<f64>,
+}
+
+fn read_brief(folder: &Path) -> Option<Brief> {
+    let text = std::fs::read_to_string(folder.join(SUMMARY_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}

@@ -1,0 +1,304 @@
+//! Running a sweep's series here: every unfinished series of the plan
+//! (`--jobs` at a time, slowest first, one progress bar), interrupted ones
+//! continued from their checkpoints, a failing one recorded while the
+//! others go on; or one series alone, as a SLURM task runs it.
+
+use super::folder::{prepare_series, prepare_sweep_dir, resumable, series_paths, State};
+use super::plan::{SeriesSpec, SweepPlan};
+use super::report::{Outcome, SeriesReport, SweepReport};
+use super::RunOptions;
+use crate::config::Config;
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// How to run a sweep (what does not change its results).
+#[derive(Clone, Debug, Default)]
+pub struct SweepOptions {
+    /// Series run at once (0: one per core).
+    pub jobs: usize,
+    /// Draw a progress bar when stderr is a terminal.
+    pub progress: bool,
+    /// Start the series in plan order (variant by variant) instead of the
+    /// slowest first: a campaign that spans sessions then finishes whole
+    /// variants early. Changes no result.
+    pub in_plan_order: bool,
+    /// Set by a signal handler: every running series checkpoints and stops,
+    /// no new one starts; running the sweep again continues them.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// [`RunOptions::stall_after_s`] of every series.
+    pub stall_after_s: Option<f64>,
+}
+
+impl SweepOptions {
+    /// Whether the interrupt flag is raised.
+    fn interrupted(&self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+}
+
+/// A rough cost of a series, to start the slow ones first (longest-first
+/// balances the jobs best): avalanches grow fast with `D`, and time per
+/// grain and steps per tau grow as gravity falls. Only the order depends on it.
+fn estimated_cost(spec: &SeriesSpec) -> f64 {
+    let d = spec.outlet;
+    d * d / (spec.gravity.sqrt() * spec.config.dt())
+}
+
+/// Run the sweep `plan` into `dir`: validate everything, then run every
+/// series not yet finished, `opts.jobs` at a time, slow ones first. A series
+/// that fails does not stop the others; the sweep then returns an error
+/// naming it (re-running resumes).
+pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
+    let started = Instant::now();
+    let warnings = prepare_dir(plan, dir)?;
+    let specs = plan.series()?;
+    let (mut outcomes, todo) = classify(&specs, dir, opts.in_plan_order)?;
+    let results = run_queue(&specs, &todo, dir, opts);
+    if opts.interrupted() {
+        let stopped = results.iter().filter(|(_, r)| r.is_err()).count();
+        bail!(
+            "interrupted: {stopped} running series checkpointed in their .partial folders; run the same sweep again to continue ({} finished in all)",
+            specs.len() - todo.len() + results.len() - stopped
+        );
+    }
+    let mut grain_steps = 0;
+    for (i, r) in results {
+        outcomes[i] = Some(match r {
+            Ok(g) => {
+                grain_steps += g;
+                Outcome::Ran
+            }
+            Err(e) => Outcome::Failed(format!("{e:#}")),
+        });
+    }
+    let series: Vec<SeriesReport> = specs
+        .iter()
+        .zip(outcomes)
+        .map(|(s, o)| SeriesReport::read(dir, s, o.expect("every series classified or run")))
+        .collect();
+    let report = SweepReport::new(
+        series,
+        started.elapsed().as_secs_f64(),
+        grain_steps,
+        warnings,
+    );
+    report.check_failures()?;
+    Ok(report)
+}
+
+/// Classify every series before running any, so a refusal costs nothing:
+/// the outcome of those already finished, and the indices of the others in
+/// the order to start them (slowest first unless `in_plan_order`).
+fn classify(
+    specs: &[SeriesSpec],
+    dir: &Path,
+    in_plan_order: bool,
+) -> Result<(Vec<Option<Outcome>>, Vec<usize>)> {
+    let mut outcomes: Vec<Option<Outcome>> = vec![None; specs.len()];
+    let mut todo = vec![];
+    for (i, s) in specs.iter().enumerate() {
+        let (folder, partial) = series_paths(dir, &s.folder);
+        match prepare_series(&folder, &partial, &s.config)? {
+            State::Finished => outcomes[i] = Some(Outcome::Skipped),
+            State::ToRun => todo.push(i),
+        }
+    }
+    if !in_plan_order {
+        todo.sort_by(|&a, &b| {
+            estimated_cost(&specs[b])
+                .total_cmp(&estimated_cost(&specs[a]))
+                .then(a.cmp(&b))
+        });
+    }
+    Ok((outcomes, todo))
+}
+
+/// The sweep's progress bar over `total_avalanches` (hidden unless `show`
+/// and stderr is a terminal).
+fn progress_bar(show: bool, total_avalanches: u64) -> ProgressBar {
+    let bar = if show && std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(total_avalanches), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} avalanches  {msg}  (ETA {eta})",
+        )
+        .expect("valid template"),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
+    bar
+}
+
+/// Run the series `todo` (indices into `specs`), `opts.jobs` at a time from
+/// one shared queue: each job takes the next series when free, none once
+/// interrupted. Returns each series run with its grain-steps or its error.
+fn run_queue(
+    specs: &[SeriesSpec],
+    todo: &[usize],
+    dir: &Path,
+    opts: &SweepOptions,
+) -> Vec<(usize, Result<u64>)> {
+    let jobs = match opts.jobs {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        j => j,
+    }
+    .min(todo.len())
+    .max(1);
+    let total_avalanches: u64 = todo.iter().map(|&i| specs[i].config.avalanches).sum();
+    let bar = progress_bar(opts.progress && !todo.is_empty(), total_avalanches);
+    let done = AtomicUsize::new(specs.len() - todo.len());
+    let series_msg = |done: usize| format!("{done}/{} series done", specs.len());
+    bar.set_message(series_msg(done.load(Ordering::Relaxed)));
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, Result<u64>)>> = Mutex::new(vec![]);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                while let Some(&i) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    if opts.interrupted() {
+                        break;
+                    }
+                    let (folder, partial) = series_paths(dir, &specs[i].folder);
+                    let r = guarded(|| {
+                        run_one(
+                            &specs[i].config,
+                            &folder,
+                            &partial,
+                            1,
+                            opts.interrupt.clone(),
+                            opts.stall_after_s,
+                            &|| bar.inc(1),
+                        )
+                    });
+                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    bar.set_message(series_msg(d));
+                    results.lock().expect("no job panicked").push((i, r));
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    results.into_inner().expect("no job panicked")
+}
+
+/// Validate `plan` and create or check its sweep folder `dir` (writing
+/// `sweep.toml` if new), exactly as [`run_sweep`] does before running
+/// anything: a folder holding another plan is refused. Returns the plan's
+/// warnings.
+pub fn prepare_dir(plan: &SweepPlan, dir: &Path) -> Result<Vec<String>> {
+    let warnings = plan.validate()?;
+    prepare_sweep_dir(plan, dir)?;
+    Ok(warnings)
+}
+
+/// Run only the series `index` (in the order of [`SweepPlan::series`]) of
+/// `plan` into the sweep folder `dir`, as [`run_sweep`] runs each: skipped if
+/// finished, otherwise what an unfinished attempt left is removed and the
+/// series is run into its `.partial` folder, renamed when finished. Its
+/// results are those of a local sweep for any `threads` (>= 1). The caller
+/// makes sure no other process runs the same series at the same time.
+pub fn run_series_at(
+    plan: &SweepPlan,
+    dir: &Path,
+    index: usize,
+    threads: usize,
+) -> Result<Outcome> {
+    let specs = plan.series()?;
+    let Some(spec) = specs.get(index) else {
+        bail!(
+            "series index {index} is out of range: the plan has {} series (0 to {})",
+            specs.len(),
+            specs.len().saturating_sub(1)
+        );
+    };
+    let (folder, partial) = series_paths(dir, &spec.folder);
+    match prepare_series(&folder, &partial, &spec.config)? {
+        State::Finished => Ok(Outcome::Skipped),
+        State::ToRun => {
+            guarded(|| {
+                run_one(
+                    &spec.config,
+                    &folder,
+                    &partial,
+                    threads.max(1),
+                    None,
+                    None,
+                    &|| {},
+                )
+            })?;
+            Ok(Outcome::Ran)
+        }
+    }
+}
+
+/// Run `f`, turning a panic (a bug) into an error that carries its message,
+/// so that one failing series is recorded as failed and the others go on.
+fn guarded<T>(f: impl FnOnce() -> Result<T>) -> Result<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        Err(anyhow::anyhow!(
+            "internal error (a bug in silo, please report it): {}",
+            crate::panic_message(p.as_ref())
+        ))
+    })
+}
+
+/// Run one series into `partial` (continuing its checkpoints if it was
+/// interrupted), then rename it to `folder`. Returns its grain-steps.
+fn run_one(
+    cfg: &Config,
+    folder: &Path,
+    partial: &Path,
+    threads: usize,
+    interrupt: Option<Arc<AtomicBool>>,
+    stall_after_s: Option<f64>,
+    on_avalanche: &(dyn Fn() + Sync),
+) -> Result<u64> {
+    let resume = partial.exists() && resumable(partial, cfg);
+    if !resume && partial.exists() {
+        std::fs::remove_dir_all(partial).with_context(|| {
+            format!("cannot remove the unfinished series {}", partial.display())
+        })?;
+    }
+    std::fs::create_dir_all(partial)
+        .with_context(|| format!("cannot create {}", partial.display()))?;
+    let opts = RunOptions {
+        resume,
+        interrupt,
+        stall_after_s,
+        ..RunOptions::quiet(threads)
+    };
+    let result = super::run_series_observed(cfg, partial, &opts, on_avalanche)?;
+    std::fs::rename(partial, folder).with_context(|| {
+        format!(
+            "cannot rename {} to {}",
+            partial.display(),
+            folder.display()
+        )
+    })?;
+    Ok(result.summary.grain_steps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_series_becomes_an_error_with_its_message() {
+        let e = guarded::<()>(|| panic!("boom at the series boundary")).unwrap_err();
+        let e = format!("{e:#}");
+        assert!(
+            e.contains("internal error") && e.contains("boom at the series boundary"),
+            "{e}"
+        );
+        assert_eq!(guarded(|| Ok(3)).unwrap(), 3);
+    }
+}

@@ -1,0 +1,213 @@
+//! Variants of a sweep's base configuration: `--vary KEY=V1,V2`,
+//! `--variant 'KEY=V KEY2=V2'`, the grid's `[vary]` and `[[variant]]`, the
+//! design that combines them (one factor at a time, or the full product)
+//! and the variants' names.
+
+use super::keys::{flatten, named_differences, value_name};
+use super::plan::SweepPlan;
+use crate::config::Config;
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+/// How the values of `vary` are combined into variants.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Design {
+    /// One factor at a time: the baseline, plus each value of each key alone.
+    #[default]
+    Ofat,
+    /// The full product of every key's values, the base's value included.
+    Full,
+}
+
+/// Name of the variant that changes nothing.
+pub const BASELINE: &str = "baseline";
+
+/// Keys set per series by the grid: a variant may not set them.
+const PER_SERIES_KEYS: [&str; 4] = ["seed", "avalanches", "silo.outlet", "protocol.gravity"];
+
+/// One configuration of a sweep's base, with its name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    /// [`BASELINE`], or its difference from the base: `key=value` pairs in
+    /// key order, joined by commas.
+    pub name: String,
+    /// The base with the variant's keys set.
+    pub config: Config,
+}
+
+/// Parse one value typed on the command line: a TOML value (`30`, `1e-8`,
+/// `true`, `"text"`) or, failing that, a bare string (`reduced_mass`).
+pub fn parse_value(text: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {text}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// `KEY=V1,V2,...` of `--vary`.
+pub fn parse_vary(arg: &str) -> Result<(String, Vec<toml::Value>)> {
+    let Some((key, values)) = arg.split_once('=') else {
+        bail!("--vary {arg:?}: expected KEY=V1,V2,... (e.g. contact.damping=reduced_mass)");
+    };
+    let values: Vec<toml::Value> = values
+        .split(',')
+        .filter(|v| !v.trim().is_empty())
+        .map(|v| parse_value(v.trim()))
+        .collect();
+    if values.is_empty() {
+        bail!("--vary {arg:?}: no value given for `{key}`");
+    }
+    Ok((key.trim().to_string(), values))
+}
+
+/// `KEY=V KEY2=V2 ...` of `--variant`.
+pub fn parse_variant(arg: &str) -> Result<toml::Table> {
+    let mut t = toml::Table::new();
+    for item in arg.split_whitespace() {
+        let Some((key, value)) = item.split_once('=') else {
+            bail!("--variant {arg:?}: expected KEY=VALUE pairs separated by spaces, got {item:?}");
+        };
+        if t.insert(key.to_string(), parse_value(value)).is_some() {
+            bail!("--variant {arg:?} sets `{key}` twice");
+        }
+    }
+    if t.is_empty() {
+        bail!("--variant {arg:?}: no KEY=VALUE given");
+    }
+    Ok(t)
+}
+
+/// Settings of dotted keys: `(key, value)` pairs.
+type KeySet = Vec<(String, toml::Value)>;
+
+/// `value` typed for the dotted `key`, checked against the defaults `known`:
+/// unknown keys, keys the grid sets per series, tables and values naming a
+/// folder are refused by name; an integer typed for a real-valued key
+/// (`silo.width=30`) is that real.
+fn checked_value(known: &toml::Value, key: &str, value: &toml::Value) -> Result<toml::Value> {
+    if PER_SERIES_KEYS.contains(&key) {
+        bail!("`{key}` is set per series by the grid (outlets, gravities, avalanches, seed): it cannot be varied");
+    }
+    let mut k = known;
+    for p in key.split('.') {
+        k = match k.as_table().and_then(|t| t.get(p)) {
+            Some(k) => k,
+            None => bail!("unknown configuration key `{key}` (see the config.toml a run writes for every key)"),
+        };
+    }
+    if k.is_table() {
+        bail!("`{key}` is a table, not a configuration key: name one of its keys (`{key}.<name>`)");
+    }
+    let v = match (k, value) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+        _ => value.clone(),
+    };
+    if let toml::Value::String(s) = &v {
+        if s.contains('/') || s.contains('\\') {
+            bail!("`{key}` = {s:?}: a value may not contain a path separator (it names a folder)");
+        }
+    }
+    Ok(v)
+}
+
+/// Set the dotted `key` of the table `value` (creating its tables).
+fn set_key(value: &mut toml::Value, key: &str, v: toml::Value) {
+    let path: Vec<&str> = key.split('.').collect();
+    let mut t = value.as_table_mut().expect("a config is a table");
+    for p in &path[..path.len() - 1] {
+        t = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .expect("known keys have tables where the defaults do");
+    }
+    t.insert(path[path.len() - 1].to_string(), v);
+}
+
+/// `base` with the dotted keys of `set` replaced (see [`checked_value`]).
+fn apply(base: &Config, set: &[(String, toml::Value)]) -> Result<Config> {
+    let known = toml::Value::try_from(Config::default().resolved()).expect("a config serialises");
+    let mut value = toml::Value::try_from(base).expect("a config serialises");
+    for (key, v) in set {
+        set_key(&mut value, key, checked_value(&known, key, v)?);
+    }
+    value
+        .try_into::<Config>()
+        .map_err(|e| anyhow::anyhow!("{}", e.message()))
+}
+
+/// The name of the variant `config` of `base`: [`BASELINE`] or its
+/// differences, `key=value` joined by commas.
+fn variant_name(base: &toml::Value, config: &Config) -> String {
+    let mut diffs = vec![];
+    let value = toml::Value::try_from(config).expect("a config serialises");
+    named_differences(base, &value, &mut diffs);
+    if diffs.is_empty() {
+        BASELINE.to_string()
+    } else {
+        diffs.join(",")
+    }
+}
+
+impl SweepPlan {
+    /// The key sets of the variants, the empty one (the baseline) first:
+    /// under [`Design::Ofat`] each value of each `vary` key alone, under
+    /// [`Design::Full`] the product of every key's values with the base's;
+    /// then each `[[variant]]`.
+    fn key_sets(&self) -> Result<Vec<KeySet>> {
+        let mut sets: Vec<KeySet> = vec![vec![]];
+        for (key, values) in &self.vary {
+            if values.is_empty() {
+                bail!("invalid grid: `vary.{key}` lists no value");
+            }
+            let one = |v: &toml::Value| vec![(key.clone(), v.clone())];
+            match self.design {
+                Design::Ofat => sets.extend(values.iter().map(one)),
+                Design::Full => {
+                    let mut next = vec![];
+                    for set in &sets {
+                        next.push(set.clone());
+                        for v in values {
+                            let mut s = set.clone();
+                            s.extend(one(v));
+                            next.push(s);
+                        }
+                    }
+                    sets = next;
+                }
+            }
+        }
+        for table in &self.variants {
+            let mut set = vec![];
+            flatten(table, "", &mut set);
+            if set.is_empty() {
+                bail!("invalid grid: a [[variant]] sets no key");
+            }
+            sets.push(set);
+        }
+        Ok(sets)
+    }
+
+    /// The variants of the base, baseline first (see
+    /// [`SweepPlan::key_sets`]). Variants that come out equal to an earlier
+    /// one are dropped.
+    pub fn variants(&self) -> Result<Vec<Variant>> {
+        let base = toml::Value::try_from(&self.base).expect("a config serialises");
+        let mut out: Vec<Variant> = vec![];
+        for set in self.key_sets()? {
+            let config = apply(&self.base, &set).with_context(|| {
+                let keys: Vec<String> = set
+                    .iter()
+                    .map(|(k, v)| format!("{k}={}", value_name(v)))
+                    .collect();
+                format!("invalid variant {}", keys.join(" "))
+            })?;
+            if !out.iter().any(|v| v.config == config) {
+                let name = variant_name(&base, &config);
+                out.push(Variant { name, config });
+            }
+        }
+        Ok(out)
+    }
+}
