@@ -1,49 +1,21 @@
 //! Bad input: each gives a clear message naming the problem, a non-zero exit,
 //! and leaves existing results alone.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn silo(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_silo"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{bad_configs, finish as silo, run_args};
 
 /// Every file in `tests/bad_configs/` is rejected with the message its first
 /// line names (`# expect: ...`), before anything is written.
 #[test]
 fn every_rejected_configuration_says_why() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_configs");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    files.sort();
+    let files = bad_configs();
     assert!(files.len() >= 20);
     let tmp = tempfile::tempdir().unwrap();
-    for f in files {
-        let text = std::fs::read_to_string(&f).unwrap();
-        let expect = text
-            .lines()
-            .next()
-            .unwrap()
-            .strip_prefix("# expect: ")
-            .expect("first line: # expect: ...");
+    for (f, _, expect) in files {
+        let expect = expect.as_str();
         let out = tmp.path().join(f.file_stem().unwrap());
-        let (ok, err) = silo(&[
-            "run",
-            "--quiet",
-            "--config",
-            f.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let (ok, err) = silo(&run_args(&f, &out, &[]));
         assert!(!ok, "{} was accepted", f.display());
         assert!(
             err.contains(expect),

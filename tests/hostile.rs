@@ -8,12 +8,15 @@
 //! nothing was written. Every file of `tests/bad_configs/` is also fed to
 //! every subcommand that takes a configuration.
 
+mod common;
+
+use common::{
+    assert_same_avalanches, bad_configs, killed_run, run_args, tiny_config, PANIC_SIGNS, TINY,
+};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
 
 struct Output {
     code: Option<i32>,
@@ -65,13 +68,7 @@ fn silo_in(cwd: &Path, args: &[String], limit: Duration) -> Output {
 }
 
 fn no_panic(what: &str, o: &Output) {
-    for bad in [
-        "panicked",
-        "stack backtrace",
-        "RUST_BACKTRACE",
-        "internal error",
-        "memory allocation",
-    ] {
+    for bad in PANIC_SIGNS {
         assert!(
             !o.stderr.contains(bad) && !o.stdout.contains(bad),
             "{what}: {bad:?} in the output\n{}",
@@ -495,21 +492,9 @@ fn every_hostile_command_is_refused_cleanly_and_writes_nothing() {
 /// subcommand that reads a configuration.
 #[test]
 fn every_rejected_configuration_is_refused_by_every_subcommand() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_configs");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    files.sort();
     let input = tempfile::tempdir().unwrap();
-    for f in files {
-        let text = std::fs::read_to_string(&f).unwrap();
-        let expect = text
-            .lines()
-            .next()
-            .unwrap()
-            .strip_prefix("# expect: ")
-            .expect("first line: # expect: ...");
+    for (f, text, expect) in bad_configs() {
+        let expect = expect.as_str();
         let p = f.to_str().unwrap().to_string();
         let commands: [&[&str]; 4] = [
             &["run", "--quiet", "--config", &p, "--out", "out"],
@@ -572,56 +557,26 @@ fn every_rejected_configuration_is_refused_by_every_subcommand() {
     }
 }
 
-fn run_ok(cwd: &Path, args: &[&str]) -> Output {
-    let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+fn run_ok<S: AsRef<str>>(cwd: &Path, args: &[S]) -> Output {
+    let args: Vec<String> = args.iter().map(|s| s.as_ref().to_string()).collect();
     let o = silo_in(cwd, &args, Duration::from_secs(300));
     no_panic(&format!("{args:?}"), &o);
     o
 }
 
-/// A run killed once it has a checkpoint: `(folder, checkpoint path)`.
-fn killed_run(dir: &Path) -> (PathBuf, PathBuf) {
-    std::fs::create_dir_all(dir).unwrap();
-    let cfg = dir.join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
-    let run = dir.join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_silo"))
-        .args(["run", "--quiet", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&run)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let ck = run.join("checkpoint/replica-000.bin");
-    while !ck.exists() {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    (run, ck)
+/// The uninterrupted run of [`TINY`] into `dir/name`: `(config, folder)`.
+fn tiny_reference(dir: &Path, name: &str) -> (PathBuf, PathBuf) {
+    let (cfg, out) = (tiny_config(dir), dir.join(name));
+    let o = run_ok(dir, &run_args(&cfg, &out, &[]));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    (cfg, out)
 }
 
 #[test]
 fn a_damaged_checkpoint_is_refused_as_damaged_and_older_formats_resume_with_a_warning() {
     let tmp = tempfile::tempdir().unwrap();
     // The uninterrupted reference.
-    let cfg = tmp.path().join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
-    let full = tmp.path().join("full");
-    let o = run_ok(
-        tmp.path(),
-        &[
-            "run",
-            "--quiet",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            full.to_str().unwrap(),
-        ],
-    );
-    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let (_, full) = tiny_reference(tmp.path(), "full");
     let (run, ck) = killed_run(tmp.path());
     let good = std::fs::read(&ck).unwrap();
     assert_eq!(
@@ -770,21 +725,7 @@ fn a_checkpoint_is_compared_by_value_so_an_added_default_key_does_not_block_it()
 #[test]
 fn an_interrupted_overwrite_never_leaves_old_results_beside_the_new_config() {
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = tmp.path().join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
-    let out = tmp.path().join("r");
-    let o = run_ok(
-        tmp.path(),
-        &[
-            "run",
-            "--quiet",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-    );
-    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let (cfg, out) = tiny_reference(tmp.path(), "r");
     let old_config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
     // Overwrite with another seed, and kill it as soon as its config is there.
@@ -821,34 +762,11 @@ fn an_interrupted_overwrite_never_leaves_old_results_beside_the_new_config() {
 #[test]
 fn a_run_that_makes_no_progress_stops_with_its_checkpoint_and_resumes_identically() {
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = tmp.path().join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
-    let full = tmp.path().join("full");
-    let o = run_ok(
-        tmp.path(),
-        &[
-            "run",
-            "--quiet",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            full.to_str().unwrap(),
-        ],
-    );
-    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let (cfg, full) = tiny_reference(tmp.path(), "full");
     let run = tmp.path().join("stalled");
     let o = run_ok(
         tmp.path(),
-        &[
-            "run",
-            "--quiet",
-            "--stall-after",
-            "0.000001",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            run.to_str().unwrap(),
-        ],
+        &run_args(&cfg, &run, &["--stall-after", "0.000001"]),
     );
     assert_eq!(o.code, Some(1), "{}", o.stderr);
     assert!(
@@ -863,10 +781,7 @@ fn a_run_that_makes_no_progress_stops_with_its_checkpoint_and_resumes_identicall
         &["run", "--quiet", "--resume", run.to_str().unwrap()],
     );
     assert_eq!(o.code, Some(0), "{}", o.stderr);
-    assert_eq!(
-        std::fs::read(run.join("avalanches.csv")).unwrap(),
-        std::fs::read(full.join("avalanches.csv")).unwrap()
-    );
+    assert_same_avalanches(&run, &full);
 }
 
 #[test]
@@ -879,17 +794,7 @@ fn an_avalanche_that_never_clogs_stops_at_its_limit_in_simulated_time() {
     )
     .unwrap();
     let out = tmp.path().join("r");
-    let o = run_ok(
-        tmp.path(),
-        &[
-            "run",
-            "--quiet",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-    );
+    let o = run_ok(tmp.path(), &run_args(&cfg, &out, &[]));
     assert_eq!(o.code, Some(1), "{}", o.stderr);
     assert!(
         o.stderr.contains("protocol.avalanche_max_tau") && o.stderr.contains("has not clogged"),

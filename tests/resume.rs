@@ -2,17 +2,14 @@
 //! a torn log line, a full disk, a checkpoint of another version, and a
 //! broken integration.
 
+mod common;
+
+use common::{assert_same_avalanches, finish, kill_run_when, run_args, silo, tiny_config};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
-
-fn silo() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_silo"))
-}
-
-fn spawn(args: &[&str]) -> Child {
+fn spawn<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Child {
     silo()
         .args(args)
         .stdout(Stdio::null())
@@ -21,27 +18,10 @@ fn spawn(args: &[&str]) -> Child {
         .unwrap()
 }
 
-fn finish(args: &[&str]) -> (bool, String) {
-    let out = silo().args(args).output().unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 /// The uninterrupted run of the tiny series, into `dir/full`.
 fn reference(dir: &Path) -> std::path::PathBuf {
-    let cfg = dir.join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
     let full = dir.join("full");
-    let (ok, err) = finish(&[
-        "run",
-        "--quiet",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        full.to_str().unwrap(),
-    ]);
+    let (ok, err) = finish(&run_args(&tiny_config(dir), &full, &[]));
     assert!(ok, "{err}");
     full
 }
@@ -62,16 +42,7 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
     let full = reference(tmp.path());
     let run = tmp.path().join("killed");
     let cfg = tmp.path().join("tiny.toml");
-    let mut child = spawn(&[
-        "run",
-        "--quiet",
-        "--checkpoint-every",
-        "0.05",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-    ]);
+    let mut child = spawn(&run_args(&cfg, &run, &["--checkpoint-every", "0.05"]));
     // Pseudo-random delays from a fixed seed (an LCG): 100-350 ms.
     let mut seed: u64 = 2026;
     let mut delay = || {
@@ -126,14 +97,7 @@ fn sigterm_checkpoints_and_says_how_to_resume() {
     let full = reference(tmp.path());
     let run = tmp.path().join("terminated");
     let cfg = tmp.path().join("tiny.toml");
-    let child = spawn(&[
-        "run",
-        "--quiet",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-    ]);
+    let child = spawn(&run_args(&cfg, &run, &[]));
     std::thread::sleep(Duration::from_millis(400));
     let status = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
@@ -158,10 +122,7 @@ fn sigterm_checkpoints_and_says_how_to_resume() {
         !run.join("checkpoint").exists(),
         "a finished series drops its checkpoints"
     );
-    assert_eq!(
-        std::fs::read(run.join("avalanches.csv")).unwrap(),
-        std::fs::read(full.join("avalanches.csv")).unwrap()
-    );
+    assert_same_avalanches(&run, &full);
 }
 
 #[test]
@@ -170,24 +131,13 @@ fn a_torn_log_line_is_repaired_on_resume() {
     let full = reference(tmp.path());
     let run = tmp.path().join("torn");
     let cfg = tmp.path().join("tiny.toml");
-    let mut child = spawn(&[
-        "run",
-        "--quiet",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-    ]);
-    // Wait for some avalanches in replica 0's log, then kill.
+    // Wait (4 s at most) for some avalanches in replica 0's log, then kill.
     let log = run.join("replicas/replica-000.csv");
-    for _ in 0..200 {
-        std::thread::sleep(Duration::from_millis(20));
-        if std::fs::read_to_string(&log).is_ok_and(|t| t.lines().count() >= 3) {
-            break;
-        }
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let polls = std::cell::Cell::new(0);
+    kill_run_when(&cfg, &run, Duration::from_millis(20), || {
+        polls.set(polls.get() + 1);
+        polls.get() > 200 || std::fs::read_to_string(&log).is_ok_and(|t| t.lines().count() >= 3)
+    });
     let mut text = std::fs::read(&log).unwrap();
     text.extend_from_slice(b"0,99,12,false,tr"); // killed halfway through a row
     std::fs::write(&log, text).unwrap();
@@ -197,10 +147,7 @@ fn a_torn_log_line_is_repaired_on_resume() {
         err.contains("repaired its avalanche log (torn last line: true"),
         "{err}"
     );
-    assert_eq!(
-        std::fs::read(run.join("avalanches.csv")).unwrap(),
-        std::fs::read(full.join("avalanches.csv")).unwrap()
-    );
+    assert_same_avalanches(&run, &full);
     // The per-replica logs hold exactly the final records.
     let pooled = std::fs::read_to_string(run.join("avalanches.csv")).unwrap();
     let r0 = std::fs::read_to_string(&log).unwrap();
@@ -228,15 +175,7 @@ fn a_full_disk_gives_a_clear_error_and_no_file_that_claims_completion() {
     let run = tmp.path().join("nospace");
     std::fs::create_dir_all(run.join("checkpoint")).unwrap();
     std::os::unix::fs::symlink("/dev/full", run.join("checkpoint/replica-000.tmp")).unwrap();
-    let (ok, err) = finish(&[
-        "run",
-        "--quiet",
-        "--overwrite",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-    ]);
+    let (ok, err) = finish(&run_args(&cfg, &run, &["--overwrite"]));
     assert!(!ok);
     assert!(
         err.contains("replica-000.bin") && err.contains("No space left"),
@@ -252,20 +191,8 @@ fn a_checkpoint_of_another_version_or_configuration_is_refused() {
     // A run killed once it has a checkpoint (a finished run removes its own).
     let full = tmp.path().join("killed");
     let cfg = tmp.path().join("tiny.toml");
-    let mut child = spawn(&[
-        "run",
-        "--quiet",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        full.to_str().unwrap(),
-    ]);
     let ck = full.join("checkpoint/replica-000.bin");
-    while !ck.exists() {
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    kill_run_when(&cfg, &full, Duration::from_millis(10), || ck.exists());
     let good = std::fs::read(&ck).unwrap();
     let mut other = good.clone();
     other[..4].copy_from_slice(&999u32.to_le_bytes()); // the format number leads the file
@@ -287,14 +214,7 @@ fn a_checkpoint_of_another_version_or_configuration_is_refused() {
     assert!(!ok && err.contains("another configuration"), "{err}");
     // Nothing to resume in a finished run.
     let done = tmp.path().join("done");
-    let (ok, _) = finish(&[
-        "run",
-        "--quiet",
-        "--config",
-        tmp.path().join("tiny.toml").to_str().unwrap(),
-        "--out",
-        done.to_str().unwrap(),
-    ]);
+    let (ok, _) = finish(&run_args(&tmp.path().join("tiny.toml"), &done, &[]));
     assert!(ok);
     let (ok, err) = finish(&["run", "--quiet", "--resume", done.to_str().unwrap()]);
     assert!(!ok && err.contains("nothing to resume"), "{err}");

@@ -8,7 +8,9 @@
 //! Without one they print a note and pass, unless `SILO_SLURM=1` (set by
 //! `.ci/run`), where they fail instead.
 
-use silo::config::Config;
+mod common;
+
+use common::{copy_of, s, snapshot, summary_sans_timing, tiny_plan as plan};
 use silo::study::slurm::{self, SlurmOptions};
 use silo::study::TaskState;
 use silo::study::{run_sweep, SweepOptions, SweepPlan};
@@ -16,26 +18,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::{Mutex, OnceLock};
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 
 const SILO: &str = env!("CARGO_BIN_EXE_silo");
 
-fn plan() -> SweepPlan {
-    let mut base = Config::default();
-    base.silo.width = 8.0;
-    base.silo.grains = 60;
-    base.protocol.clog_window = 3000;
-    SweepPlan {
-        outlets: vec![2.5, 2.75],
-        gravities: vec![0.5, 1.0],
-        avalanches: 2,
-        seed: 11,
-        base,
-        ..SweepPlan::default()
-    }
-}
-
-/// [`plan`] as a grid file, with a `[slurm]` table.
+/// [`plan`] (`tiny_plan`) as a grid file, with a `[slurm]` table.
 const GRID: &str = "outlets = [2.5, 2.75]\ngravities = [0.5, 1]\navalanches = 2\nseed = 11\n\
                     [base.silo]\nwidth = 8\ngrains = 60\n[base.protocol]\nclog_window = 3000\n\
                     [slurm]\njob_name = \"silo-test\"\nthrottle = 2\n";
@@ -85,44 +72,10 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn write_grid(dir: &Path) -> PathBuf {
     let g = dir.join("grid.toml");
     std::fs::write(&g, GRID).unwrap();
     g
-}
-
-/// `summary.json` without what depends on the machine's speed.
-fn summary_sans_timing(path: &Path) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
-    let m = v.as_object_mut().unwrap();
-    m.remove("wall_seconds");
-    m.remove("grain_steps_per_second");
-    v
-}
-
-/// Every file below `dir`: relative path -> (bytes, mtime).
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (Vec<u8>, SystemTime)> {
-    fn walk(root: &Path, p: &Path, out: &mut BTreeMap<PathBuf, (Vec<u8>, SystemTime)>) {
-        for e in std::fs::read_dir(p).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let mtime = std::fs::metadata(&p).unwrap().modified().unwrap();
-                out.insert(
-                    p.strip_prefix(root).unwrap().into(),
-                    (std::fs::read(&p).unwrap(), mtime),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
 }
 
 /// The series of `dir` are those of the local sweep: the same folders and
@@ -174,17 +127,6 @@ fn assert_analysis_as_local(dir: &Path) {
             "analysis/{p:?} differs from the local sweep's"
         );
     }
-}
-
-fn copy_of(src: &Path) -> (tempfile::TempDir, PathBuf) {
-    let tmp = tempfile::tempdir().unwrap();
-    let dst = tmp.path().join("sweep");
-    for (rel, (bytes, _)) in snapshot(src) {
-        let p = dst.join(rel);
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        std::fs::write(p, bytes).unwrap();
-    }
-    (tmp, dst)
 }
 
 fn state_of(dir: &Path) -> Vec<TaskState> {
@@ -301,18 +243,7 @@ fn the_cli_writes_the_job_from_the_grid_slurm_table_and_flags_and_runs_nothing()
     let tmp = tempfile::tempdir().unwrap();
     let grid = write_grid(tmp.path());
     let dir = tmp.path().join("sweep");
-    let out = ok(&[
-        "sweep",
-        "--grid",
-        s(&grid),
-        "--out",
-        s(&dir),
-        "--slurm",
-        "--time",
-        "5:00",
-        "--mem",
-        "500M",
-    ]);
+    let out = sweep_grid(&grid, &dir, &["--slurm", "--time", "5:00", "--mem", "500M"]);
     assert!(
         out.contains("sweep.sbatch") && out.contains("sbatch "),
         "{out}"
@@ -383,7 +314,7 @@ fn sweep_tasks_run_by_hand_equal_the_local_sweep_and_are_idempotent() {
     let tmp = tempfile::tempdir().unwrap();
     let grid = write_grid(tmp.path());
     let dir = tmp.path().join("sweep");
-    ok(&["sweep", "--grid", s(&grid), "--out", s(&dir), "--slurm"]);
+    sweep_grid(&grid, &dir, &["--slurm"]);
     // Any order, any threads: the results are the local sweep's.
     for (i, threads) in [(3, "1"), (0, "2"), (2, "1"), (1, "1")] {
         let out = ok(&[
@@ -457,7 +388,7 @@ fn status_tells_done_running_failed_and_to_do_and_a_killed_task_is_redone() {
     let tmp = tempfile::tempdir().unwrap();
     let grid = write_grid(tmp.path());
     let dir = tmp.path().join("sweep");
-    ok(&["sweep", "--grid", s(&grid), "--out", s(&dir), "--slurm"]);
+    sweep_grid(&grid, &dir, &["--slurm"]);
     let st = ok(&["sweep", "status", s(&dir)]);
     assert!(
         st.contains("4 series: 0 done, 0 running, 0 failed, 4 to do"),
@@ -603,6 +534,38 @@ fn wait_for(job: &str, limit: Duration) {
     }
 }
 
+/// On a real cluster (else `None`: the test is skipped): the cluster to
+/// this test alone, the local sweep made, and in a fresh folder a grid file
+/// and the sweep folder to submit it into.
+fn cluster_sweep() -> Option<(
+    std::sync::MutexGuard<'static, ()>,
+    tempfile::TempDir,
+    PathBuf,
+    PathBuf,
+)> {
+    if !cluster() {
+        return None;
+    }
+    let one = cluster_lock();
+    local();
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = write_grid(tmp.path());
+    let dir = tmp.path().join("sweep");
+    Some((one, tmp, grid, dir))
+}
+
+/// `silo sweep --grid GRID --out DIR ARGS...`, which must succeed: its stdout.
+fn sweep_grid(grid: &Path, dir: &Path, args: &[&str]) -> String {
+    let mut all = vec!["sweep", "--grid", s(grid), "--out", s(dir)];
+    all.extend(args);
+    ok(&all)
+}
+
+/// `silo sweep --grid DIR/sweep.toml --out DIR --submit`: its stdout.
+fn resubmit(dir: &Path) -> String {
+    sweep_grid(&dir.join("sweep.toml"), dir, &["--submit"])
+}
+
 fn logs(dir: &Path) -> Vec<String> {
     (0..4)
         .map(|i| {
@@ -613,16 +576,11 @@ fn logs(dir: &Path) -> Vec<String> {
 
 #[test]
 fn slurm_array_submitted_and_waited_for_is_all_done_and_equals_the_local_sweep() {
-    if !cluster() {
+    let Some((_one, _tmp, grid, dir)) = cluster_sweep() else {
         return;
-    }
-    let _one = cluster_lock();
-    local();
-    let tmp = tempfile::tempdir().unwrap();
-    let grid = write_grid(tmp.path());
-    let dir = tmp.path().join("sweep");
+    };
     let t0 = Instant::now();
-    let out = ok(&["sweep", "--grid", s(&grid), "--out", s(&dir), "--submit"]);
+    let out = sweep_grid(&grid, &dir, &["--submit"]);
     let job = job_id(&out);
     wait_for(&job, Duration::from_secs(180));
     eprintln!(
@@ -644,38 +602,17 @@ fn slurm_array_submitted_and_waited_for_is_all_done_and_equals_the_local_sweep()
     assert_same_as_local(&dir);
     assert_analysis_as_local(&dir);
     // Submitting again has nothing to do.
-    let out = ok(&[
-        "sweep",
-        "--grid",
-        s(&dir.join("sweep.toml")),
-        "--out",
-        s(&dir),
-        "--submit",
-    ]);
+    let out = resubmit(&dir);
     assert!(out.contains("nothing to submit"), "{out}");
 }
 
 #[test]
 fn slurm_array_cancelled_part_way_and_resubmitted_redoes_only_the_unfinished() {
-    if !cluster() {
+    let Some((_one, _tmp, grid, dir)) = cluster_sweep() else {
         return;
-    }
-    let _one = cluster_lock();
-    local();
-    let tmp = tempfile::tempdir().unwrap();
-    let grid = write_grid(tmp.path());
-    let dir = tmp.path().join("sweep");
+    };
     // One task at a time, cancelled once the first is done and the second runs.
-    let out = ok(&[
-        "sweep",
-        "--grid",
-        s(&grid),
-        "--out",
-        s(&dir),
-        "--submit",
-        "--throttle",
-        "1",
-    ]);
+    let out = sweep_grid(&grid, &dir, &["--submit", "--throttle", "1"]);
     let first = job_id(&out);
     let t0 = Instant::now();
     loop {
@@ -716,14 +653,7 @@ fn slurm_array_cancelled_part_way_and_resubmitted_redoes_only_the_unfinished() {
     }
 
     // Resubmit: only the unfinished are submitted, and they finish.
-    let out = ok(&[
-        "sweep",
-        "--grid",
-        s(&dir.join("sweep.toml")),
-        "--out",
-        s(&dir),
-        "--submit",
-    ]);
+    let out = resubmit(&dir);
     let second = job_id(&out);
     assert!(out.contains(&format!("{} of 4 tasks", 4 - done)), "{out}");
     wait_for(&second, Duration::from_secs(180));

@@ -3,28 +3,15 @@
 //! series to about a second; one 2 x 2 sweep is shared by the tests that
 //! only read it (they work on copies when they change anything).
 
+mod common;
+
+use common::{copy_of, snapshot, summary_sans_timing, tiny_plan as plan};
 use silo::config::Config;
 use silo::series::{self, RunOptions};
 use silo::study::{run_sweep, SweepOptions, SweepPlan};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::time::SystemTime;
-
-fn plan() -> SweepPlan {
-    let mut base = Config::default();
-    base.silo.width = 8.0;
-    base.silo.grains = 60;
-    base.protocol.clog_window = 3000;
-    SweepPlan {
-        outlets: vec![2.5, 2.75],
-        gravities: vec![0.5, 1.0],
-        avalanches: 2,
-        seed: 11,
-        base,
-        ..SweepPlan::default()
-    }
-}
 
 fn opts(jobs: usize) -> SweepOptions {
     SweepOptions {
@@ -49,53 +36,11 @@ fn shared() -> &'static Path {
     })
 }
 
-/// Every file below `dir`: relative path -> (bytes, mtime).
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (Vec<u8>, SystemTime)> {
-    fn walk(root: &Path, p: &Path, out: &mut BTreeMap<PathBuf, (Vec<u8>, SystemTime)>) {
-        for e in std::fs::read_dir(p).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let mtime = std::fs::metadata(&p).unwrap().modified().unwrap();
-                out.insert(
-                    p.strip_prefix(root).unwrap().into(),
-                    (std::fs::read(&p).unwrap(), mtime),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
 fn contents(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     snapshot(dir)
         .into_iter()
         .map(|(k, (b, _))| (k, b))
         .collect()
-}
-
-/// A copy of `src` in a fresh temporary folder.
-fn copy_of(src: &Path) -> (tempfile::TempDir, PathBuf) {
-    let tmp = tempfile::tempdir().unwrap();
-    let dst = tmp.path().join("sweep");
-    for (rel, (bytes, _)) in snapshot(src) {
-        let p = dst.join(rel);
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        std::fs::write(p, bytes).unwrap();
-    }
-    (tmp, dst)
-}
-
-/// `summary.json` without what depends on the machine's speed.
-fn summary_sans_timing(path: &Path) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
-    let m = v.as_object_mut().unwrap();
-    m.remove("wall_seconds");
-    m.remove("grain_steps_per_second");
-    v
 }
 
 const FOLDERS: [(&str, f64, f64); 4] = [

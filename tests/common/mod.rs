@@ -1,0 +1,175 @@
+//! Helpers shared by the integration tests that run the `silo` binary
+//! (each test file uses some of them).
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, SystemTime};
+
+/// A series of a few seconds: two replicas of a small silo.
+pub const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
+
+/// What a panic, an abort or a backtrace prints: never in silo's output.
+pub const PANIC_SIGNS: [&str; 5] = [
+    "panicked",
+    "stack backtrace",
+    "RUST_BACKTRACE",
+    "internal error",
+    "memory allocation",
+];
+
+/// A sweep of four tiny series (about a second each): D = 2.5, 2.75 x
+/// Gamma = 0.5, 1, two avalanches each, seed 11.
+pub fn tiny_plan() -> silo::study::SweepPlan {
+    let mut base = silo::config::Config::default();
+    base.silo.width = 8.0;
+    base.silo.grains = 60;
+    base.protocol.clog_window = 3000;
+    silo::study::SweepPlan {
+        outlets: vec![2.5, 2.75],
+        gravities: vec![0.5, 1.0],
+        avalanches: 2,
+        seed: 11,
+        base,
+        ..silo::study::SweepPlan::default()
+    }
+}
+
+/// The `silo` binary under test.
+pub fn silo() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_silo"))
+}
+
+/// `silo args` to the end: whether it succeeded, and its stderr.
+pub fn finish<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> (bool, String) {
+    let out = silo().args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// [`TINY`] written to `dir/tiny.toml`.
+pub fn tiny_config(dir: &Path) -> PathBuf {
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    cfg
+}
+
+/// `run --quiet --config CFG --out OUT`, then `extra`.
+pub fn run_args(cfg: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> = ["run", "--quiet", "--config", s(cfg), "--out", s(out)]
+        .iter()
+        .map(|a| a.to_string())
+        .collect();
+    args.extend(extra.iter().map(|a| a.to_string()));
+    args
+}
+
+/// A path as the `&str` a command line takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Start `silo run` of `cfg` into `out` and kill it once `until()` holds
+/// (asked every `poll`).
+pub fn kill_run_when(cfg: &Path, out: &Path, poll: Duration, until: impl Fn() -> bool) {
+    let mut child = silo()
+        .args(run_args(cfg, out, &[]))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    while !until() {
+        std::thread::sleep(poll);
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+/// A run of [`TINY`] in `dir/killed`, killed once it has a checkpoint:
+/// `(folder, checkpoint path)`.
+pub fn killed_run(dir: &Path) -> (PathBuf, PathBuf) {
+    std::fs::create_dir_all(dir).unwrap();
+    let cfg = tiny_config(dir);
+    let run = dir.join("killed");
+    let ck = run.join("checkpoint/replica-000.bin");
+    kill_run_when(&cfg, &run, Duration::from_millis(5), || ck.exists());
+    (run, ck)
+}
+
+/// `run/avalanches.csv` is byte for byte that of the uninterrupted `full`.
+pub fn assert_same_avalanches(run: &Path, full: &Path) {
+    assert_eq!(
+        std::fs::read(run.join("avalanches.csv")).unwrap(),
+        std::fs::read(full.join("avalanches.csv")).unwrap()
+    );
+}
+
+/// Every file of `tests/bad_configs/` in name order, with its text and
+/// the message its first line expects (`# expect: ...`).
+pub fn bad_configs() -> Vec<(PathBuf, String, String)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_configs");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let expect = text
+                .lines()
+                .next()
+                .unwrap()
+                .strip_prefix("# expect: ")
+                .expect("first line: # expect: ...")
+                .to_string();
+            (f, text, expect)
+        })
+        .collect()
+}
+
+/// Every file below `dir`: relative path -> (bytes, mtime).
+pub fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (Vec<u8>, SystemTime)> {
+    fn walk(root: &Path, p: &Path, out: &mut BTreeMap<PathBuf, (Vec<u8>, SystemTime)>) {
+        for e in std::fs::read_dir(p).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let mtime = std::fs::metadata(&p).unwrap().modified().unwrap();
+                out.insert(
+                    p.strip_prefix(root).unwrap().into(),
+                    (std::fs::read(&p).unwrap(), mtime),
+                );
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// A copy of `src` in a fresh temporary folder, as `TMP/sweep`.
+pub fn copy_of(src: &Path) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dst = tmp.path().join("sweep");
+    for (rel, (bytes, _)) in snapshot(src) {
+        let p = dst.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+    (tmp, dst)
+}
+
+/// `summary.json` without what depends on the machine's speed.
+pub fn summary_sans_timing(path: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    let m = v.as_object_mut().unwrap();
+    m.remove("wall_seconds");
+    m.remove("grain_steps_per_second");
+    v
+}
