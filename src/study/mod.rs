@@ -10,13 +10,15 @@
 //! DIR/series/<variant>/D3_G0.1/  the same, in a plan with variants
 //! ```
 //!
-//! - [`plan`]: the grid file and the plan ([`SweepPlan`]), its one set of
-//!   defaults, its series ([`SeriesSpec`]) and their seeds and folders;
-//! - [`variants`]: `--vary`, `--variant`, the design, the variants' names;
-//! - [`run`]: running the series here ([`run_sweep`]), or one alone
-//!   ([`run_series_at`]); [`report`]: what a local sweep did;
+//! - `plan.rs`: the plan ([`SweepPlan`]) with its one set of defaults, its
+//!   series ([`SeriesSpec`]) and their seeds and folders; `grid.rs`: the
+//!   grid file ([`Grid`]) and the flags over it ([`PlanArgs`]);
+//! - `variants.rs`: `--vary`, `--variant`, the [`Design`], the variants' names;
+//! - `run.rs`: running the series here ([`run_sweep`]), or one alone
+//!   ([`run_series_at`]); `folder.rs`: the sweep folder against the plan;
+//!   `report.rs`: what a local sweep did ([`SweepReport`]);
 //! - [`slurm`]: the sweep as a SLURM job array (script, submission, tasks);
-//! - [`status`]: where every series of a sweep stands (`silo sweep status`);
+//! - `status.rs`: where every series of a sweep stands ([`status`], `silo sweep status`);
 //! - [`bench`]: the standard benchmark (`silo bench`).
 //!
 //! A series is written into `<name>.partial` and renamed to `<name>` when
@@ -32,17 +34,18 @@
 
 pub mod bench;
 mod folder;
+mod grid;
 mod keys;
-pub mod plan;
-pub mod report;
-pub mod run;
+mod plan;
+mod report;
+mod run;
 pub mod slurm;
-pub mod status;
-pub mod variants;
+mod status;
+mod variants;
 
+pub use grid::{number_list, Grid, PlanArgs};
 pub use plan::{
-    number_list, series_folder, series_seed, Grid, PlanArgs, SeriesSpec, SweepPlan, PARTIAL_SUFFIX,
-    PLAN_FILE, SERIES_DIR,
+    series_folder, series_seed, SeriesSpec, SweepPlan, PARTIAL_SUFFIX, PLAN_FILE, SERIES_DIR,
 };
 pub use report::{Outcome, SeriesReport, SweepReport};
 pub use run::{prepare_dir, run_series_at, run_sweep, SweepOptions};
