@@ -8,10 +8,12 @@ use silo_analysis::{input, stats};
 
 #[test]
 fn summary_json_and_the_analysis_give_the_same_numbers_for_the_same_series() {
-    let mut cfg = Config::default();
-    cfg.seed = 11;
-    cfg.avalanches = 30;
-    cfg.replicas = 2;
+    let mut cfg = Config {
+        seed: 11,
+        avalanches: 30,
+        replicas: 2,
+        ..Config::default()
+    };
     cfg.silo.width = 8.0;
     cfg.silo.grains = 60;
     cfg.silo.outlet = 2.5;
