@@ -14,6 +14,11 @@ use silo::series::{self, RunOptions};
 use silo::silo::arch::Removal;
 use silo::silo::{Geometry, OutletConvention, Reinjection};
 
+/// The heights of the replica's grains' centres.
+fn heights(r: &Replica) -> impl Iterator<Item = f64> + '_ {
+    r.state.silo.world.pos.iter().map(|p| p[1])
+}
+
 fn small_config(grains: u32) -> Config {
     let mut c = Config::default();
     c.silo.width = 8.0;
@@ -142,15 +147,7 @@ fn top_reinjection_releases_grains_at_a_fixed_height_above_the_settled_pile() {
     c.silo.reinjection = Reinjection::Top;
     c.silo.reinjection_height = 5.0;
     let mut r = opened(&c);
-    let top = r
-        .state
-        .silo
-        .world
-        .pos
-        .iter()
-        .map(|p| p[1])
-        .fold(f64::MIN, f64::max)
-        + RADIUS;
+    let top = heights(&r).fold(f64::MIN, f64::max) + RADIUS;
     assert_eq!(r.state.settled_top, Some(top));
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for g in [0, 17, 42] {
@@ -289,14 +286,7 @@ fn a_base_of_spacing_one_and_a_half_holds_every_grain() {
     c.protocol.gravity = 3.0;
     c.avalanches = 2;
     let mut r = opened(&c);
-    let lowest = r
-        .state
-        .silo
-        .world
-        .pos
-        .iter()
-        .map(|p| p[1])
-        .fold(f64::MAX, f64::min);
+    let lowest = heights(&r).fold(f64::MAX, f64::min);
     // A grain between two base grains 1.5 apart sits sqrt(1 - 0.75^2) = 0.66 up.
     assert!(lowest > 0.6, "lowest centre {lowest}");
     // ...and once open, grains leave only through the outlet (a grain

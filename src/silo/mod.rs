@@ -624,29 +624,27 @@ impl Silo {
                 return Err(fail(k, "y", y, "far below the outlet, never relocated"));
             }
         }
+        // The deepest contacts: with another grain, and with a base grain.
         let overlap = |a: [f64; 2], b: [f64; 2]| {
             2.0 * RADIUS - ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
         };
-        for p in &w.neighbours.pairs {
-            let xi = overlap(w.pos[p.i as usize], w.pos[p.j as usize]);
-            if xi > MAX_OVERLAP {
-                return Err(fail(
-                    p.i as usize,
-                    "overlap",
-                    xi,
-                    "deeper than 0.1 d with another grain",
-                ));
-            }
-        }
-        for p in &w.neighbours.anchored {
-            let xi = overlap(w.pos[p.i as usize], w.fixed[p.j as usize]);
-            if xi > MAX_OVERLAP {
-                return Err(fail(
-                    p.i as usize,
-                    "overlap",
-                    xi,
-                    "deeper than 0.1 d with a base grain",
-                ));
+        for (pairs, other, what) in [
+            (
+                &w.neighbours.pairs,
+                &w.pos,
+                "deeper than 0.1 d with another grain",
+            ),
+            (
+                &w.neighbours.anchored,
+                &w.fixed,
+                "deeper than 0.1 d with a base grain",
+            ),
+        ] {
+            for p in pairs {
+                let xi = overlap(w.pos[p.i as usize], other[p.j as usize]);
+                if xi > MAX_OVERLAP {
+                    return Err(fail(p.i as usize, "overlap", xi, what));
+                }
             }
         }
         Ok(())
