@@ -110,6 +110,54 @@ fn open(r: &mut Replica) -> Result<()> {
     Ok(())
 }
 
+/// Wall and CPU seconds (of this thread) of `n` calls of `step`.
+fn timed<E>(
+    n: u64,
+    mut step: impl FnMut() -> std::result::Result<(), E>,
+) -> std::result::Result<(f64, f64), E> {
+    let t = Instant::now();
+    let cpu = cpu_time::ThreadTime::now();
+    for _ in 0..n {
+        step()?;
+    }
+    Ok((t.elapsed().as_secs_f64(), cpu.elapsed().as_secs_f64()))
+}
+
+/// The short D = 3 series: avalanches per hour, and its own rest phase (a
+/// clogged pile relaxing, from one tau after an avalanche's last passage
+/// until the clog is declared). Only those steps are timed one by one (the
+/// clock read costs far less than a step), so the series itself runs as it
+/// would.
+fn series_timing(o: &BenchOptions) -> Result<(f64, SeriesRest)> {
+    let mut c = bench_config(o, 3.0);
+    c.numerics.dt = None;
+    c.avalanches = o.series_avalanches;
+    let t = Instant::now();
+    let mut s = Replica::new(&c, 0, c.avalanches)?;
+    let after = (1.0 / s.silo.params.dt).ceil() as u64;
+    let (mut rest_steps, mut rest_secs, mut all_steps) = (0u64, 0.0f64, 0u64);
+    while !s.is_finished() {
+        let resting = matches!(&s.phase, Phase::Flowing(f)
+            if f.first_step.is_some() && s.silo.world.steps >= f.last_step + after);
+        all_steps += 1;
+        if resting {
+            let t = Instant::now();
+            s.advance()?;
+            rest_secs += t.elapsed().as_secs_f64();
+            rest_steps += 1;
+        } else {
+            s.advance()?;
+        }
+    }
+    let rest = SeriesRest {
+        grain_steps_per_second: (rest_steps * u64::from(c.silo.grains)) as f64
+            / rest_secs.max(f64::MIN_POSITIVE),
+        share_of_steps: rest_steps as f64 / all_steps.max(1) as f64,
+    };
+    let per_hour = o.series_avalanches as f64 / (t.elapsed().as_secs_f64() / 3600.0);
+    Ok((per_hour, rest))
+}
+
 pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     let cfg = o.config.clone();
     cfg.validate()?;
@@ -121,13 +169,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     while !matches!(r.phase, Phase::Settling { quiet, .. } if quiet > 0) {
         r.advance()?;
     }
-    let t = Instant::now();
-    let cpu = cpu_time::ThreadTime::now();
-    for _ in 0..o.rest_steps {
-        r.silo.step(&mut r.rng)?;
-    }
-    let rest_s = t.elapsed().as_secs_f64();
-    let rest_cpu_s = cpu.elapsed().as_secs_f64();
+    let (rest_s, rest_cpu_s) = timed(o.rest_steps, || r.silo.step(&mut r.rng).map(|_| ()))?;
     open(&mut r)?;
 
     // Discharge.
@@ -135,49 +177,14 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         r.advance()?;
     }
     let (p0, b0) = (r.total_passages, r.silo.world.neighbours.builds);
-    let t = Instant::now();
-    let cpu = cpu_time::ThreadTime::now();
-    for _ in 0..o.steps {
-        r.advance()?;
-    }
-    let secs = t.elapsed().as_secs_f64();
-    let cpu_secs = cpu.elapsed().as_secs_f64();
+    let (secs, cpu_secs) = timed(o.steps, || r.advance().map(|_| ()))?;
     let passages = r.total_passages - p0;
 
-    let mut series_rest = None;
-    let aph = if o.series_avalanches > 0 {
-        let mut c = bench_config(o, 3.0);
-        c.numerics.dt = None;
-        c.avalanches = o.series_avalanches;
-        let t = Instant::now();
-        let mut s = Replica::new(&c, 0, c.avalanches)?;
-        // The series' own rest phase: a clogged pile relaxing, from one tau
-        // after an avalanche's last passage until the clog is declared.
-        // Only those steps are timed one by one (the clock read costs far
-        // less than a step), so the series itself runs as it would.
-        let after = (1.0 / s.silo.params.dt).ceil() as u64;
-        let (mut rest_steps, mut rest_secs, mut all_steps) = (0u64, 0.0f64, 0u64);
-        while !s.is_finished() {
-            let resting = matches!(&s.phase, Phase::Flowing(f)
-                if f.first_step.is_some() && s.silo.world.steps >= f.last_step + after);
-            all_steps += 1;
-            if resting {
-                let t = Instant::now();
-                s.advance()?;
-                rest_secs += t.elapsed().as_secs_f64();
-                rest_steps += 1;
-            } else {
-                s.advance()?;
-            }
-        }
-        series_rest = Some(SeriesRest {
-            grain_steps_per_second: (rest_steps * u64::from(c.silo.grains)) as f64
-                / rest_secs.max(f64::MIN_POSITIVE),
-            share_of_steps: rest_steps as f64 / all_steps.max(1) as f64,
-        });
-        Some(o.series_avalanches as f64 / (t.elapsed().as_secs_f64() / 3600.0))
+    let (aph, series_rest) = if o.series_avalanches > 0 {
+        let (aph, rest) = series_timing(o)?;
+        (Some(aph), Some(rest))
     } else {
-        None
+        (None, None)
     };
     let (version, commit) = crate::series::provenance();
     Ok(BenchReport {
