@@ -90,3 +90,32 @@ pub fn base_config(path: Option<&Path>) -> Result<Config> {
         None => Config::default(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{Args, FromArgMatches};
+
+    /// Each flag of [`Overrides`], given alone, sets a key and counts as
+    /// given (so `--resume` refuses it), whatever flags are added later.
+    #[test]
+    fn every_override_flag_changes_the_config_and_counts_as_given() {
+        let cmd = Overrides::augment_args(clap::Command::new("t"));
+        let longs: Vec<String> = cmd
+            .get_arguments()
+            .filter_map(|a| a.get_long().map(String::from))
+            .collect();
+        assert_eq!(longs.len(), 8, "{longs:?}");
+        for long in longs {
+            let m = Overrides::augment_args(clap::Command::new("t"))
+                .try_get_matches_from(["t", &format!("--{long}"), "2"])
+                .unwrap();
+            let o = Overrides::from_arg_matches(&m).unwrap();
+            assert!(o.any(), "--{long}");
+            let mut c = Config::default();
+            o.apply(&mut c);
+            assert_ne!(c, Config::default(), "--{long} sets no key");
+        }
+        assert!(!Overrides::default().any());
+    }
+}

@@ -51,18 +51,17 @@ impl SeriesReport {
     /// The row of the series `spec` of the sweep in `dir`, with what its
     /// `summary.json` says.
     pub(crate) fn read(dir: &Path, spec: &SeriesSpec, outcome: Outcome) -> Self {
-        let brief = read_brief(&dir.join(&spec.folder));
-        let brief = brief.as_ref();
+        let b = read_brief(&dir.join(&spec.folder)).unwrap_or_default();
         SeriesReport {
             outlet: spec.outlet,
             gravity: spec.gravity,
             folder: spec.folder.clone(),
             outcome,
-            avalanches: brief.and_then(|b| b.avalanches),
-            mean_size: brief.and_then(|b| b.mean_size),
-            mean_size_sem: brief.and_then(|b| b.mean_size_sem),
-            grain_steps: brief.and_then(|b| b.grain_steps),
-            wall_seconds: brief.and_then(|b| b.wall_seconds),
+            avalanches: b.avalanches,
+            mean_size: b.mean_size,
+            mean_size_sem: b.mean_size_sem,
+            grain_steps: b.grain_steps,
+            wall_seconds: b.wall_seconds,
         }
     }
 }
@@ -159,7 +158,7 @@ impl SweepReport {
 
 /// The fields of `summary.json` the report shows (read leniently: a skipped
 /// series' summary may come from another version).
-#[derive(Deserialize)]
+#[derive(Default, Deserialize)]
 struct Brief {
     avalanches: Option<u64>,
     mean_size: Option<f64>,

@@ -11,14 +11,24 @@
 //! DIR/series/...              the results, exactly as a local sweep writes them
 //! ```
 //!
-//! Task `i` runs the `i`-th series of [`SweepPlan::series`](crate::study::SweepPlan::series) through the
-//! local sweep's own runner ([`run_series_at`](crate::study::run_series_at)): into its `.partial`
-//! folder, renamed when finished, so its results are byte for byte those of
-//! a local sweep and `silo analyze DIR` reads it as one. A finished series is
-//! skipped, and what an interrupted attempt left is removed and redone, so
-//! the array can be resubmitted after a failure, a time limit or a cancel:
-//! only the unfinished series run again. Replicas of a series are not split
-//! across tasks: one task runs a whole series (on `--cpus-per-task` threads).
+//! Task `i` runs the `i`-th series of
+//! [`SweepPlan::series`](crate::study::SweepPlan::series) through the local
+//! sweep's own runner ([`run_series_at`](crate::study::run_series_at)): into
+//! its `.partial` folder, renamed when finished, so its results are byte for
+//! byte those of a local sweep and `silo analyze DIR` reads it as one. A
+//! finished series is skipped, and what an interrupted attempt left is
+//! removed and redone, so the array can be resubmitted after a failure, a
+//! time limit or a cancel: only the unfinished series run again. Replicas of
+//! a series are not split across tasks: one task runs a whole series (on
+//! `--cpus-per-task` threads).
+//!
+//! - `options.rs`: the `#SBATCH` options ([`SlurmOptions`]), one type for the
+//!   flags, the grid's `[slurm]` table and `slurm.toml`;
+//! - `script.rs`: `sweep.sbatch` and the folders it needs ([`write_job`]);
+//! - `submit.rs`: `sbatch` of the unfinished tasks ([`submit`]);
+//! - `queue.rs`: what `squeue` says of the sweep's jobs;
+//! - `task.rs`: one task ([`run_task`]) and its state file ([`TaskRecord`],
+//!   its [`Attempt`]).
 
 mod options;
 mod queue;

@@ -235,3 +235,29 @@ fn run_recorded(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_state_file_keeps_its_spelling_on_disk() {
+        let text = "state = \"failed\"\nseries = \"series/D3_G1\"\nhost = \"n1\"\npid = 7\n\
+                    job = \"12_0\"\nstarted = 100\nended = 160\nerror = \"boom\"\n";
+        let r: TaskRecord = toml::from_str(text).unwrap();
+        assert_eq!(r.state, Attempt::Failed);
+        assert_eq!(toml::to_string(&r).unwrap(), text);
+        for (a, word) in [
+            (Attempt::Running, "running"),
+            (Attempt::Done, "done"),
+            (Attempt::Failed, "failed"),
+        ] {
+            let r = TaskRecord {
+                state: a,
+                ..r.clone()
+            };
+            let text = toml::to_string(&r).unwrap();
+            assert!(text.starts_with(&format!("state = \"{word}\"\n")), "{text}");
+        }
+    }
+}
