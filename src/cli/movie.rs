@@ -1,7 +1,7 @@
 //! `silo movie`: silos discharging side by side on one clock of simulated time.
 
 use super::checks::{check_panels, check_parent, check_px};
-use super::overrides::{base_config, Overrides};
+use super::overrides::{base_config, panels, Overrides};
 use crate::study::number_list;
 use anyhow::Result;
 use clap::Args;
@@ -53,19 +53,15 @@ pub fn main(a: MovieArgs) -> Result<()> {
     if let Some(p) = &a.mp4 {
         check_parent("--mp4", p)?;
     }
-    let cfgs = a
-        .gravities
-        .iter()
-        .map(|&g| {
-            let panel = Overrides {
-                outlet: Some(a.outlet),
-                gravity: Some(g),
-                seed: Some(a.seed),
-                ..Overrides::default()
-            };
-            panel.validated(&base)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let cfgs = panels(
+        &base,
+        a.gravities.iter().map(|&g| Overrides {
+            outlet: Some(a.outlet),
+            gravity: Some(g),
+            seed: Some(a.seed),
+            ..Overrides::default()
+        }),
+    )?;
     let mut render = silo_render::RenderOptions::sized(a.width_px, a.height_px);
     render.title = Some(format!(
         "Discharge through D = {}: same clock of simulated time",

@@ -82,6 +82,12 @@ impl Overrides {
     }
 }
 
+/// One validated configuration per panel of a picture or movie: `base`
+/// with each panel's flags.
+pub fn panels(base: &Config, panels: impl IntoIterator<Item = Overrides>) -> Result<Vec<Config>> {
+    panels.into_iter().map(|p| p.validated(base)).collect()
+}
+
 /// The configuration file `path` (any key of a run's config.toml), or the
 /// defaults.
 pub fn base_config(path: Option<&Path>) -> Result<Config> {

@@ -1,7 +1,7 @@
 //! `silo snapshot`: clogged silos side by side, arch highlighted.
 
 use super::checks::{check_panels, check_parent, check_px};
-use super::overrides::{base_config, Overrides};
+use super::overrides::{base_config, panels, Overrides};
 use crate::study::number_list;
 use anyhow::Result;
 use clap::Args;
@@ -37,19 +37,15 @@ pub fn main(a: SnapshotArgs) -> Result<()> {
     check_px(a.width_px, a.height_px)?;
     check_panels("--outlets", a.outlets.len())?;
     check_parent("--out", &a.out)?;
-    let cfgs = a
-        .outlets
-        .iter()
-        .map(|&d| {
-            let panel = Overrides {
-                outlet: Some(d),
-                gravity: Some(a.gravity),
-                seed: Some(a.seed),
-                ..Overrides::default()
-            };
-            panel.validated(&base)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let cfgs = panels(
+        &base,
+        a.outlets.iter().map(|&d| Overrides {
+            outlet: Some(d),
+            gravity: Some(a.gravity),
+            seed: Some(a.seed),
+            ..Overrides::default()
+        }),
+    )?;
     let mut frames = vec![];
     for c in &cfgs {
         let d = c.silo.outlet;
