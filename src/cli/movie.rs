@@ -1,7 +1,7 @@
 //! `silo movie`: silos discharging side by side on one clock of simulated time.
 
 use super::checks::{check_panels, check_parent, check_px};
-use super::overrides::{base_config, Overrides};
+use super::overrides::{base_config, panels, Overrides};
 use crate::study::number_list;
 use anyhow::Result;
 use clap::Args;
@@ -9,7 +9,6 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Most frames of a movie.
-const MAX_FRAMES: f64 = 100_000.0;
 
 #[derive(Args)]
 pub struct MovieArgs {
@@ -53,19 +52,15 @@ pub fn main(a: MovieArgs) -> Result<()> {
     if let Some(p) = &a.mp4 {
         check_parent("--mp4", p)?;
     }
-    let cfgs = a
-        .gravities
-        .iter()
-        .map(|&g| {
-            let panel = Overrides {
-                outlet: Some(a.outlet),
-                gravity: Some(g),
-                seed: Some(a.seed),
-                ..Overrides::default()
-            };
-            panel.validated(&base)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let cfgs = panels(
+        &base,
+        a.gravities.iter().map(|&g| Overrides {
+            outlet: Some(a.outlet),
+            gravity: Some(g),
+            seed: Some(a.seed),
+            ..Overrides::default()
+        }),
+    )?;
     let mut render = silo_render::RenderOptions::sized(a.width_px, a.height_px);
     render.title = Some(format!(
         "Discharge through D = {}: same clock of simulated time",
@@ -101,23 +96,23 @@ pub fn main(a: MovieArgs) -> Result<()> {
 
 /// The movie's clock: duration, time between frames, their number, fps.
 fn check_times(a: &MovieArgs) -> Result<()> {
-    anyhow::ensure!(
-        a.duration.is_finite() && a.duration > 0.0,
-        "invalid --duration {}: must be a simulated time > 0 (tau)",
-        a.duration
-    );
-    anyhow::ensure!(
-        a.frame_tau.is_finite() && a.frame_tau > 0.0,
-        "invalid --frame-tau {}: must be a simulated time > 0 (tau)",
-        a.frame_tau
-    );
-    anyhow::ensure!(
-        a.duration / a.frame_tau <= MAX_FRAMES,
-        "invalid --duration {} with --frame-tau {}: {:.3e} frames, more than {MAX_FRAMES}",
-        a.duration,
-        a.frame_tau,
-        a.duration / a.frame_tau
-    );
+    // The library checks the clock; the message names the flags.
+    use crate::pictures::{frame_count, ClockError};
+    match frame_count(a.duration, a.frame_tau) {
+        Err(ClockError::Duration(d)) => {
+            anyhow::bail!("invalid --duration {d}: must be a simulated time > 0 (tau)")
+        }
+        Err(ClockError::FrameTau(f)) => {
+            anyhow::bail!("invalid --frame-tau {f}: must be a simulated time > 0 (tau)")
+        }
+        Err(ClockError::TooManyFrames { frames, .. }) => anyhow::bail!(
+            "invalid --duration {} with --frame-tau {}: {frames:.3e} frames, more than {}",
+            a.duration,
+            a.frame_tau,
+            crate::pictures::MAX_FRAMES
+        ),
+        Ok(_) => {}
+    }
     anyhow::ensure!(
         a.fps.is_finite() && a.fps > 0.0 && a.fps <= 1000.0,
         "invalid --fps {}: must be between 0 and 1000 frames per second",

@@ -10,7 +10,7 @@ use crate::config::Config;
 use crate::engine::contact::RADIUS;
 use crate::series::outputs::{Frequency, MakeOutput, Output};
 use crate::series::protocol::{ClogState, Event, Phase, Replica};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use silo_render::{Frame, Grain, MovieOptions, MovieWriter, PvdWriter, RenderOptions};
 use silo_results::io::write_atomic;
@@ -105,6 +105,42 @@ pub fn write_snapshot(
 /// The most frames a movie may have.
 pub const MAX_FRAMES: f64 = 100_000.0;
 
+/// What is wrong with a movie's clock.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ClockError {
+    #[error("invalid movie duration {0} tau: must be a simulated time > 0")]
+    Duration(f64),
+    #[error("invalid frame interval {0} tau: must be a simulated time > 0")]
+    FrameTau(f64),
+    #[error("a movie of {duration} tau at one frame every {frame_tau} tau has {frames:.3e} frames, more than {MAX_FRAMES}")]
+    TooManyFrames {
+        duration: f64,
+        frame_tau: f64,
+        frames: f64,
+    },
+}
+
+/// The frames of a movie of `duration_tau` at one every `frame_tau`, both
+/// ends included; refuses a clock that is not finite and positive, or that
+/// asks for more than [`MAX_FRAMES`].
+pub fn frame_count(duration_tau: f64, frame_tau: f64) -> Result<u64, ClockError> {
+    if !(duration_tau.is_finite() && duration_tau > 0.0) {
+        return Err(ClockError::Duration(duration_tau));
+    }
+    if !(frame_tau.is_finite() && frame_tau > 0.0) {
+        return Err(ClockError::FrameTau(frame_tau));
+    }
+    let frames = duration_tau / frame_tau;
+    if frames > MAX_FRAMES {
+        return Err(ClockError::TooManyFrames {
+            duration: duration_tau,
+            frame_tau,
+            frames,
+        });
+    }
+    Ok(frames.round() as u64 + 1)
+}
+
 /// Settle and open each silo, then record a movie of their discharges on the
 /// same clock of simulated time: one frame every `frame_tau` for `duration_tau`
 /// (at most [`MAX_FRAMES`] frames).
@@ -115,18 +151,7 @@ pub fn movie(
     opts: MovieOptions,
     progress: bool,
 ) -> Result<usize> {
-    if !(frame_tau.is_finite() && frame_tau > 0.0) {
-        bail!("invalid frame interval {frame_tau} tau: must be a positive number");
-    }
-    if !(duration_tau.is_finite() && duration_tau >= 0.0) {
-        bail!("invalid movie duration {duration_tau} tau: must be a non-negative number");
-    }
-    if duration_tau / frame_tau > MAX_FRAMES {
-        bail!(
-            "a movie of {duration_tau} tau at one frame every {frame_tau} tau has {:.3e} frames, above the limit of {MAX_FRAMES}",
-            duration_tau / frame_tau
-        );
-    }
+    let frames = frame_count(duration_tau, frame_tau)?;
     let mut silos = cfgs
         .iter()
         .map(|c| Replica::new(c, 0, u64::MAX))
@@ -137,7 +162,6 @@ pub fn movie(
         }
     }
     let opened: Vec<f64> = silos.iter().map(|r| r.time()).collect();
-    let frames = (duration_tau / frame_tau).round() as u64 + 1;
     let bar = if progress {
         ProgressBar::new(frames)
     } else {
@@ -259,4 +283,24 @@ pub fn clog_snapshot(dir: &Path, r: &Replica, c: &ClogState, opts: &RenderOption
 /// Save a frame as JSON beside a snapshot, for re-rendering without re-running.
 pub fn write_frames_json(frames: &[Frame], path: &Path) -> Result<()> {
     write_atomic(path, serde_json::to_string(frames)?.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_movie_clock_that_is_not_finite_and_positive_is_refused() {
+        assert_eq!(frame_count(1.0, 0.25), Ok(5));
+        assert_eq!(frame_count(1.0, 0.0), Err(ClockError::FrameTau(0.0)));
+        assert_eq!(frame_count(0.0, 0.1), Err(ClockError::Duration(0.0)));
+        assert!(matches!(
+            frame_count(f64::NAN, 0.1),
+            Err(ClockError::Duration(_))
+        ));
+        assert!(matches!(
+            frame_count(1.0, 1e-300),
+            Err(ClockError::TooManyFrames { .. })
+        ));
+    }
 }
