@@ -4,6 +4,8 @@
 //! height, which arch grains are removed, the clog threshold read as "the
 //! value before opening", the base of spacing 1.5 and frictional side walls.
 
+mod common;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use silo::config::{Config, RestEnergy};
@@ -20,12 +22,7 @@ fn heights(r: &Replica) -> impl Iterator<Item = f64> + '_ {
 }
 
 fn small_config(grains: u32) -> Config {
-    let mut c = Config::default();
-    c.silo.width = 8.0;
-    c.silo.outlet = 2.5;
-    c.silo.grains = grains;
-    c.protocol.clog_window = 3000;
-    c
+    common::small_silo(2.5, grains)
 }
 
 /// The replica of `cfg` advanced until its outlet opens.

@@ -19,6 +19,28 @@ fn spawn<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Child {
 }
 
 /// The uninterrupted run of the tiny series, into `dir/full`.
+/// A run to be interrupted beside an uninterrupted reference of the tiny
+/// configuration: the folder they share, the reference, the run's folder
+/// `name`, the configuration file.
+struct Beside {
+    tmp: tempfile::TempDir,
+    full: std::path::PathBuf,
+    run: std::path::PathBuf,
+    cfg: std::path::PathBuf,
+}
+
+fn beside_reference(name: &str) -> Beside {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = reference(tmp.path());
+    let (run, cfg) = (tmp.path().join(name), tmp.path().join("tiny.toml"));
+    Beside {
+        tmp,
+        full,
+        run,
+        cfg,
+    }
+}
+
 fn reference(dir: &Path) -> std::path::PathBuf {
     let full = dir.join("full");
     let (ok, err) = finish(&run_args(&tiny_config(dir), &full, &[]));
@@ -38,10 +60,12 @@ fn physics_of_summary(dir: &Path) -> serde_json::Value {
 
 #[test]
 fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
-    let tmp = tempfile::tempdir().unwrap();
-    let full = reference(tmp.path());
-    let run = tmp.path().join("killed");
-    let cfg = tmp.path().join("tiny.toml");
+    let Beside {
+        tmp: _tmp,
+        full,
+        run,
+        cfg,
+    } = beside_reference("killed");
     let mut child = spawn(&run_args(&cfg, &run, &["--checkpoint-every", "0.05"]));
     // Pseudo-random delays from a fixed seed (an LCG): 100-350 ms.
     let mut seed: u64 = 2026;
@@ -93,10 +117,12 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
 
 #[test]
 fn sigterm_checkpoints_and_says_how_to_resume() {
-    let tmp = tempfile::tempdir().unwrap();
-    let full = reference(tmp.path());
-    let run = tmp.path().join("terminated");
-    let cfg = tmp.path().join("tiny.toml");
+    let Beside {
+        tmp: _tmp,
+        full,
+        run,
+        cfg,
+    } = beside_reference("terminated");
     let child = spawn(&run_args(&cfg, &run, &[]));
     std::thread::sleep(Duration::from_millis(400));
     let status = Command::new("kill")
@@ -127,10 +153,12 @@ fn sigterm_checkpoints_and_says_how_to_resume() {
 
 #[test]
 fn a_torn_log_line_is_repaired_on_resume() {
-    let tmp = tempfile::tempdir().unwrap();
-    let full = reference(tmp.path());
-    let run = tmp.path().join("torn");
-    let cfg = tmp.path().join("tiny.toml");
+    let Beside {
+        tmp: _tmp,
+        full,
+        run,
+        cfg,
+    } = beside_reference("torn");
     // Wait (4 s at most) for some avalanches in replica 0's log, then kill.
     let log = run.join("replicas/replica-000.csv");
     let polls = std::cell::Cell::new(0);
@@ -231,14 +259,10 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
     for _ in 0..10 {
         r.advance().unwrap();
     }
-    assert!(r.silo.check_sanity(&r.state.silo).is_ok());
+    assert!(r.check_sanity().is_ok());
     let mut bad = Replica::restore(&cfg, r.state.clone());
     bad.state.silo.world.vel[7][1] = f64::NAN;
-    let e = bad
-        .silo
-        .check_sanity(&bad.state.silo)
-        .unwrap_err()
-        .to_string();
+    let e = bad.check_sanity().unwrap_err().to_string();
     assert!(
         e.contains("step 10")
             && e.contains("grain 7")
@@ -248,11 +272,7 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
     );
     let mut bad = Replica::restore(&cfg, r.state.clone());
     bad.state.silo.world.pos[3] = [-2.0, 5.0];
-    let e = bad
-        .silo
-        .check_sanity(&bad.state.silo)
-        .unwrap_err()
-        .to_string();
+    let e = bad.check_sanity().unwrap_err().to_string();
     assert!(
         e.contains("grain 3") && e.contains("outside the side walls"),
         "{e}"
@@ -265,11 +285,7 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
         .silo
         .world
         .refresh_neighbours(&bad.silo.params, &mut bad.silo.scratch);
-    let e = bad
-        .silo
-        .check_sanity(&bad.state.silo)
-        .unwrap_err()
-        .to_string();
+    let e = bad.check_sanity().unwrap_err().to_string();
     assert!(e.contains("overlap") && e.contains("0.1 d"), "{e}");
     // The protocol stops on it: a NaN met at the next check is an error, not a record.
     let mut bad = Replica::restore(&cfg, r.state.clone());

@@ -1,5 +1,7 @@
 //! Pictures and ParaView files made from the simulator's own state.
 
+mod common;
+
 use silo::config::Config;
 use silo::pictures as visual;
 use silo::series::outputs::Output;
@@ -7,13 +9,10 @@ use silo::series::protocol::Replica;
 use silo::series::{self, RunOptions};
 
 fn tiny(outlet: f64) -> Config {
-    let mut c = Config::default();
-    c.silo.width = 8.0;
-    c.silo.grains = 60;
-    c.silo.outlet = outlet;
-    c.protocol.clog_window = 3000;
-    c.avalanches = 2;
-    c
+    Config {
+        avalanches: 2,
+        ..common::small_silo(outlet, 60)
+    }
 }
 
 /// Numbers of the `DataArray` called `name` in a VTK XML file.

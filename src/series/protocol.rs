@@ -253,6 +253,12 @@ impl Replica {
         self.state.silo.time(self.silo.params.dt)
     }
 
+    /// The silo's guard against a broken integration (see
+    /// `Silo::check_sanity`), on this replica's grains.
+    pub fn check_sanity(&self) -> Result<(), SiloError> {
+        self.silo.check_sanity(&self.state.silo)
+    }
+
     pub fn e_rest(&self) -> f64 {
         self.params.e_rest
     }

@@ -10,6 +10,18 @@ use std::time::{Duration, SystemTime};
 /// A series of a few seconds: two replicas of a small silo.
 pub const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
 
+/// The small silo of the library-level tests: 8 wide, `grains` grains over
+/// an outlet of `outlet`, a clog window of 3000 steps (the physics of a clog
+/// needs no 630 grains).
+pub fn small_silo(outlet: f64, grains: u32) -> silo::config::Config {
+    let mut c = silo::config::Config::default();
+    c.silo.width = 8.0;
+    c.silo.outlet = outlet;
+    c.silo.grains = grains;
+    c.protocol.clog_window = 3000;
+    c
+}
+
 /// What a panic, an abort or a backtrace prints: never in silo's output.
 pub const PANIC_SIGNS: [&str; 5] = [
     "panicked",
