@@ -409,6 +409,37 @@ fn a_variant_sweep_runs_each_variant_into_its_own_folder_with_the_same_seeds() {
 }
 
 #[test]
+fn a_plan_that_only_adds_variants_extends_the_sweep_and_keeps_its_series() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("extended");
+    let mut first = variant_plan();
+    first.vary.remove("silo.wall_friction");
+    assert_eq!(run_sweep(&first, &dir, &opts(2)).unwrap().run, 3);
+    let before = snapshot(&dir.join("series"));
+    // One more varied key: its series runs, the others are kept as they are.
+    let report = run_sweep(&variant_plan(), &dir, &opts(2)).unwrap();
+    assert_eq!((report.run, report.skipped), (1, 3), "{}", report.table());
+    let after = snapshot(&dir.join("series"));
+    for (path, old) in &before {
+        assert_eq!(after.get(path), Some(old), "{} changed", path.display());
+    }
+    assert!(dir
+        .join("series/silo.wall_friction=0.5/D2.5_G1/summary.json")
+        .is_file());
+    let (back, _) = SweepPlan::from_toml_file(&dir.join("sweep.toml")).unwrap();
+    assert_eq!(back, variant_plan(), "sweep.toml is the extended plan");
+    // A plan that changes a kept series is still another sweep.
+    let mut other = variant_plan();
+    other.avalanches += 1;
+    let err = format!("{:#}", run_sweep(&other, &dir, &opts(1)).unwrap_err());
+    assert!(
+        err.contains("different sweep") && err.contains("avalanches"),
+        "{err}"
+    );
+    assert_eq!(snapshot(&dir.join("series")), after);
+}
+
+#[test]
 fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
     let mut p = variant_plan();
     assert_eq!(p.variants().unwrap().len(), 4);
