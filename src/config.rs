@@ -111,6 +111,12 @@ pub enum RestEnergy {
 pub struct Numerics {
     /// Time step (tau); default from the schedule of MODEL.md §4.
     pub dt: Option<f64>,
+    /// Factor on the scheduled time step, when `dt` is not set (default 1,
+    /// at most 1): the one key that shortens the step at every gravity, to
+    /// measure what the step moves. Not written when 1; a resolved
+    /// configuration holds the scaled `dt` beside it.
+    #[serde(skip_serializing_if = "is_one")]
+    pub dt_scale: f64,
     /// Verlet skin (grain diameters).
     pub skin: f64,
     /// Instructions of the step: `"auto"` (AVX2 encodings where the CPU has
@@ -171,10 +177,15 @@ impl Default for Numerics {
     fn default() -> Self {
         Self {
             dt: None,
+            dt_scale: 1.0,
             skin: 0.2,
             isa: crate::engine::Isa::Auto,
         }
     }
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// The study's time-step schedule (MODEL.md §4).
@@ -267,7 +278,7 @@ impl Config {
     pub fn dt(&self) -> f64 {
         self.numerics
             .dt
-            .unwrap_or_else(|| scheduled_dt(self.protocol.gravity))
+            .unwrap_or_else(|| scheduled_dt(self.protocol.gravity) * self.numerics.dt_scale)
     }
 
     pub fn settle_max_tau(&self) -> f64 {
@@ -576,6 +587,27 @@ impl Config {
                 "numerics.skin",
                 show_number(self.numerics.skin),
                 "a skin above one diameter only slows the run",
+            ));
+        }
+        let scale = self.numerics.dt_scale;
+        finite_pos("numerics.dt_scale", scale)?;
+        if scale > 1.0 {
+            return Err(invalid(
+                "numerics.dt_scale",
+                show_number(scale),
+                "must be at most 1: it shortens the scheduled step (set numerics.dt for any other step)",
+            ));
+        }
+        // A resolved configuration holds both, in agreement; a user who
+        // gives both must give the same step.
+        let scaled = scheduled_dt(self.protocol.gravity) * scale;
+        if scale != 1.0 && self.numerics.dt.is_some_and(|dt| dt != scaled) {
+            return Err(invalid(
+                "numerics.dt_scale",
+                show_number(scale),
+                format!(
+                    "scales the scheduled step to {scaled:e}, but numerics.dt is set to another: give one of the two"
+                ),
             ));
         }
         let dt = self.dt();

@@ -447,3 +447,30 @@ fn the_bottom_of_a_settled_pile_between_smooth_walls_carries_its_whole_weight() 
     assert_eq!(s["weight_per_width"].as_f64(), Some(weight / 8.0));
     assert!(s["outlet_pressure"][0].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn dt_scale_shortens_the_scheduled_step_at_every_gravity_and_is_written_out_resolved() {
+    for gravity in [0.1, 3.0, 10.0] {
+        let mut c = small_config(60);
+        c.protocol.gravity = gravity;
+        let scheduled = c.dt();
+        c.numerics.dt_scale = 0.5;
+        assert!(c.validate().is_ok());
+        assert_eq!(c.dt(), 0.5 * scheduled, "Gamma = {gravity}");
+        // The series' config.toml holds the step itself, read back the same.
+        let r = c.resolved();
+        assert_eq!(r.numerics.dt, Some(0.5 * scheduled));
+        assert!(
+            r.validate().is_ok(),
+            "the resolved step agrees with its scale"
+        );
+        assert_eq!(Config::from_toml(&r.to_toml()).unwrap(), r);
+        // A step given beside a scale must be the scaled one.
+        let mut both = c.clone();
+        both.numerics.dt = Some(scheduled);
+        assert!(both.validate().is_err());
+    }
+    // The default writes nothing new: config.toml files of earlier versions
+    // read back equal.
+    assert!(!Config::default().to_toml().contains("dt_scale"));
+}
