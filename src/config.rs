@@ -300,6 +300,22 @@ impl Config {
         c
     }
 
+    /// Every key of a configuration with its default value, as a TOML
+    /// table: the resolved defaults plus the keys a `config.toml` leaves out
+    /// while they hold their default (`protocol.avalanche_max_tau`,
+    /// `numerics.dt_scale`), so that tools naming keys (sweep variants) know
+    /// them all.
+    pub fn every_key() -> toml::Value {
+        let mut c = Self::default().resolved();
+        c.protocol.avalanche_max_tau = Some(c.avalanche_max_tau());
+        let mut v = toml::Value::try_from(&c).expect("a config serialises");
+        v["numerics"]
+            .as_table_mut()
+            .expect("[numerics] is a table")
+            .insert("dt_scale".into(), toml::Value::Float(c.numerics.dt_scale));
+        v
+    }
+
     /// The longest one avalanche may flow before the run gives up on a clog
     /// (tau); default `1e5 / sqrt(Gamma)`.
     pub fn avalanche_max_tau(&self) -> f64 {

@@ -440,6 +440,38 @@ fn a_plan_that_only_adds_variants_extends_the_sweep_and_keeps_its_series() {
 }
 
 #[test]
+fn keys_a_config_toml_leaves_out_at_their_default_can_be_varied() {
+    let mut p = plan();
+    for (key, value) in [
+        ("numerics.dt_scale", "0.5"),
+        ("protocol.avalanche_max_tau", "5000"),
+    ] {
+        p.vary
+            .insert(key.into(), vec![silo::study::parse_value(value)]);
+    }
+    let series = p.series().unwrap();
+    let of = |variant: &str, gravity: f64| {
+        series
+            .iter()
+            .find(|s| s.variant == variant && s.gravity == gravity && s.outlet == 2.5)
+            .unwrap()
+            .config
+            .clone()
+    };
+    for gravity in [0.5, 1.0] {
+        let (base, half) = (
+            of("baseline", gravity),
+            of("numerics.dt_scale=0.5", gravity),
+        );
+        assert_eq!(half.dt(), 0.5 * base.dt(), "Gamma = {gravity}");
+        assert_eq!(
+            of("protocol.avalanche_max_tau=5000.0", gravity).avalanche_max_tau(),
+            5000.0
+        );
+    }
+}
+
+#[test]
 fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
     let mut p = variant_plan();
     assert_eq!(p.variants().unwrap().len(), 4);

@@ -127,7 +127,7 @@ fn set_key(value: &mut toml::Value, key: &str, v: toml::Value) {
 
 /// `base` with the dotted keys of `set` replaced (see [`checked_value`]).
 fn apply(base: &Config, set: &[(String, toml::Value)]) -> Result<Config> {
-    let known = toml::Value::try_from(Config::default().resolved()).expect("a config serialises");
+    let known = Config::every_key();
     let mut value = toml::Value::try_from(base).expect("a config serialises");
     for (key, v) in set {
         set_key(&mut value, key, checked_value(&known, key, v)?);
