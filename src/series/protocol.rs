@@ -104,6 +104,16 @@ pub struct ProtocolParams {
 }
 
 impl ProtocolParams {
+    /// The clog criterion's threshold once the outlet has opened with
+    /// `opening_mean` (see [`Replica::clog_threshold`]).
+    #[inline]
+    pub fn clog_threshold(&self, opening_mean: Option<f64>) -> f64 {
+        match (self.rest_energy, opening_mean) {
+            (RestEnergy::Opening, Some(mean)) => mean,
+            _ => self.e_rest,
+        }
+    }
+
     pub fn new(cfg: &Config) -> Self {
         let dt = cfg.dt();
         Self {
@@ -267,10 +277,7 @@ impl Replica {
     /// [`RestEnergy::Opening`] the opening mean once the outlet has opened
     /// (the settling always uses `E_rest`).
     pub fn clog_threshold(&self) -> f64 {
-        match (self.params.rest_energy, self.state.opening_mean) {
-            (RestEnergy::Opening, Some(mean)) => mean,
-            _ => self.params.e_rest,
-        }
+        self.params.clog_threshold(self.state.opening_mean)
     }
 
     /// Avalanches recorded that count towards the target.
@@ -318,8 +325,6 @@ impl Replica {
                 }
             }
         }
-        let threshold = self.clog_threshold();
-        let (p, st) = (&self.params, &mut self.state);
         match &mut st.phase {
             Phase::Settling { quiet, quiet_sum } => {
                 if step.kinetic_energy <= p.e_rest {
@@ -369,7 +374,7 @@ impl Replica {
                     flow.last_step = steps;
                     flow.at_last = flow.running;
                 }
-                let quiet_now = step.kinetic_energy <= threshold;
+                let quiet_now = step.kinetic_energy <= p.clog_threshold(st.opening_mean);
                 flow.quiet = if quiet_now { flow.quiet + 1 } else { 0 };
                 if flow.quiet < p.window {
                     return Ok(None);
