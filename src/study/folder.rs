@@ -81,7 +81,7 @@ pub(crate) fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -
 
 /// Check `dir` against the plan: create it and write `sweep.toml` if it is
 /// new; extend it if the plan only adds series to its own (new variants,
-/// values, outlets or gravities: see [`extends`]); refuse a folder that
+/// values, outlets or gravities: see [`extension`]); refuse a folder that
 /// holds another plan or is not a sweep.
 pub(crate) fn prepare_sweep_dir(plan: &SweepPlan, dir: &Path) -> Result<()> {
     let plan_file = dir.join(PLAN_FILE);
@@ -89,13 +89,16 @@ pub(crate) fn prepare_sweep_dir(plan: &SweepPlan, dir: &Path) -> Result<()> {
         let (existing, _) = SweepPlan::from_toml_file(&plan_file)?;
         let mut diffs = vec![];
         differences(&existing.to_value(), &plan.to_value(), &mut diffs);
-        if !diffs.is_empty() && extends(&existing, plan, dir)? {
-            let added = plan.series()?.len() - existing.series()?.len();
+        let extension = if diffs.is_empty() {
+            None
+        } else {
+            extension(&existing, plan, dir)?
+        };
+        if let Some((kept, added)) = extension {
             eprintln!(
-                "extending the sweep in {} with {added} new series ({}); its {} series are kept",
+                "extending the sweep in {} with {added} new series ({}); its {kept} series are kept",
                 dir.display(),
                 diffs.join("; "),
-                existing.series()?.len()
             );
             write_atomic(&plan_file, plan.to_toml().as_bytes())?;
         } else if !diffs.is_empty() {
@@ -132,19 +135,21 @@ pub(crate) fn prepare_sweep_dir(plan: &SweepPlan, dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Whether `plan` only adds series to `existing`, the plan of the sweep in
-/// `dir`: every series of `existing` is a series of `plan` with the same
-/// folder and the same configuration (seeds are per `(D, Gamma)`, so a new
-/// variant or value changes none of them). Then the sweep can be extended
-/// in place: its finished and interrupted series are kept as they are. Not
-/// while it is set up for SLURM: the array's task numbers index the plan.
-fn extends(existing: &SweepPlan, plan: &SweepPlan, dir: &Path) -> Result<bool> {
-    let new = plan.series()?;
-    let adds = existing.series()?.iter().all(|old| {
+/// When `plan` only adds series to `existing`, the plan of the sweep in
+/// `dir`, the series it keeps and those it adds: every series of `existing`
+/// is a series of `plan` with the same folder and the same configuration
+/// (seeds are per `(D, Gamma)`, so a new variant or value changes none of
+/// them). Then the sweep can be extended in place: its finished and
+/// interrupted series are kept as they are. Not while it is set up for
+/// SLURM: the array's task numbers index the plan.
+fn extension(existing: &SweepPlan, plan: &SweepPlan, dir: &Path) -> Result<Option<(usize, usize)>> {
+    let (old, new) = (existing.series()?, plan.series()?);
+    let adds = old.iter().all(|o| {
         new.iter()
-            .any(|s| s.folder == old.folder && s.config == old.config)
+            .any(|s| s.folder == o.folder && s.config == o.config)
     });
-    Ok(adds && !dir.join(super::slurm::SBATCH_FILE).exists())
+    let slurm = dir.join(super::slurm::SBATCH_FILE).exists();
+    Ok((adds && !slurm).then(|| (old.len(), new.len() - old.len())))
 }
 
 /// Whether `partial` holds an interrupted run of `cfg` whose checkpoints
