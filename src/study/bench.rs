@@ -75,7 +75,11 @@ pub struct BenchReport {
     pub passages: u64,
     pub neighbour_builds: u64,
     pub candidate_pairs: usize,
+    /// Contacts at the end of the timed discharge.
+    pub discharge_contacts: usize,
     pub rest_steps: u64,
+    /// Contacts of the settled pile whose rest phase is timed.
+    pub rest_contacts: usize,
     pub rest_grain_steps_per_second: f64,
     pub rest_grain_steps_per_cpu_second: f64,
     pub series_avalanches: u64,
@@ -108,6 +112,16 @@ fn open(r: &mut Replica) -> Result<()> {
         r.advance()?;
     }
     Ok(())
+}
+
+/// Steps the settled pile must have been quiet before the rest phase is
+/// timed (20 tau at dt = 1e-4).
+const REST_QUIET_STEPS: u64 = 2_000;
+
+/// Contacts (grain–grain and grain–base) of a replica's silo now.
+fn contact_count(r: &Replica) -> usize {
+    let (mobile, fixed) = r.state.silo.world.contacts();
+    mobile.len() + fixed.len()
 }
 
 /// Wall and CPU seconds (of this thread) of `n` calls of `step`.
@@ -163,12 +177,18 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     cfg.validate()?;
     let grains = cfg.silo.grains;
 
-    // Rest phase: the pile once it has first come to rest on the closed
-    // outlet, contacts persisting, almost nothing moving.
+    // Rest phase: the pile once it has lain quiet on the closed outlet for
+    // `REST_QUIET_STEPS`, contacts persisting, almost nothing moving. (Not
+    // the first quiet step: the fill starts at rest, so the first steps are
+    // quiet while every grain is still in the air.)
     let mut r = Replica::new(&cfg, 0, u64::MAX)?;
-    while !matches!(r.state.phase, Phase::Settling { quiet, .. } if quiet > 0) {
+    let quiet_enough = REST_QUIET_STEPS.min(cfg.protocol.clog_window.saturating_sub(1));
+    while !matches!(r.state.phase, Phase::Settling { quiet, .. } if quiet >= quiet_enough)
+        || r.state.silo.world.steps < REST_QUIET_STEPS
+    {
         r.advance()?;
     }
+    let rest_contacts = contact_count(&r);
     let (rest_s, rest_cpu_s) = timed(o.rest_steps, || {
         let st = &mut r.state;
         r.silo
@@ -184,6 +204,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     let (p0, b0) = (r.state.total_passages, r.state.silo.world.neighbours.builds);
     let (secs, cpu_secs) = timed(o.steps, || r.advance().map(|_| ()))?;
     let passages = r.state.total_passages - p0;
+    let discharge_contacts = contact_count(&r);
 
     let (aph, series_rest) = if o.series_avalanches > 0 {
         let (aph, rest) = series_timing(o)?;
@@ -213,7 +234,9 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
         neighbour_builds: r.state.silo.world.neighbours.builds - b0,
         candidate_pairs: r.state.silo.world.neighbours.pairs.len()
             + r.state.silo.world.neighbours.anchored.len(),
+        discharge_contacts,
         rest_steps: o.rest_steps,
+        rest_contacts,
         rest_grain_steps_per_second: (o.rest_steps * u64::from(grains)) as f64 / rest_s,
         rest_grain_steps_per_cpu_second: (o.rest_steps * u64::from(grains)) as f64 / rest_cpu_s,
         series_avalanches: o.series_avalanches,
@@ -227,7 +250,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
 impl BenchReport {
     pub fn table(&self) -> String {
         format!(
-            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread, {} code\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds)\n  rest phase {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps)\n  series     {}\n{}",
+            "silo bench: {} grains, D = {}, Gamma = {}, dt = {:e}, 1 thread, {} code\n  discharge  {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps in {:.2} s, Q = {:.2} grains/tau, {} neighbour builds, {} contacts)\n  rest phase {:>10.3e} grain-steps/s  ({:.3e} per CPU second; {} steps, settled pile of {} contacts)\n  series     {}\n{}",
             self.grains,
             self.outlet,
             self.gravity,
@@ -239,9 +262,11 @@ impl BenchReport {
             self.seconds,
             self.flow_rate_per_tau,
             self.neighbour_builds,
+            self.discharge_contacts,
             self.rest_grain_steps_per_second,
             self.rest_grain_steps_per_cpu_second,
             self.rest_steps,
+            self.rest_contacts,
             self.avalanches_per_hour.map_or("skipped".into(), |a| format!(
                 "{a:.0} avalanches/hour at D = 3, Gamma = 1 ({} avalanches)",
                 self.series_avalanches
