@@ -443,6 +443,14 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
         .filter(|c| c.verdict == sensitivity::Verdict::Moves)
         .collect();
     let _ = writeln!(h, "<p>{}.</p>", esc(&sensitivity::moves_line(s)));
+    let checks = sensitivity::baseline_lines(s);
+    if !checks.is_empty() {
+        h.push_str("<p class=\"warn\">");
+        for line in checks {
+            let _ = writeln!(h, "{}<br>", esc(line.trim()));
+        }
+        h.push_str("</p>\n");
+    }
     if !moves.is_empty() {
         h.push_str("<p>Beyond 3 standard errors:</p><ul>\n");
         for c in moves {

@@ -20,13 +20,17 @@
 //! standard errors, assuming errors shrink as `1/sqrt(n)`.
 //!
 //! The comparison itself is in `sensitivity/compare.rs`; its table, figure
-//! and terminal summary are in `sensitivity/output.rs`.
+//! and terminal summary are in `sensitivity/output.rs`; the check that the
+//! baseline's own draw is not what every comparison sees (a sign test
+//! across the variants at each point) is `sensitivity/baseline_check.rs`.
 
+mod baseline_check;
 mod compare;
 mod output;
 
+pub use baseline_check::{baseline_checks, sign_test_p, MIN_VARIANTS, SUSPECT_P};
 pub use compare::{avalanches_to_resolve, compare_variants};
-pub use output::{figure, moves_line, summary, table, CHANCE_BEYOND_3SE};
+pub use output::{baseline_lines, figure, moves_line, summary, table, CHANCE_BEYOND_3SE};
 
 use crate::study::{distinct, same};
 use crate::AnalysisReport;
@@ -225,7 +229,30 @@ pub struct Sensitivity {
     /// Every variant, the baseline first when there is one.
     pub variants: Vec<VariantResult>,
     pub rows: Vec<Comparison>,
+    /// Per quantity and point: do the variants fall on one side of the
+    /// baseline more often than chance allows (the baseline's own draw off)?
+    #[serde(default)]
+    pub baseline_checks: Vec<BaselineCheck>,
     pub warnings: Vec<String>,
+}
+
+/// The signs of every variant's difference from the baseline at one point,
+/// for one quantity (`sensitivity/baseline_check.rs`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BaselineCheck {
+    pub quantity: String,
+    pub outlet: Option<f64>,
+    pub gravity: Option<f64>,
+    /// Variants compared here with a non-zero difference.
+    pub variants: usize,
+    pub above: usize,
+    pub below: usize,
+    /// Two-sided exact sign test.
+    pub sign_test_p: f64,
+    /// Median over the variants of `value / baseline_value - 1`.
+    pub median_relative_change: Option<f64>,
+    /// `sign_test_p` below [`SUSPECT_P`].
+    pub suspect: bool,
 }
 
 /// The numbers of one variant that are compared, taken from its own analysis `r`.

@@ -589,3 +589,74 @@ fn demo_variants() {
     let r = analyze(dir, &AnalysisOptions::default()).unwrap();
     println!("{}", r.summary_table());
 }
+
+/// The screening's pattern: every variant's Q a little above the baseline's
+/// (each within noise), because the baseline's one draw is low. Each row
+/// alone cannot show it; the sign test across the variants flags it, and a
+/// balanced set of variants is not flagged.
+#[test]
+fn variants_all_on_one_side_flag_the_baselines_own_draw() {
+    let with_q = |q: f64| {
+        let mut p = point(3.0, 3.0, 100, 35.0, 3.0);
+        p.flow_rate_per_s = Some(q);
+        p
+    };
+    let lopsided: Vec<VariantResult> =
+        std::iter::once(variant("baseline", vec![with_q(100.0)], vec![]))
+            .chain((0..7).map(|k| {
+                variant(
+                    &format!("a={k}"),
+                    vec![with_q(103.0 + k as f64 * 0.5)],
+                    vec![],
+                )
+            }))
+            .collect();
+    let s = compare_variants("baseline", lopsided, 20);
+    assert!(s
+        .rows
+        .iter()
+        .filter(|r| r.quantity == "Q")
+        .all(|r| r.verdict != Verdict::Moves));
+    let q = s
+        .baseline_checks
+        .iter()
+        .find(|c| c.quantity == "Q")
+        .expect("a check of Q at D = 3, Gamma = 3");
+    assert_eq!((q.variants, q.above, q.below), (7, 7, 0));
+    assert!((q.sign_test_p - 2.0 / 128.0).abs() < 1e-12);
+    assert!(q.suspect);
+    assert!((q.median_relative_change.unwrap() - 0.045).abs() < 1e-12);
+    let text = sensitivity::summary(&s);
+    assert!(
+        text.contains("Q at D=3 Γ=3: 7 of 7 variants above the baseline"),
+        "{text}"
+    );
+    // <s> is equal everywhere: no non-zero difference, no check.
+    assert!(s.baseline_checks.iter().all(|c| c.quantity != "<s>"));
+
+    let balanced: Vec<VariantResult> =
+        std::iter::once(variant("baseline", vec![with_q(100.0)], vec![]))
+            .chain((0..7).map(|k| {
+                let q = if k % 2 == 0 { 103.0 } else { 97.0 };
+                variant(&format!("a={k}"), vec![with_q(q)], vec![])
+            }))
+            .collect();
+    let s = compare_variants("baseline", balanced, 20);
+    let q = s
+        .baseline_checks
+        .iter()
+        .find(|c| c.quantity == "Q")
+        .unwrap();
+    assert_eq!((q.above, q.below), (4, 3));
+    assert!(!q.suspect);
+    assert!(!sensitivity::summary(&s).contains("baseline check"));
+
+    // Four variants cannot reach p < 0.05 (4 of 4: p = 0.125): no check.
+    let four: Vec<VariantResult> =
+        std::iter::once(variant("baseline", vec![with_q(100.0)], vec![]))
+            .chain((0..4).map(|k| variant(&format!("a={k}"), vec![with_q(110.0)], vec![])))
+            .collect();
+    assert!(compare_variants("baseline", four, 20)
+        .baseline_checks
+        .is_empty());
+}

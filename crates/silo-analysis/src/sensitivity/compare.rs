@@ -319,6 +319,7 @@ pub fn compare_variants(
         baseline_found,
         moves_threshold_se: MOVES_SE,
         variants,
+        baseline_checks: super::baseline_checks(&rows),
         rows,
         warnings,
     }

@@ -1,7 +1,7 @@
 //! The sensitivity's outputs: `sensitivity.csv`/`.json`'s table, the
 //! figure `sensitivity.svg`/`.png` and the terminal summary.
 
-use super::{Comparison, Scale, Sensitivity, VariantResult, Verdict, MOVES_SE};
+use super::{Comparison, Scale, Sensitivity, VariantResult, Verdict, MOVES_SE, SUSPECT_P};
 use crate::plot::{Figure, Panel, Pt, Series};
 use crate::study::{distinct, fmt_point, same};
 use crate::tables::{num, Cell, Table};
@@ -329,7 +329,52 @@ pub fn summary(s: &Sensitivity) -> String {
         }
     }
     let _ = writeln!(out, "{}; table: sensitivity.csv", moves_line(s));
+    for line in baseline_lines(s) {
+        let _ = writeln!(out, "{line}");
+    }
     out
+}
+
+/// A probability as a physicist reads it: 0.016, 1.2e-4.
+fn fmt_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+/// One line per point where the variants fall on one side of the baseline
+/// more often than chance allows, and what that means.
+pub fn baseline_lines(s: &Sensitivity) -> Vec<String> {
+    let suspect: Vec<_> = s.baseline_checks.iter().filter(|c| c.suspect).collect();
+    let mut lines: Vec<String> = suspect
+        .iter()
+        .map(|c| {
+            let (k, side) = if c.above >= c.below {
+                (c.above, "above")
+            } else {
+                (c.below, "below")
+            };
+            format!(
+                "baseline check: {} at {}: {k} of {} variants {side} the baseline (median {}; sign test p = {})",
+                c.quantity,
+                fmt_point(c.outlet, c.gravity),
+                c.variants,
+                c.median_relative_change
+                    .map_or("–".into(), |m| format!("{:+.1}%", 100.0 * m)),
+                fmt_p(c.sign_test_p)
+            )
+        })
+        .collect();
+    if !lines.is_empty() {
+        lines.push(format!(
+            "  every comparison at a point shares the baseline's draw there: when the variants lean one way \
+             (p < {SUSPECT_P}), the baseline's own value may be off and each variant's z biased by it; a replicate \
+             baseline (another seed) tells which"
+        ));
+    }
+    lines
 }
 
 /// Two-sided probability of `|z| > 3` for a Gaussian: 0.0027.
