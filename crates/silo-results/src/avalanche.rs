@@ -251,7 +251,7 @@ mod tests {
         };
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("a.csv");
-        std::fs::write(&path, to_csv(&[a.clone()]).unwrap()).unwrap();
+        std::fs::write(&path, to_csv(std::slice::from_ref(&a)).unwrap()).unwrap();
         let rows = read_csv(&path).unwrap();
         assert_eq!(rows.len(), 1);
         let r = &rows[0];
