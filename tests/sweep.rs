@@ -439,6 +439,41 @@ fn a_plan_that_only_adds_variants_extends_the_sweep_and_keeps_its_series() {
     assert_eq!(snapshot(&dir.join("series")), after);
 }
 
+/// A replicate of the baseline added to a finished sweep runs on its own,
+/// keeps every finished series, and draws avalanches of its own.
+#[test]
+fn replicates_of_the_baseline_extend_the_sweep_with_their_own_draws() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("replicated");
+    let mut first = variant_plan();
+    first.vary.remove("silo.wall_friction");
+    assert_eq!(run_sweep(&first, &dir, &opts(2)).unwrap().run, 3);
+    let before = snapshot(&dir.join("series"));
+    let mut more = first.clone();
+    more.replicates = 2;
+    let report = run_sweep(&more, &dir, &opts(2)).unwrap();
+    assert_eq!((report.run, report.skipped), (1, 3), "{}", report.table());
+    let after = snapshot(&dir.join("series"));
+    for (path, old) in &before {
+        assert_eq!(after.get(path), Some(old), "{} changed", path.display());
+    }
+    let series = dir.join("series");
+    let read =
+        |v: &str| std::fs::read_to_string(series.join(v).join("D2.5_G1/avalanches.csv")).unwrap();
+    assert_ne!(
+        read("replicate=2"),
+        read("baseline"),
+        "a replicate draws afresh"
+    );
+    let config = |v: &str| Config::from_file(&series.join(v).join("D2.5_G1/config.toml")).unwrap();
+    let (mut r, b) = (config("replicate=2"), config("baseline"));
+    assert_ne!(r.seed, b.seed);
+    r.seed = b.seed;
+    assert_eq!(r, b, "the replicate is the baseline's configuration");
+    let (back, _) = SweepPlan::from_toml_file(&dir.join("sweep.toml")).unwrap();
+    assert_eq!(back.replicates, 2);
+}
+
 #[test]
 fn keys_a_config_toml_leaves_out_at_their_default_can_be_varied() {
     let mut p = plan();

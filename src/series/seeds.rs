@@ -34,9 +34,34 @@ pub fn series_seed(seed: u64, outlet: f64, gravity: f64) -> u64 {
     splitmix64(splitmix64(splitmix64(seed) ^ outlet.to_bits()) ^ gravity.to_bits()) >> 1
 }
 
+/// The seed of replicate `k` of a series whose own seed is `series`:
+/// replicate 1 is the series itself; each further one is mixed with its
+/// number, so that replicates of one configuration draw independent fills
+/// and avalanches. Top bit dropped as for [`series_seed`].
+pub fn replicate_seed(series: u64, k: u32) -> u64 {
+    if k <= 1 {
+        series
+    } else {
+        splitmix64(series ^ u64::from(k).wrapping_mul(GOLDEN)) >> 1
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn replicate_one_is_the_series_and_the_others_differ() {
+        let s = series_seed(2027, 3.0, 3.0);
+        assert_eq!(replicate_seed(s, 1), s);
+        let r: Vec<u64> = (1..6).map(|k| replicate_seed(s, k)).collect();
+        for i in 0..r.len() {
+            assert!(r[i] < 1 << 63);
+            for j in i + 1..r.len() {
+                assert_ne!(r[i], r[j]);
+            }
+        }
+    }
 
     #[test]
     fn replica_seeds_differ() {

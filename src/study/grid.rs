@@ -83,6 +83,11 @@ pub struct PlanArgs {
     /// value alone) or the full product [default: ofat, or the grid's].
     #[arg(long, value_enum)]
     pub design: Option<Design>,
+    /// Run the baseline K times with independent seeds (K >= 1): each
+    /// further run is a variant `replicate=k`, which measures the
+    /// baseline's own scatter [default: 1, or the grid's].
+    #[arg(long, value_name = "K")]
+    pub replicates: Option<u32>,
 }
 
 impl PlanArgs {
@@ -123,6 +128,9 @@ impl PlanArgs {
         }
         if let Some(d) = self.design {
             plan.design = d;
+        }
+        if let Some(k) = self.replicates {
+            plan.replicates = k;
         }
         Ok(())
     }

@@ -49,7 +49,23 @@ pub struct SweepPlan {
     /// How `vary` combines its keys.
     #[serde(default)]
     pub design: Design,
+    /// Independent runs of the baseline: 1 is the baseline alone; each
+    /// further one is a variant `replicate=k` with the base's configuration
+    /// and seeds of its own, which measures the baseline's own scatter.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub replicates: u32,
 }
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(k: &u32) -> bool {
+    *k == 1
+}
+
+/// Most replicates of the baseline a plan may ask for.
+pub const MAX_REPLICATES: u32 = 100;
 
 impl Default for SweepPlan {
     /// An empty grid on the default configuration.
@@ -63,6 +79,7 @@ impl Default for SweepPlan {
             vary: BTreeMap::new(),
             variants: vec![],
             design: Design::Ofat,
+            replicates: 1,
         }
     }
 }
@@ -98,6 +115,8 @@ struct GridFile {
     variant: Vec<toml::Table>,
     #[serde(default)]
     design: Design,
+    #[serde(default = "one")]
+    replicates: u32,
     jobs: Option<usize>,
 }
 
@@ -119,7 +138,7 @@ pub struct SeriesSpec {
 
 /// The seed of the series `(D, Gamma)` of a sweep with seed `seed` (see
 /// `series::seeds`).
-pub use crate::series::seeds::series_seed;
+pub use crate::series::seeds::{replicate_seed, series_seed};
 
 /// The folder of the series `(D, Gamma)`: Rust's shortest `{}` form of each
 /// number, which round-trips, so distinct values give distinct names.
@@ -148,6 +167,7 @@ impl SweepPlan {
             vary: g.vary,
             variants: g.variant,
             design: g.design,
+            replicates: g.replicates,
         };
         Ok((plan, g.jobs))
     }
@@ -195,6 +215,12 @@ impl SweepPlan {
                 }
             }
         }
+        if !(1..=MAX_REPLICATES).contains(&self.replicates) {
+            bail!(
+                "invalid grid: `replicates` = {}: between 1 (the baseline alone) and {MAX_REPLICATES}",
+                self.replicates
+            );
+        }
         if self.seed > i64::MAX as u64 {
             bail!(
                 "invalid grid: `seed` = {} is above {} (TOML integers are signed 64-bit)",
@@ -207,7 +233,7 @@ impl SweepPlan {
 
     /// Whether the plan has variants (and so a folder level for them).
     pub fn has_variants(&self) -> bool {
-        !self.vary.is_empty() || !self.variants.is_empty()
+        !self.vary.is_empty() || !self.variants.is_empty() || self.replicates > 1
     }
 
     /// The series: variants outer (baseline first), then outlets, then gravities.
@@ -221,7 +247,8 @@ impl SweepPlan {
                     c.silo.outlet = outlet;
                     c.protocol.gravity = gravity;
                     c.avalanches = self.avalanches;
-                    c.seed = series_seed(self.seed, outlet, gravity);
+                    c.seed =
+                        replicate_seed(series_seed(self.seed, outlet, gravity), variant.replicate);
                     let folder = if nested {
                         format!("{SERIES_DIR}/{}/D{outlet}_G{gravity}", variant.name)
                     } else {
@@ -259,6 +286,7 @@ impl SweepPlan {
             avalanches: self.avalanches,
             seed: self.seed,
             design: self.has_variants().then_some(self.design),
+            replicates: self.replicates,
             vary: &self.vary,
             base,
             variant: &self.variants,
@@ -288,6 +316,8 @@ struct Written<'a> {
     seed: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
     design: Option<Design>,
+    #[serde(skip_serializing_if = "is_one")]
+    replicates: u32,
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     vary: &'a BTreeMap<String, Vec<toml::Value>>,
     base: toml::Value,
@@ -336,6 +366,59 @@ mod tests {
             Some(crate::config::scheduled_dt(1.0))
         );
         assert_eq!(s[3].config.avalanches, 10);
+    }
+
+    #[test]
+    fn replicates_are_the_base_with_seeds_of_their_own() {
+        let mut p = plan();
+        p.replicates = 3;
+        let s = p.series().unwrap();
+        assert_eq!(
+            s.len(),
+            12,
+            "the baseline and two replicates, 4 points each"
+        );
+        let at = |variant: &str, outlet: f64, gravity: f64| {
+            s.iter()
+                .find(|x| x.variant == variant && x.outlet == outlet && x.gravity == gravity)
+                .unwrap()
+                .clone()
+        };
+        for (d, g) in [(2.5, 0.1), (3.0, 1.0)] {
+            let base = at("baseline", d, g);
+            assert_eq!(base.folder, format!("series/baseline/D{d}_G{g}"));
+            assert_eq!(
+                base.config.seed,
+                series_seed(7, d, g),
+                "replicate 1 is the baseline"
+            );
+            let mut seeds = vec![base.config.seed];
+            for k in [2, 3] {
+                let r = at(&format!("replicate={k}"), d, g);
+                assert_eq!(r.folder, format!("series/replicate={k}/D{d}_G{g}"));
+                assert!(r.config.seed < 1 << 63);
+                seeds.push(r.config.seed);
+                let mut same = r.config.clone();
+                same.seed = base.config.seed;
+                assert_eq!(
+                    same, base.config,
+                    "a replicate differs from the baseline only in its seed"
+                );
+            }
+            seeds.sort();
+            seeds.dedup();
+            assert_eq!(seeds.len(), 3, "independent seeds");
+        }
+        // Written to sweep.toml and read back; left out when 1.
+        let (back, _) = SweepPlan::from_toml_str(&p.to_toml()).unwrap();
+        assert_eq!(back.replicates, 3);
+        assert!(!plan().to_toml().contains("replicates"));
+        // 0 and absurd counts are refused by name.
+        for bad in [0, MAX_REPLICATES + 1] {
+            p.replicates = bad;
+            let e = format!("{:#}", p.validate().unwrap_err());
+            assert!(e.contains("`replicates`"), "{e}");
+        }
     }
 
     #[test]

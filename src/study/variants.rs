@@ -34,6 +34,14 @@ pub struct Variant {
     pub name: String,
     /// The base with the variant's keys set.
     pub config: Config,
+    /// Which run of this configuration: 1, or `k` for the baseline's
+    /// replicate `replicate=k` (its series seeds are mixed with `k`).
+    pub replicate: u32,
+}
+
+/// The name of the baseline's replicate `k` (`k >= 2`).
+pub fn replicate_name(k: u32) -> String {
+    format!("replicate={k}")
 }
 
 /// Parse one value typed on the command line: a TOML value (`30`, `1e-8`,
@@ -205,9 +213,20 @@ impl SweepPlan {
             })?;
             if !out.iter().any(|v| v.config == config) {
                 let name = variant_name(&base, &config);
-                out.push(Variant { name, config });
+                out.push(Variant {
+                    name,
+                    config,
+                    replicate: 1,
+                });
             }
         }
+        // The baseline's replicates: its configuration, other seeds; after
+        // the variants, so that adding replicates to a plan only adds series.
+        out.extend((2..=self.replicates).map(|k| Variant {
+            name: replicate_name(k),
+            config: self.base.clone(),
+            replicate: k,
+        }));
         Ok(out)
     }
 }
