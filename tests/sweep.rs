@@ -408,21 +408,34 @@ fn a_variant_sweep_runs_each_variant_into_its_own_folder_with_the_same_seeds() {
     );
 }
 
-#[test]
-fn a_plan_that_only_adds_variants_extends_the_sweep_and_keeps_its_series() {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("extended");
+/// The variant plan without its wall-friction variant (3 series), run to
+/// the end in `tmp/name`, then `more` (which adds one series) run in the
+/// same folder: the added series runs and every file of the others is kept.
+/// Returns the folder and the snapshot of its series after.
+fn extend_a_finished_sweep(
+    tmp: &Path,
+    name: &str,
+    more: &SweepPlan,
+) -> (PathBuf, BTreeMap<PathBuf, (Vec<u8>, std::time::SystemTime)>) {
+    let dir = tmp.join(name);
     let mut first = variant_plan();
     first.vary.remove("silo.wall_friction");
     assert_eq!(run_sweep(&first, &dir, &opts(2)).unwrap().run, 3);
     let before = snapshot(&dir.join("series"));
-    // One more varied key: its series runs, the others are kept as they are.
-    let report = run_sweep(&variant_plan(), &dir, &opts(2)).unwrap();
+    let report = run_sweep(more, &dir, &opts(2)).unwrap();
     assert_eq!((report.run, report.skipped), (1, 3), "{}", report.table());
     let after = snapshot(&dir.join("series"));
     for (path, old) in &before {
         assert_eq!(after.get(path), Some(old), "{} changed", path.display());
     }
+    (dir, after)
+}
+
+#[test]
+fn a_plan_that_only_adds_variants_extends_the_sweep_and_keeps_its_series() {
+    let tmp = tempfile::tempdir().unwrap();
+    // One more varied key: its series runs, the others are kept as they are.
+    let (dir, after) = extend_a_finished_sweep(tmp.path(), "extended", &variant_plan());
     assert!(dir
         .join("series/silo.wall_friction=0.5/D2.5_G1/summary.json")
         .is_file());
@@ -444,19 +457,10 @@ fn a_plan_that_only_adds_variants_extends_the_sweep_and_keeps_its_series() {
 #[test]
 fn replicates_of_the_baseline_extend_the_sweep_with_their_own_draws() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("replicated");
-    let mut first = variant_plan();
-    first.vary.remove("silo.wall_friction");
-    assert_eq!(run_sweep(&first, &dir, &opts(2)).unwrap().run, 3);
-    let before = snapshot(&dir.join("series"));
-    let mut more = first.clone();
+    let mut more = variant_plan();
+    more.vary.remove("silo.wall_friction");
     more.replicates = 2;
-    let report = run_sweep(&more, &dir, &opts(2)).unwrap();
-    assert_eq!((report.run, report.skipped), (1, 3), "{}", report.table());
-    let after = snapshot(&dir.join("series"));
-    for (path, old) in &before {
-        assert_eq!(after.get(path), Some(old), "{} changed", path.display());
-    }
+    let (dir, _) = extend_a_finished_sweep(tmp.path(), "replicated", &more);
     let series = dir.join("series");
     let read =
         |v: &str| std::fs::read_to_string(series.join(v).join("D2.5_G1/avalanches.csv")).unwrap();
