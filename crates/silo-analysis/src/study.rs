@@ -13,6 +13,16 @@ pub fn same(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
+/// [`same`] for a coordinate a row may lack (a fit's row has no `Gamma`,
+/// an exponent's no `D`): both absent, or both present and the same.
+pub fn same_at(a: Option<f64>, b: Option<f64>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => same(a, b),
+        (None, None) => true,
+        _ => false,
+    }
+}
+
 /// "D=3 Γ=0.1", "D=3" or "Γ=0.1" (as in the warnings).
 pub fn fmt_point(outlet: Option<f64>, gravity: Option<f64>) -> String {
     match (outlet, gravity) {

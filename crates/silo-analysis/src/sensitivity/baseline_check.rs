@@ -5,7 +5,7 @@
 //! the variants can.
 
 use super::{BaselineCheck, Comparison, Verdict};
-use crate::study::same;
+use crate::study::same_at;
 
 /// Fewest variants at a point for the sign test to be reported (with 4 the
 /// smallest two-sided p is 0.125: nothing could ever be flagged below).
@@ -42,7 +42,7 @@ pub fn baseline_checks(rows: &[Comparison]) -> Vec<BaselineCheck> {
         .filter(|r| matches!(r.verdict, Verdict::Moves | Verdict::WithinNoise))
         .collect();
     let at = |a: &Comparison, b: &Comparison| {
-        a.quantity == b.quantity && same_opt(a.outlet, b.outlet) && same_opt(a.gravity, b.gravity)
+        a.quantity == b.quantity && same_at(a.outlet, b.outlet) && same_at(a.gravity, b.gravity)
     };
     let mut checks = Vec::new();
     for (i, r) in counted.iter().enumerate() {
@@ -78,14 +78,6 @@ pub fn baseline_checks(rows: &[Comparison]) -> Vec<BaselineCheck> {
         });
     }
     checks
-}
-
-fn same_opt(a: Option<f64>, b: Option<f64>) -> bool {
-    match (a, b) {
-        (Some(a), Some(b)) => same(a, b),
-        (None, None) => true,
-        _ => false,
-    }
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 
 use super::{Comparison, Scale, Sensitivity, VariantResult, Verdict, MOVES_SE, SUSPECT_P};
 use crate::plot::{Figure, Panel, Pt, Series};
-use crate::study::{distinct, fmt_point, same};
+use crate::study::{distinct, fmt_point, same, same_at};
 use crate::tables::{num, Cell, Table};
 use std::fmt::Write as _;
 
@@ -77,16 +77,11 @@ fn row<'a>(
     outlet: Option<f64>,
     gravity: Option<f64>,
 ) -> Option<&'a Comparison> {
-    let eq = |a: Option<f64>, b: Option<f64>| match (a, b) {
-        (Some(a), Some(b)) => same(a, b),
-        (None, None) => true,
-        _ => false,
-    };
     s.rows.iter().find(|r| {
         r.variant == variant
             && r.quantity == quantity
-            && eq(r.outlet, outlet)
-            && eq(r.gravity, gravity)
+            && same_at(r.outlet, outlet)
+            && same_at(r.gravity, gravity)
     })
 }
 
@@ -347,9 +342,10 @@ fn fmt_p(p: f64) -> String {
 /// One line per point where the variants fall on one side of the baseline
 /// more often than chance allows, and what that means.
 pub fn baseline_lines(s: &Sensitivity) -> Vec<String> {
-    let suspect: Vec<_> = s.baseline_checks.iter().filter(|c| c.suspect).collect();
-    let mut lines: Vec<String> = suspect
+    let mut lines: Vec<String> = s
+        .baseline_checks
         .iter()
+        .filter(|c| c.suspect)
         .map(|c| {
             let (k, side) = if c.above >= c.below {
                 (c.above, "above")
