@@ -183,10 +183,25 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     // quiet while every grain is still in the air.)
     let mut r = Replica::new(&cfg, 0, u64::MAX)?;
     let quiet_enough = REST_QUIET_STEPS.min(cfg.protocol.clog_window.saturating_sub(1));
-    while !matches!(r.state.phase, Phase::Settling { quiet, .. } if quiet >= quiet_enough)
-        || r.state.silo.world.steps < REST_QUIET_STEPS
-    {
-        r.advance()?;
+    loop {
+        match r.state.phase {
+            Phase::Settling { quiet, .. }
+                if quiet >= quiet_enough && r.state.silo.world.steps >= REST_QUIET_STEPS =>
+            {
+                break
+            }
+            Phase::Settling { .. } => {
+                r.advance()?;
+            }
+            // A clog window shorter than the first REST_QUIET_STEPS steps
+            // can open the outlet before the pile is timed: say so rather
+            // than stepping through the whole series.
+            _ => anyhow::bail!(
+                "the outlet opened before the pile lay quiet for {quiet_enough} steps after step {REST_QUIET_STEPS} \
+                 (protocol.clog_window = {}): no settled pile to time the rest phase on",
+                cfg.protocol.clog_window
+            ),
+        }
     }
     let rest_contacts = contact_count(&r);
     let (rest_s, rest_cpu_s) = timed(o.rest_steps, || {
