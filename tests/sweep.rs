@@ -192,6 +192,12 @@ fn an_invalid_grid_is_refused_naming_the_parameter_before_any_folder_exists() {
     p.gravities = vec![];
     let e = format!("{:#}", run_sweep(&p, &dir, &opts(2)).unwrap_err());
     assert!(e.contains("gravities"), "{e}");
+    let unknown = SweepOptions {
+        start_first: vec!["silo.grains=315".into()],
+        ..opts(2)
+    };
+    let e = format!("{:#}", run_sweep(&plan(), &dir, &unknown).unwrap_err());
+    assert!(e.contains("--start-first silo.grains=315"), "{e}");
     assert!(!dir.exists(), "a folder was created for an invalid grid");
 }
 

@@ -29,6 +29,11 @@ pub struct SweepArgs {
     /// first, so a long campaign finishes whole variants early.
     #[arg(long)]
     in_plan_order: bool,
+    /// Start the series of this variant before all others (repeatable, in
+    /// the order given; the name as `silo sweep status` lists it, e.g.
+    /// replicate=2 or silo.grains=315). Changes no result.
+    #[arg(long, value_name = "VARIANT")]
+    start_first: Vec<String>,
     /// Stop a series (with its checkpoints; a re-run resumes it) when one of
     /// its replicas records no avalanche for this many seconds of wall time
     /// [default: never].
@@ -91,6 +96,7 @@ pub fn main(a: SweepArgs) -> Result<()> {
         jobs: a.jobs,
         progress: !a.quiet && std::io::stderr().is_terminal(),
         in_plan_order: a.in_plan_order,
+        start_first: a.start_first.clone(),
         interrupt: Some(super::interrupt_flag()?),
         stall_after_s: a.stall_after,
     };

@@ -27,6 +27,10 @@ pub struct SweepOptions {
     /// slowest first: a campaign that spans sessions then finishes whole
     /// variants early. Changes no result.
     pub in_plan_order: bool,
+    /// Variants (their folder names, as `silo sweep status` lists them)
+    /// whose series start before all others, in this order; the rest follow
+    /// in the order above. Changes no result.
+    pub start_first: Vec<String>,
     /// Set by a signal handler: every running series checkpoints and stops,
     /// no new one starts; running the sweep again continues them.
     pub interrupt: Option<Arc<AtomicBool>>,
@@ -57,9 +61,11 @@ fn estimated_cost(spec: &SeriesSpec) -> f64 {
 /// naming it (re-running resumes).
 pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
     let started = Instant::now();
-    let warnings = prepare_dir(plan, dir)?;
     let specs = plan.series()?;
-    let (mut outcomes, todo) = classify(&specs, dir, opts.in_plan_order)?;
+    check_start_first(&specs, &opts.start_first)?;
+    let warnings = prepare_dir(plan, dir)?;
+    let (mut outcomes, mut todo) = classify(&specs, dir, opts.in_plan_order)?;
+    start_first(&specs, &mut todo, &opts.start_first);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {
         let stopped = results.iter().filter(|(_, r)| r.is_err()).count();
@@ -118,6 +124,39 @@ fn classify(
         });
     }
     Ok((outcomes, todo))
+}
+
+/// Refuses a `--start-first` name that is no variant of the plan (before
+/// anything is written), listing the plan's variants.
+fn check_start_first(specs: &[SeriesSpec], names: &[String]) -> Result<()> {
+    let mut variants: Vec<&str> = Vec::new();
+    for s in specs {
+        if !variants.contains(&s.variant.as_str()) {
+            variants.push(&s.variant);
+        }
+    }
+    for n in names {
+        if !variants.contains(&n.as_str()) {
+            bail!(
+                "--start-first {n}: the plan has no such variant; its variants are: {}",
+                variants.join("; ")
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Moves the series of the variants `names` to the front of `todo`, in the
+/// order of `names`, each keeping the order it had within its variant
+/// (a stable sort: the others keep theirs behind them).
+fn start_first(specs: &[SeriesSpec], todo: &mut [usize], names: &[String]) {
+    let rank = |i: &usize| {
+        names
+            .iter()
+            .position(|n| *n == specs[*i].variant)
+            .unwrap_or(names.len())
+    };
+    todo.sort_by_key(rank);
 }
 
 /// The sweep's progress bar over `total_avalanches` (hidden unless `show`
@@ -300,5 +339,66 @@ mod tests {
             "{e}"
         );
         assert_eq!(guarded(|| Ok(3)).unwrap(), 3);
+    }
+
+    /// Two gravities, one varied key and two replicates: variants
+    /// `baseline`, `protocol.removal=nearest`, `replicate=2`.
+    fn specs() -> Vec<SeriesSpec> {
+        let (key, values) = super::super::parse_vary("protocol.removal=nearest").unwrap();
+        let mut plan = SweepPlan {
+            outlets: vec![3.0],
+            gravities: vec![0.1, 1.0],
+            avalanches: 10,
+            seed: 7,
+            replicates: 2,
+            ..SweepPlan::default()
+        };
+        plan.vary.insert(key, values);
+        plan.series().unwrap()
+    }
+
+    #[test]
+    fn start_first_puts_the_named_variants_ahead_in_their_order_and_keeps_the_rest() {
+        let s = specs();
+        let variant = |todo: &[usize]| -> Vec<String> {
+            todo.iter()
+                .map(|&i| format!("{} G{}", s[i].variant, s[i].gravity))
+                .collect()
+        };
+        let plan_order: Vec<usize> = (0..s.len()).collect();
+        let mut todo = plan_order.clone();
+        start_first(&s, &mut todo, &[]);
+        assert_eq!(todo, plan_order, "no names: the order is kept");
+        start_first(
+            &s,
+            &mut todo,
+            &["replicate=2".into(), "protocol.removal=nearest".into()],
+        );
+        assert_eq!(
+            variant(&todo),
+            [
+                "replicate=2 G0.1",
+                "replicate=2 G1",
+                "protocol.removal=nearest G0.1",
+                "protocol.removal=nearest G1",
+                "baseline G0.1",
+                "baseline G1",
+            ]
+        );
+    }
+
+    #[test]
+    fn start_first_refuses_a_name_that_is_no_variant_and_lists_them() {
+        let s = specs();
+        assert!(check_start_first(&s, &["replicate=2".into()]).is_ok());
+        let e = check_start_first(&s, &["protocol.removal=random".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--start-first protocol.removal=random")
+                && e.contains("no such variant")
+                && e.contains("baseline; protocol.removal=nearest; replicate=2"),
+            "{e}"
+        );
     }
 }
