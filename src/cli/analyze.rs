@@ -20,6 +20,10 @@ pub struct AnalyzeArgs {
     /// In a sweep with variants, the variant the others are compared with.
     #[arg(long, default_value = "baseline")]
     baseline: String,
+    /// Compare the variants with the baseline's folder alone, not with the
+    /// pool of the baseline and its replicates (`replicate=k` variants).
+    #[arg(long)]
+    no_pool_replicates: bool,
 }
 
 pub fn main(a: AnalyzeArgs) -> Result<()> {
@@ -28,6 +32,7 @@ pub fn main(a: AnalyzeArgs) -> Result<()> {
         min_avalanches: a.min_avalanches,
         figures: !a.no_figures,
         baseline: a.baseline,
+        pool_replicates: !a.no_pool_replicates,
         ..Default::default()
     };
     let report = silo_analysis::analyze(&a.dir, &opts)?;

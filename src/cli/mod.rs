@@ -40,7 +40,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Run a grid of series (outlets x gravities), in parallel, resumable;
     /// or write it as a SLURM job array (--slurm, --submit); `sweep status DIR`.
-    Sweep(sweep::SweepArgs),
+    // Boxed: its many flags would make every command as large.
+    Sweep(Box<sweep::SweepArgs>),
     /// Run one task of a sweep's SLURM job array (the command of DIR/sweep.sbatch).
     #[command(hide = true)]
     SweepTask(sweep_task::TaskArgs),
@@ -58,7 +59,7 @@ impl Command {
         match self {
             Command::Run(a) => run::main(a),
             Command::Bench(a) => bench::main(a),
-            Command::Sweep(a) => sweep::main(a),
+            Command::Sweep(a) => sweep::main(*a),
             Command::SweepTask(a) => sweep_task::main(a),
             Command::Analyze(a) => analyze::main(a),
             Command::Snapshot(a) => snapshot::main(a),

@@ -26,7 +26,7 @@ pub mod tables;
 use anyhow::{anyhow, bail, Context, Result};
 use collapse::Grid;
 use input::SeriesData;
-use sensitivity::Sensitivity;
+use sensitivity::{replicates, Sensitivity};
 use serde::{Deserialize, Serialize};
 use stats::SeriesResult;
 use std::fs;
@@ -72,6 +72,12 @@ pub struct AnalysisOptions {
     /// In a sweep with variants, the variant the others are compared with.
     #[serde(skip_serializing_if = "is_default_baseline")]
     pub baseline: String,
+    /// In a sweep with replicates of the baseline (variants `replicate=k`),
+    /// compare every variant with the pool of the baseline and its
+    /// replicates, and each replicate with the others
+    /// (`sensitivity::replicates`); otherwise with the baseline's folder
+    /// alone.
+    pub pool_replicates: bool,
 }
 
 fn is_default_baseline(b: &str) -> bool {
@@ -93,6 +99,7 @@ impl Default for AnalysisOptions {
             energy_gamma_grid: Grid::new(0.0, 2.0, 0.025),
             figures: true,
             baseline: sensitivity::BASELINE.into(),
+            pool_replicates: true,
         }
     }
 }
@@ -283,25 +290,43 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         ));
     }
     let baseline = opts.baseline.clone();
-    let mut base_data = Vec::new();
+    let base_data = groups
+        .iter()
+        .position(|g| g.0 == baseline)
+        .map(|i| groups.remove(i).1)
+        .unwrap_or_default();
+    // The baseline's replicates, pooled with it (replicate=1 is its own folder).
+    let mut replicas: Vec<(String, Vec<SeriesData>)> = Vec::new();
+    if opts.pool_replicates && !base_data.is_empty() {
+        replicas = groups
+            .iter()
+            .filter(|g| replicates::replicate_number(&g.0).is_some())
+            .cloned()
+            .collect();
+        if !replicas.is_empty() {
+            replicas.insert(0, (replicates::replicate_name(1), base_data.clone()));
+            // Reported beside the other replicates.
+            let at = groups
+                .iter()
+                .position(|g| replicates::replicate_number(&g.0).is_some())
+                .unwrap_or(0);
+            groups.insert(at, replicas[0].clone());
+        }
+    }
     let mut results = Vec::new();
     let mut links = Vec::new();
-    for (name, data) in groups {
-        if name == baseline {
-            base_data = data;
-            continue;
-        }
+    for (name, data) in &groups {
         let rel = format!("variants/{name}");
         let mut r = build_report(
             sweep_dir,
             &output_dir.join(&rel),
-            &data,
+            data,
             opts,
             Vec::new(),
             Some(name.clone()),
         );
         write_report(&mut r, opts).with_context(|| format!("variant {name}"))?;
-        results.push(sensitivity::variant_result(&name, &rel, &r));
+        results.push(sensitivity::variant_result(name, &rel, &r));
         links.push(VariantLink {
             name: name.clone(),
             dir: rel,
@@ -315,16 +340,41 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
              each variant's own analysis is in variants/"
         ));
     }
+    // Each replicate's reference: the pool of the others, analysed like a
+    // variant but not written.
+    let mut own = Vec::new();
+    for (i, (name, _)) in replicas.iter().enumerate() {
+        let others: Vec<(String, Vec<SeriesData>)> = replicas
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, m)| m.clone())
+            .collect();
+        let label = replicates::pool_label(others.iter().map(|m| m.0.as_str()));
+        let data = replicates::pool(&others, &mut Vec::new());
+        let r = build_report(sweep_dir, &output_dir, &data, opts, Vec::new(), None);
+        own.push(sensitivity::OwnReference {
+            variant: name.clone(),
+            result: sensitivity::variant_result(&label, ".", &r),
+            label,
+        });
+    }
+    let top_data = if replicas.is_empty() {
+        base_data
+    } else {
+        replicates::pool(&replicas, &mut warnings)
+    };
     let mut report = build_report(
         sweep_dir,
         &output_dir,
-        &base_data,
+        &top_data,
         opts,
         warnings,
         Some(baseline.clone()),
     );
     results.insert(0, sensitivity::variant_result(&baseline, ".", &report));
-    let sens = sensitivity::compare_variants(&baseline, results, opts.min_avalanches);
+    let mut sens = sensitivity::compare_variants_with(&baseline, results, own, opts.min_avalanches);
+    sens.pooled = replicas.iter().map(|m| m.0.clone()).collect();
     report.warnings.extend(sens.warnings.iter().cloned());
     for l in &links {
         if l.warnings > 0 {

@@ -216,7 +216,17 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
         r.k_fits.per_gravity.len(),
         r.warnings.len()
     );
-    if let Some(v) = &r.variant {
+    let pooled = r.sensitivity.as_ref().and_then(sensitivity::pooled_line);
+    if let (Some(v), Some(line)) = (&r.variant, &pooled) {
+        let _ = writeln!(
+            h,
+            "<p>This page is the analysis of the baseline <code>{}</code> pooled with its replicates: {}; each \
+             replicate and each other variant has its own page, and every variant is compared with the pool in \
+             <a href=\"#sensitivity\">Sensitivity of variants</a>.</p>",
+            esc(v),
+            esc(line)
+        );
+    } else if let Some(v) = &r.variant {
         let _ = writeln!(
             h,
             "<p>This page is the analysis of the variant <code>{}</code> alone{}.</p>",
@@ -428,6 +438,9 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
         sensitivity::MOVES_SE,
         sensitivity::MOVES_SE
     );
+    if let Some(line) = sensitivity::pooled_line(s) {
+        let _ = writeln!(h, "<p>{}.</p>", esc(&line));
+    }
     if !s.baseline_found {
         let _ = writeln!(
             h,

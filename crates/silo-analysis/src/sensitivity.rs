@@ -23,14 +23,20 @@
 //! and terminal summary are in `sensitivity/output.rs`; the check that the
 //! baseline's own draw is not what every comparison sees (a sign test
 //! across the variants at each point) is `sensitivity/baseline_check.rs`.
+//! With replicates of the baseline, the baseline compared with is their
+//! pool, and each replicate is compared with the others
+//! (`sensitivity/replicates.rs`).
 
 mod baseline_check;
 mod compare;
 mod output;
+pub mod replicates;
 
 pub use baseline_check::{baseline_checks, sign_test_p, MIN_VARIANTS, SUSPECT_P};
-pub use compare::{avalanches_to_resolve, compare_variants};
-pub use output::{baseline_lines, figure, moves_line, summary, table, CHANCE_BEYOND_3SE};
+pub use compare::{avalanches_to_resolve, compare_variants, compare_variants_with, OwnReference};
+pub use output::{
+    baseline_lines, figure, moves_line, pooled_line, summary, table, CHANCE_BEYOND_3SE,
+};
 
 use crate::study::{distinct, same};
 use crate::AnalysisReport;
@@ -191,6 +197,10 @@ pub struct Comparison {
     pub variant: String,
     pub factor: String,
     pub level: String,
+    /// What the variant is compared with: the baseline's name, or for a
+    /// replicate of the baseline, the pool of the other replicates.
+    #[serde(default)]
+    pub reference: String,
     pub quantity: String,
     pub outlet: Option<f64>,
     pub gravity: Option<f64>,
@@ -223,6 +233,11 @@ pub struct Comparison {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Sensitivity {
     pub baseline: String,
+    /// The runs pooled into the baseline (`replicate=1` is its own folder,
+    /// `replicate=k` the variants `silo sweep --replicates` adds); empty
+    /// when the baseline is its own folder alone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pooled: Vec<String>,
     /// Whether the baseline has any series.
     pub baseline_found: bool,
     pub moves_threshold_se: f64,

@@ -611,6 +611,7 @@ fn variants_all_on_one_side_flag_the_baselines_own_draw() {
                 )
             }))
             .collect();
+    let lopsided_variants = lopsided.clone();
     let s = compare_variants("baseline", lopsided, 20);
     assert!(s
         .rows
@@ -633,6 +634,32 @@ fn variants_all_on_one_side_flag_the_baselines_own_draw() {
     );
     // <s> is equal everywhere: no non-zero difference, no check.
     assert!(s.baseline_checks.iter().all(|c| c.quantity != "<s>"));
+    // A variant compared with a reference of its own (a replicate against
+    // the others) says nothing of the baseline's draw: not counted.
+    let mut with_own = lopsided_variants.clone();
+    with_own.push(variant("replicate=2", vec![with_q(90.0)], vec![]));
+    let own = sensitivity::OwnReference {
+        variant: "replicate=2".into(),
+        label: "replicate=1".into(),
+        result: variant("replicate=1", vec![with_q(100.0)], vec![]),
+    };
+    let s = sensitivity::compare_variants_with("baseline", with_own, vec![own], 20);
+    let q = s
+        .baseline_checks
+        .iter()
+        .find(|c| c.quantity == "Q")
+        .unwrap();
+    assert_eq!((q.variants, q.above, q.below), (7, 7, 0));
+    assert!(s
+        .rows
+        .iter()
+        .filter(|r| r.variant == "replicate=2")
+        .all(|r| r.reference == "replicate=1"));
+    assert!(s
+        .rows
+        .iter()
+        .filter(|r| r.variant.starts_with("a="))
+        .all(|r| r.reference == "baseline"));
 
     let balanced: Vec<VariantResult> =
         std::iter::once(variant("baseline", vec![with_q(100.0)], vec![]))
@@ -659,4 +686,116 @@ fn variants_all_on_one_side_flag_the_baselines_own_draw() {
     assert!(compare_variants("baseline", four, 20)
         .baseline_checks
         .is_empty());
+}
+
+/// Non-transient sizes of one series folder's `avalanches.csv`.
+fn sizes_of(folder: &Path) -> Vec<f64> {
+    let (h, rows) = read_csv(&folder.join("avalanches.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (size, transient) = (col("size"), col("transient"));
+    rows.iter()
+        .filter(|r| r[transient] == "false")
+        .map(|r| r[size].parse().unwrap())
+        .collect()
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// `silo sweep --replicates 3`: the baseline and `replicate=2`, `=3` (the
+/// same sizes drawn with other seeds) beside one variant. The reference is
+/// the pool of all three, avalanche by avalanche; each replicate is
+/// compared with the pool of the other two; the baseline check leaves the
+/// replicates out. `--no-pool-replicates` gives back the baseline alone.
+#[test]
+fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others() {
+    let t = tempfile::tempdir().unwrap();
+    let n = 150;
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let members = ["baseline", "replicate=2", "replicate=3"];
+    for g in GRAVITIES {
+        for m in members {
+            common::write_variant_series(t.path(), m, &mut rng, (D, g), n, 1.0);
+        }
+        common::write_variant_series(t.path(), BIG, &mut rng, (D, g), n, big_factor(g));
+    }
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    let s = r.sensitivity.as_ref().unwrap();
+    assert_eq!(s.pooled, ["replicate=1", "replicate=2", "replicate=3"]);
+    let folder = |m: &str, g: f64| t.path().join("series").join(m).join(format!("D{D}_G{g}"));
+    let pooled_sizes = |ms: &[&str], g: f64| -> Vec<f64> {
+        ms.iter().flat_map(|m| sizes_of(&folder(m, g))).collect()
+    };
+    for g in GRAVITIES {
+        // The top level is the pool: every member's avalanches at this point.
+        let top = r.series_at(D, g).unwrap();
+        let all = pooled_sizes(&members, g);
+        assert_eq!(top.n, all.len());
+        assert!((top.mean_size.unwrap() - mean(&all)).abs() < 1e-9 * mean(&all));
+        assert!(top.path.contains("series/baseline/") && top.path.contains(" + "));
+        // The variant is compared with the pool.
+        let big = rows(&r, BIG, "<s>")
+            .into_iter()
+            .find(|c| c.gravity == Some(g))
+            .unwrap();
+        assert_eq!(big.reference, "baseline");
+        assert_eq!(big.baseline_n, Some(all.len() as f64));
+        assert!((big.baseline_value.unwrap() - mean(&all)).abs() < 1e-9 * mean(&all));
+        // Each replicate against the other two.
+        for (k, me) in ["replicate=1", "replicate=2", "replicate=3"]
+            .iter()
+            .enumerate()
+        {
+            let others: Vec<&str> = (0..3).filter(|&j| j != k).map(|j| members[j]).collect();
+            let row = rows(&r, me, "<s>")
+                .into_iter()
+                .find(|c| c.gravity == Some(g))
+                .unwrap_or_else(|| panic!("{me} at Γ={g}"));
+            let theirs = pooled_sizes(&others, g);
+            assert_eq!(row.baseline_n, Some(theirs.len() as f64), "{me}");
+            assert!((row.baseline_value.unwrap() - mean(&theirs)).abs() < 1e-9 * mean(&theirs));
+            assert!((row.value.unwrap() - mean(&sizes_of(&folder(members[k], g)))).abs() < 1e-9);
+            let label: Vec<String> = (0..3)
+                .filter(|&j| j != k)
+                .map(|j| format!("replicate={}", j + 1))
+                .collect();
+            assert_eq!(row.reference, label.join(" + "));
+            // Draws of one configuration: within noise of each other.
+            assert_eq!(row.verdict, Verdict::WithinNoise, "{me}: z = {:?}", row.z);
+        }
+    }
+    // The big variant still moves <s> against the pool.
+    assert!(rows(&r, BIG, "<s>")
+        .iter()
+        .any(|c| c.verdict == Verdict::Moves));
+    // replicate=1 (the baseline's folder alone) has its own analysis.
+    let link = r
+        .variant_reports
+        .iter()
+        .find(|l| l.name == "replicate=1")
+        .expect("replicate=1's own analysis");
+    assert!(r.output_dir.join(&link.dir).join("report.html").is_file());
+    let (h, csv_rows) = read_csv(&r.output_dir.join("sensitivity.csv"));
+    let reference = h.iter().position(|c| c == "reference").unwrap();
+    assert!(csv_rows
+        .iter()
+        .any(|row| row[reference] == "replicate=2 + replicate=3"));
+    assert!(r.summary_table().contains("is the pool of 3 runs"));
+    let html = fs::read_to_string(r.output_dir.join("report.html")).unwrap();
+    assert!(html.contains("pooled with its replicates"));
+
+    // Not pooled: the baseline's folder alone, replicates compared with it.
+    let opts = AnalysisOptions {
+        pool_replicates: false,
+        ..AnalysisOptions::default()
+    };
+    let r = analyze(t.path(), &opts).unwrap();
+    let s = r.sensitivity.as_ref().unwrap();
+    assert!(s.pooled.is_empty());
+    assert_eq!(r.series_at(D, GRAVITIES[0]).unwrap().n, n);
+    assert!(rows(&r, "replicate=1", "<s>").is_empty());
+    assert!(rows(&r, "replicate=2", "<s>")
+        .iter()
+        .all(|c| c.reference == "baseline" && c.baseline_n == Some(n as f64)));
 }

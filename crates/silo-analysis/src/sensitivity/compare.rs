@@ -8,6 +8,18 @@ use super::{
 };
 use crate::study::{fmt_point, same};
 
+/// A variant compared with a reference of its own instead of the baseline:
+/// a replicate of the baseline against the pool of the others.
+#[derive(Debug, Clone)]
+pub struct OwnReference {
+    /// The variant so compared.
+    pub variant: String,
+    /// What the reference is, in words (e.g. `replicate=2 + replicate=3`).
+    pub label: String,
+    /// The reference's numbers.
+    pub result: VariantResult,
+}
+
 /// A value with its error and avalanches per series, on one side.
 #[derive(Debug, Clone, Copy, Default)]
 struct Side {
@@ -50,6 +62,7 @@ impl At {
 /// `min_avalanches` avalanches per series.
 fn compare(
     v: &VariantResult,
+    reference: &str,
     at: &At,
     mine: Side,
     base: Option<Side>,
@@ -57,6 +70,7 @@ fn compare(
     min_avalanches: usize,
 ) -> Comparison {
     let mut row = compare_values(v, at, mine, base, is_baseline);
+    row.reference = reference.to_string();
     let few = |s: Option<Side>| {
         s.and_then(|s| s.n)
             .is_some_and(|n| n < min_avalanches as f64)
@@ -86,6 +100,7 @@ fn compare_values(
         variant: v.name.clone(),
         factor: v.factor.clone(),
         level: v.level.clone(),
+        reference: String::new(),
         quantity: at.quantity.clone(),
         outlet: at.outlet,
         gravity: at.gravity,
@@ -241,7 +256,19 @@ fn same_point(a: &PointStats, b: &PointStats) -> bool {
 /// side) are flagged.
 pub fn compare_variants(
     baseline: &str,
+    variants: Vec<VariantResult>,
+    min_avalanches: usize,
+) -> Sensitivity {
+    compare_variants_with(baseline, variants, Vec::new(), min_avalanches)
+}
+
+/// [`compare_variants`], where each variant named in `own` is compared with
+/// its own reference instead (its rows say which, and they are left out of
+/// the baseline check, which is about the baseline's draw).
+pub fn compare_variants_with(
+    baseline: &str,
     mut variants: Vec<VariantResult>,
+    own: Vec<OwnReference>,
     min_avalanches: usize,
 ) -> Sensitivity {
     let mut warnings = Vec::new();
@@ -257,13 +284,27 @@ pub fn compare_variants(
         ));
     }
     let mut rows = Vec::new();
+    let default_base = base;
     for v in &variants {
         let is_base = v.name == baseline;
+        let mine = own.iter().find(|o| o.variant == v.name);
+        let (base, reference) = match mine {
+            Some(o) => (Some(o.result.clone()), o.label.as_str()),
+            None => (default_base.clone(), baseline),
+        };
         // Every row of `mine`, against the same row of `theirs` (the baseline's).
         let mut push = |mine: Vec<(At, Side)>, theirs: Option<Vec<(At, Side)>>| {
             for (k, (at, side)) in mine.iter().enumerate() {
                 let base_side = theirs.as_ref().map(|b| b[k].1);
-                rows.push(compare(v, at, *side, base_side, is_base, min_avalanches));
+                rows.push(compare(
+                    v,
+                    reference,
+                    at,
+                    *side,
+                    base_side,
+                    is_base,
+                    min_avalanches,
+                ));
             }
         };
         for (i, p) in v.series.iter().enumerate() {
@@ -292,7 +333,7 @@ pub fn compare_variants(
             for p in &b.series {
                 if !v.series.iter().any(|q| same_point(q, p)) {
                     warnings.push(format!(
-                        "sensitivity: {}: no finished series at {} where the baseline has one",
+                        "sensitivity: {}: no finished series at {} where {reference} has one",
                         v.name,
                         fmt_point(Some(p.outlet), Some(p.gravity))
                     ));
@@ -314,12 +355,18 @@ pub fn compare_variants(
             push(exponent_sides(f), bf.map(exponent_sides));
         }
     }
+    let shared: Vec<Comparison> = rows
+        .iter()
+        .filter(|r| !own.iter().any(|o| o.variant == r.variant))
+        .cloned()
+        .collect();
     Sensitivity {
         baseline: baseline.to_string(),
+        pooled: Vec::new(),
         baseline_found,
         moves_threshold_se: MOVES_SE,
         variants,
-        baseline_checks: super::baseline_checks(&rows),
+        baseline_checks: super::baseline_checks(&shared),
         rows,
         warnings,
     }

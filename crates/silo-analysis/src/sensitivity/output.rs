@@ -21,6 +21,7 @@ pub fn table(s: &Sensitivity) -> Table {
             "n",
             "value",
             "err",
+            "reference",
             "baseline_n",
             "baseline_value",
             "baseline_err",
@@ -46,6 +47,7 @@ pub fn table(s: &Sensitivity) -> Table {
             num(r.n),
             num(r.value),
             num(r.err),
+            Cell::Text(r.reference.clone()),
             num(r.baseline_n),
             num(r.baseline_value),
             num(r.baseline_err),
@@ -264,6 +266,9 @@ pub fn summary(s: &Sensitivity) -> String {
          else n ≈ avalanches per series that would resolve the change shown",
         s.baseline
     );
+    if let Some(line) = pooled_line(s) {
+        let _ = writeln!(out, "  {line}");
+    }
     if !s.baseline_found {
         let _ = writeln!(out, "  no baseline series: nothing to compare");
         return out;
@@ -337,6 +342,22 @@ fn fmt_p(p: f64) -> String {
     } else {
         format!("{p:.3}")
     }
+}
+
+/// What the baseline is when replicates are pooled into it; `None` when it
+/// is its own folder alone.
+pub fn pooled_line(s: &Sensitivity) -> Option<String> {
+    (!s.pooled.is_empty()).then(|| {
+        format!(
+            "`{}` is the pool of {} runs of the base configuration with seeds of their own ({}; replicate=1 is \
+             series/{}/): every variant is compared with their pooled avalanches, and each replicate with the \
+             pool of the others",
+            s.baseline,
+            s.pooled.len(),
+            s.pooled.join(" + "),
+            s.baseline
+        )
+    })
 }
 
 /// One line per point where the variants fall on one side of the baseline

@@ -1,0 +1,114 @@
+//! Replicates of the baseline (`silo sweep --replicates K`: variants
+//! `replicate=2` … `replicate=K`, the baseline with seeds of its own) pooled
+//! with it.
+//!
+//! Every comparison at a point shares the baseline's one draw there. With
+//! replicates, the reference is the pool of all K runs: at each `(D,
+//! Gamma)` their avalanches taken as one series (they are independent draws
+//! of one configuration, so every statistic and every fit is computed from
+//! the pooled avalanches exactly as from a longer series). Each replicate
+//! is then compared with the pool of the *others* (leave one out), so its
+//! row measures the baseline's own scatter against an independent
+//! reference: `|z|` beyond 3 there says the errors are not honest. The
+//! baseline's own folder is replicate 1 (`replicate=1` in the table).
+
+use crate::input::{SeriesData, Summary};
+use crate::study::same;
+use std::path::PathBuf;
+
+/// The name of replicate `k` of the baseline, as `silo sweep` writes it.
+pub fn replicate_name(k: u32) -> String {
+    format!("replicate={k}")
+}
+
+/// `Some(k)` for a variant `replicate=k` (k >= 2: replicate 1 is the
+/// baseline's own folder).
+pub fn replicate_number(name: &str) -> Option<u32> {
+    let k: u32 = name.strip_prefix("replicate=")?.parse().ok()?;
+    (k >= 2).then_some(k)
+}
+
+/// The label of a pool of replicates: their names joined by " + ".
+pub fn pool_label<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    names.into_iter().collect::<Vec<_>>().join(" + ")
+}
+
+/// Several runs of one configuration merged point by point: for every `(D,
+/// Gamma)` any member has, one series holding every member's avalanches
+/// there, in member order. Its folder lists the members' folders joined by
+/// " + "; its summary keeps only what pooling leaves true (the point, the
+/// avalanches, the cost). A point that some members lack is pooled from
+/// those that have it, with a warning.
+pub fn pool(members: &[(String, Vec<SeriesData>)], warnings: &mut Vec<String>) -> Vec<SeriesData> {
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for (_, data) in members {
+        for d in data {
+            if !points
+                .iter()
+                .any(|&(o, g)| same(o, d.outlet) && same(g, d.gravity))
+            {
+                points.push((d.outlet, d.gravity));
+            }
+        }
+    }
+    let mut pooled = Vec::new();
+    for (outlet, gravity) in points {
+        let here: Vec<(&str, &SeriesData)> = members
+            .iter()
+            .filter_map(|(name, data)| {
+                data.iter()
+                    .find(|d| same(d.outlet, outlet) && same(d.gravity, gravity))
+                    .map(|d| (name.as_str(), d))
+            })
+            .collect();
+        if here.len() < members.len() {
+            warnings.push(format!(
+                "pooled baseline at D={outlet} Γ={gravity}: only {} of the {} replicates have a finished series there ({})",
+                here.len(),
+                members.len(),
+                pool_label(here.iter().map(|h| h.0))
+            ));
+        }
+        let sum = |f: &dyn Fn(&Summary) -> Option<u64>| -> Option<u64> {
+            here.iter().map(|h| f(&h.1.summary)).sum()
+        };
+        let summary = Summary {
+            outlet: Some(outlet),
+            gravity: Some(gravity),
+            avalanches: sum(&|s| s.avalanches),
+            grain_steps: sum(&|s| s.grain_steps),
+            wall_seconds: here.iter().map(|h| h.1.summary.wall_seconds).sum(),
+            ..Summary::default()
+        };
+        let folders: Vec<String> = here
+            .iter()
+            .map(|h| h.1.rel_path.display().to_string())
+            .collect();
+        pooled.push(SeriesData {
+            rel_path: PathBuf::from(pool_label(folders.iter().map(String::as_str))),
+            outlet,
+            gravity,
+            summary,
+            avalanches: here
+                .iter()
+                .flat_map(|h| h.1.avalanches.iter().cloned())
+                .collect(),
+        });
+    }
+    pooled
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_replicates_from_two_up_are_replicates() {
+        assert_eq!(replicate_number("replicate=2"), Some(2));
+        assert_eq!(replicate_number("replicate=17"), Some(17));
+        assert_eq!(replicate_number("replicate=1"), None);
+        assert_eq!(replicate_number("replicate=x"), None);
+        assert_eq!(replicate_number("silo.grains=315"), None);
+        assert_eq!(replicate_name(3), "replicate=3");
+    }
+}
