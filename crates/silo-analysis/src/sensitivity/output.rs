@@ -387,8 +387,8 @@ pub fn baseline_lines(s: &Sensitivity) -> Vec<String> {
     if !lines.is_empty() {
         lines.push(format!(
             "  every comparison at a point shares the baseline's draw there: when the variants lean one way \
-             (p < {SUSPECT_P}), the baseline's own value may be off and each variant's z biased by it; a replicate \
-             baseline (another seed) tells which"
+             (p < {SUSPECT_P}), the baseline's own value may be off and each variant's z biased by it; replicates \
+             of the baseline (silo sweep --replicates K, pooled here) tell which"
         ));
     }
     lines
