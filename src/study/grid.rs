@@ -88,6 +88,19 @@ pub struct PlanArgs {
     /// baseline's own scatter [default: 1, or the grid's].
     #[arg(long, value_name = "K")]
     pub replicates: Option<u32>,
+    /// Leave the point D:GAMMA out of the grid (repeatable; e.g. 3.5:0.1
+    /// with --outlets 3,3.5 --gravities 0.1,3); adds to the grid's `exclude`.
+    #[arg(long, value_name = "D:GAMMA", value_parser = point, allow_hyphen_values = true)]
+    pub exclude: Vec<[f64; 2]>,
+}
+
+/// A point of the grid as a flag takes it: `D:GAMMA` (`3.5:0.1`).
+pub fn point(s: &str) -> Result<[f64; 2], String> {
+    let (d, g) = s
+        .split_once(':')
+        .ok_or_else(|| format!("{s:?}: a point is D:GAMMA, e.g. 3.5:0.1"))?;
+    let num = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}"));
+    Ok([num(d)?, num(g)?])
 }
 
 impl PlanArgs {
@@ -132,6 +145,7 @@ impl PlanArgs {
         if let Some(k) = self.replicates {
             plan.replicates = k;
         }
+        plan.exclude.extend(self.exclude.iter().copied());
         Ok(())
     }
 }
@@ -153,5 +167,30 @@ mod tests {
         let (file, _) = SweepPlan::from_toml_str("outlets = [3]\ngravities = [1]\n").unwrap();
         assert_eq!(flags, file);
         assert_eq!((flags.avalanches, flags.seed), (20, 1));
+    }
+
+    #[test]
+    fn exclude_takes_points_as_d_colon_gamma_and_adds_to_the_grid() {
+        assert_eq!(point("3.5:0.1"), Ok([3.5, 0.1]));
+        assert!(point("3.5,0.1").unwrap_err().contains("D:GAMMA"));
+        assert!(point("3.5:x").is_err());
+        let (mut plan, _) = SweepPlan::from_toml_str(
+            "outlets = [3, 3.5]\ngravities = [0.1, 3]\nexclude = [[3.5, 0.1]]\n",
+        )
+        .unwrap();
+        PlanArgs {
+            exclude: vec![[3.0, 3.0]],
+            ..PlanArgs::default()
+        }
+        .apply(&mut plan)
+        .unwrap();
+        assert_eq!(plan.exclude, [[3.5, 0.1], [3.0, 3.0]]);
+        let folders: Vec<String> = plan
+            .series()
+            .unwrap()
+            .into_iter()
+            .map(|s| s.folder)
+            .collect();
+        assert_eq!(folders, ["series/D3_G0.1", "series/D3.5_G3"]);
     }
 }

@@ -54,6 +54,10 @@ pub struct SweepPlan {
     /// and seeds of its own, which measures the baseline's own scatter.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub replicates: u32,
+    /// Points `[D, Gamma]` of the grid left out (in every variant): a grid
+    /// that is not a full product, e.g. a second outlet at one gravity only.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exclude: Vec<[f64; 2]>,
 }
 
 fn one() -> u32 {
@@ -80,6 +84,7 @@ impl Default for SweepPlan {
             variants: vec![],
             design: Design::Ofat,
             replicates: 1,
+            exclude: vec![],
         }
     }
 }
@@ -117,6 +122,8 @@ struct GridFile {
     design: Design,
     #[serde(default = "one")]
     replicates: u32,
+    #[serde(default)]
+    exclude: Vec<[f64; 2]>,
     jobs: Option<usize>,
 }
 
@@ -168,6 +175,7 @@ impl SweepPlan {
             variants: g.variant,
             design: g.design,
             replicates: g.replicates,
+            exclude: g.exclude,
         };
         Ok((plan, g.jobs))
     }
@@ -215,6 +223,23 @@ impl SweepPlan {
                 }
             }
         }
+        for (i, &[d, g]) in self.exclude.iter().enumerate() {
+            let on_grid = self.outlets.iter().any(|&o| o.to_bits() == d.to_bits())
+                && self.gravities.iter().any(|&v| v.to_bits() == g.to_bits());
+            if !on_grid {
+                bail!(
+                    "invalid grid: `exclude[{i}]` = [{d}, {g}] is no point of the grid (outlets {:?} x gravities {:?})",
+                    self.outlets,
+                    self.gravities
+                );
+            }
+            if self.exclude[..i].contains(&[d, g]) {
+                bail!("invalid grid: `exclude` lists [{d}, {g}] twice");
+            }
+        }
+        if self.exclude.len() >= self.outlets.len() * self.gravities.len() {
+            bail!("invalid grid: `exclude` leaves out every point of the grid: nothing to run");
+        }
         if !(1..=MAX_REPLICATES).contains(&self.replicates) {
             bail!(
                 "invalid grid: `replicates` = {}: between 1 (the baseline alone) and {MAX_REPLICATES}",
@@ -236,13 +261,24 @@ impl SweepPlan {
         !self.vary.is_empty() || !self.variants.is_empty() || self.replicates > 1
     }
 
-    /// The series: variants outer (baseline first), then outlets, then gravities.
+    /// Whether the point `(D, Gamma)` is left out of the grid.
+    pub fn excludes(&self, outlet: f64, gravity: f64) -> bool {
+        self.exclude
+            .iter()
+            .any(|&[d, g]| d.to_bits() == outlet.to_bits() && g.to_bits() == gravity.to_bits())
+    }
+
+    /// The series: variants outer (baseline first), then outlets, then
+    /// gravities, less the points excluded.
     pub fn series(&self) -> Result<Vec<SeriesSpec>> {
         let nested = self.has_variants();
         let mut out = vec![];
         for variant in self.variants()? {
             for &outlet in &self.outlets {
                 for &gravity in &self.gravities {
+                    if self.excludes(outlet, gravity) {
+                        continue;
+                    }
                     let mut c = variant.config.clone();
                     c.silo.outlet = outlet;
                     c.protocol.gravity = gravity;
@@ -287,6 +323,7 @@ impl SweepPlan {
             seed: self.seed,
             design: self.has_variants().then_some(self.design),
             replicates: self.replicates,
+            exclude: &self.exclude,
             vary: &self.vary,
             base,
             variant: &self.variants,
@@ -318,6 +355,8 @@ struct Written<'a> {
     design: Option<Design>,
     #[serde(skip_serializing_if = "is_one")]
     replicates: u32,
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    exclude: &'a [[f64; 2]],
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     vary: &'a BTreeMap<String, Vec<toml::Value>>,
     base: toml::Value,
@@ -366,6 +405,41 @@ mod tests {
             Some(crate::config::scheduled_dt(1.0))
         );
         assert_eq!(s[3].config.avalanches, 10);
+    }
+
+    #[test]
+    fn excluded_points_are_left_out_of_every_variant_and_the_rest_keep_their_seeds() {
+        let mut p = plan();
+        p.replicates = 2;
+        let full = p.series().unwrap();
+        p.exclude = vec![[2.5, 0.1]];
+        let s = p.series().unwrap();
+        assert_eq!(s.len(), 6, "3 points for the baseline and its replicate");
+        assert!(s.iter().all(|x| !x.folder.ends_with("D2.5_G0.1")));
+        for x in &s {
+            let same = full.iter().find(|f| f.folder == x.folder).unwrap();
+            assert_eq!(same, x, "a kept series is unchanged");
+        }
+        let (back, _) = SweepPlan::from_toml_str(&p.to_toml()).unwrap();
+        assert_eq!(back, p);
+        assert!(p.to_toml().contains("exclude"));
+        assert!(!plan().to_toml().contains("exclude"));
+        p.validate().unwrap();
+
+        let refused = |exclude: Vec<[f64; 2]>| {
+            let mut q = plan();
+            q.exclude = exclude;
+            format!("{:#}", q.validate().unwrap_err())
+        };
+        let e = refused(vec![[3.5, 0.1]]);
+        assert!(
+            e.contains("exclude[0]") && e.contains("no point of the grid"),
+            "{e}"
+        );
+        let e = refused(vec![[3.0, 1.0], [3.0, 1.0]]);
+        assert!(e.contains("twice"), "{e}");
+        let e = refused(vec![[2.5, 0.1], [2.5, 1.0], [3.0, 0.1], [3.0, 1.0]]);
+        assert!(e.contains("every point"), "{e}");
     }
 
     #[test]
