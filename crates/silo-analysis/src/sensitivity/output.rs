@@ -385,10 +385,19 @@ pub fn baseline_lines(s: &Sensitivity) -> Vec<String> {
         })
         .collect();
     if !lines.is_empty() {
+        let remedy = if s.pooled.is_empty() {
+            "replicates of the baseline (silo sweep --replicates K, which analyze pools) tell which"
+                .to_string()
+        } else {
+            format!(
+                "the baseline is already the pool of {} runs: each replicate's row against the others shows \
+                 whether one draw is off, and more replicates (silo sweep --replicates K) shrink its weight",
+                s.pooled.len()
+            )
+        };
         lines.push(format!(
             "  every comparison at a point shares the baseline's draw there: when the variants lean one way \
-             (p < {SUSPECT_P}), the baseline's own value may be off and each variant's z biased by it; replicates \
-             of the baseline (silo sweep --replicates K, pooled here) tell which"
+             (p < {SUSPECT_P}), the baseline's own value may be off and each variant's z biased by it; {remedy}"
         ));
     }
     lines
