@@ -295,22 +295,24 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         .position(|g| g.0 == baseline)
         .map(|i| groups.remove(i).1)
         .unwrap_or_default();
-    // The baseline's replicates, pooled with it (replicate=1 is its own folder).
-    let mut replicas: Vec<(String, Vec<SeriesData>)> = Vec::new();
-    if opts.pool_replicates && !base_data.is_empty() {
-        replicas = groups
+    // The baseline's replicates, pooled with it (replicate=1 is its own
+    // folder). They replicate the sweep's baseline, not another variant
+    // chosen with --baseline.
+    let mut replicate_runs: Vec<(String, Vec<SeriesData>)> = Vec::new();
+    if opts.pool_replicates && baseline == sensitivity::BASELINE && !base_data.is_empty() {
+        replicate_runs = groups
             .iter()
             .filter(|g| replicates::replicate_number(&g.0).is_some())
             .cloned()
             .collect();
-        if !replicas.is_empty() {
-            replicas.insert(0, (replicates::replicate_name(1), base_data.clone()));
+        if !replicate_runs.is_empty() {
+            replicate_runs.insert(0, (replicates::replicate_name(1), base_data.clone()));
             // Reported beside the other replicates.
             let at = groups
                 .iter()
                 .position(|g| replicates::replicate_number(&g.0).is_some())
                 .unwrap_or(0);
-            groups.insert(at, replicas[0].clone());
+            groups.insert(at, replicate_runs[0].clone());
         }
     }
     let mut results = Vec::new();
@@ -343,8 +345,8 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
     // Each replicate's reference: the pool of the others, analysed like a
     // variant but not written.
     let mut own = Vec::new();
-    for (i, (name, _)) in replicas.iter().enumerate() {
-        let others: Vec<(String, Vec<SeriesData>)> = replicas
+    for (i, (name, _)) in replicate_runs.iter().enumerate() {
+        let others: Vec<(String, Vec<SeriesData>)> = replicate_runs
             .iter()
             .enumerate()
             .filter(|(j, _)| *j != i)
@@ -359,10 +361,10 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             label,
         });
     }
-    let top_data = if replicas.is_empty() {
+    let top_data = if replicate_runs.is_empty() {
         base_data
     } else {
-        replicates::pool(&replicas, &mut warnings)
+        replicates::pool(&replicate_runs, &mut warnings)
     };
     let mut report = build_report(
         sweep_dir,
@@ -374,7 +376,7 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
     );
     results.insert(0, sensitivity::variant_result(&baseline, ".", &report));
     let mut sens = sensitivity::compare_variants_with(&baseline, results, own, opts.min_avalanches);
-    sens.pooled = replicas.iter().map(|m| m.0.clone()).collect();
+    sens.pooled = replicate_runs.iter().map(|m| m.0.clone()).collect();
     report.warnings.extend(sens.warnings.iter().cloned());
     for l in &links {
         if l.warnings > 0 {

@@ -798,4 +798,16 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
     assert!(rows(&r, "replicate=2", "<s>")
         .iter()
         .all(|c| c.reference == "baseline" && c.baseline_n == Some(n as f64)));
+
+    // Replicates are of the sweep's baseline: compared with another
+    // variant (--baseline), nothing is pooled.
+    let opts = AnalysisOptions {
+        baseline: BIG.into(),
+        ..AnalysisOptions::default()
+    };
+    let r = analyze(t.path(), &opts).unwrap();
+    assert!(r.sensitivity.as_ref().unwrap().pooled.is_empty());
+    assert!(rows(&r, "replicate=2", "<s>")
+        .iter()
+        .all(|c| c.reference == BIG && c.baseline_n == Some(n as f64)));
 }
