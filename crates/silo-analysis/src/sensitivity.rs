@@ -198,7 +198,8 @@ pub struct Comparison {
     pub factor: String,
     pub level: String,
     /// What the variant is compared with: the baseline's name, or for a
-    /// replicate of the baseline, the pool of the other replicates.
+    /// replicate of the baseline, the pool of the other replicates (empty
+    /// in the baseline's own rows).
     #[serde(default)]
     pub reference: String,
     pub quantity: String,

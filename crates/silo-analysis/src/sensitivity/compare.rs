@@ -70,7 +70,9 @@ fn compare(
     min_avalanches: usize,
 ) -> Comparison {
     let mut row = compare_values(v, at, mine, base, is_baseline);
-    row.reference = reference.to_string();
+    if !is_baseline {
+        row.reference = reference.to_string();
+    }
     let few = |s: Option<Side>| {
         s.and_then(|s| s.n)
             .is_some_and(|n| n < min_avalanches as f64)
