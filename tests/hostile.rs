@@ -282,6 +282,12 @@ const CASES: &[Case] = &[
     case("sweep --outlets 3 --gravities 1 --vary silo.width= --out {OUT}", 1, "silo.width"),
     case("sweep --outlets 3 --gravities 1 --variant 'silo.grains=4000000000 silo.width=30' --out {OUT}", 1, "silo.grains"),
     case("sweep --outlets 3 --gravities 1 --variant nonsense --out {OUT}", 1, "nonsense"),
+    case("sweep --outlets 3 --gravities 1 --start-first replicate=2 --out {OUT}", 1, "no such variant"),
+    case("sweep --outlets 3 --gravities 1 --slurm --start-first baseline --out {OUT}", 1, "--start-first"),
+    case("sweep --outlets 3 --gravities 1 --slurm --in-plan-order --out {OUT}", 1, "--in-plan-order"),
+    case("sweep --outlets 3 --gravities 1 --exclude 4:1 --out {OUT}", 1, "no point of the grid"),
+    case("sweep --outlets 3 --gravities 1 --exclude 3:1 --out {OUT}", 1, "every point"),
+    case("sweep --outlets 3 --gravities 1 --exclude 3 --out {OUT}", 2, "D:GAMMA"),
     case(
         "sweep --outlets 3 --gravities 1 --out {IN}/a-file",
         1,

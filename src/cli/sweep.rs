@@ -4,7 +4,7 @@
 use super::checks::{check_stall_after, check_threads};
 use crate::study::slurm::{self, array_spec, SlurmOptions};
 use crate::study::{self, PlanArgs, SweepOptions, SweepPlan, PLAN_FILE};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -89,6 +89,16 @@ pub fn main(a: SweepArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     if a.slurm.enabled() {
+        // These order the series run here; an array's tasks start in the
+        // scheduler's order.
+        for (flag, given) in [
+            ("--in-plan-order", a.in_plan_order),
+            ("--start-first", !a.start_first.is_empty()),
+        ] {
+            if given {
+                bail!("{flag} orders the series run here and has no effect with --slurm: a job array's tasks start in the scheduler's order");
+            }
+        }
         let options = grid.slurm.overlaid(&a.slurm.options);
         return slurm_main(&grid.plan, &out, &options, a.slurm.submit);
     }
