@@ -9,6 +9,7 @@ use super::slurm::{
 };
 use super::SUMMARY_FILE;
 use anyhow::{Context, Result};
+use silo_results::layout::replica_log_path;
 use std::fs::{File, TryLockError};
 use std::path::{Path, PathBuf};
 
@@ -33,11 +34,12 @@ pub enum TaskState {
         job: Option<String>,
         log: Option<PathBuf>,
     },
-    /// Not run yet (or a local sweep's unfinished `.partial` folder is there);
+    /// Not run yet (or a local sweep's unfinished `.partial` folder is there:
+    /// `partial` holds the avalanches its replicas have recorded so far);
     /// `queued`: the job it waits in.
     ToDo {
         queued: Option<String>,
-        partial: bool,
+        partial: Option<u64>,
     },
 }
 
@@ -49,6 +51,8 @@ pub struct SeriesStatus {
     pub folder: String,
     pub outlet: f64,
     pub gravity: f64,
+    /// Avalanches the series records when finished.
+    pub avalanches: u64,
     pub state: TaskState,
 }
 
@@ -88,11 +92,11 @@ impl SeriesStatus {
                 "to do",
                 match (queued, partial) {
                     (Some(j), _) => format!("queued in job {j}"),
-                    (None, true) => format!(
-                        "{}{PARTIAL_SUFFIX} is there: a local sweep is running it or was interrupted",
-                        self.folder
+                    (None, Some(n)) => format!(
+                        "{}{PARTIAL_SUFFIX}: {n} of {} avalanches recorded; a local sweep is running it or was interrupted",
+                        self.folder, self.avalanches
                     ),
-                    (None, false) => String::new(),
+                    (None, None) => String::new(),
                 },
             ),
         }
@@ -204,12 +208,19 @@ pub fn status(dir: &Path) -> Result<Status> {
     let queued = queued_tasks(&dir);
     let mut series = vec![];
     for (index, spec) in plan.series()?.into_iter().enumerate() {
-        let state = task_state(&dir, index, &spec.folder, queued.get(&index));
+        let state = task_state(
+            &dir,
+            index,
+            &spec.folder,
+            spec.config.replicas,
+            queued.get(&index),
+        );
         series.push(SeriesStatus {
             index,
             folder: spec.folder,
             outlet: spec.outlet,
             gravity: spec.gravity,
+            avalanches: spec.config.avalanches,
             state,
         });
     }
@@ -219,12 +230,18 @@ pub fn status(dir: &Path) -> Result<Status> {
 /// Where the series `index` (in `folder`) of the sweep in `dir` stands:
 /// finished if it has its summary; else as its task's record says, checked
 /// against its lock and squeue; `queued` in the job it waits in.
-fn task_state(dir: &Path, index: usize, folder: &str, queued: Option<&String>) -> TaskState {
+fn task_state(
+    dir: &Path,
+    index: usize,
+    folder: &str,
+    replicas: u32,
+    queued: Option<&String>,
+) -> TaskState {
     let record = read_record(dir, index);
     let log = Some(log_path(dir, index)).filter(|l| l.is_file());
     let to_do = || TaskState::ToDo {
         queued: queued.cloned(),
-        partial: dir.join(format!("{folder}{PARTIAL_SUFFIX}")).exists(),
+        partial: recorded(&dir.join(format!("{folder}{PARTIAL_SUFFIX}")), replicas),
     };
     if dir.join(folder).join(SUMMARY_FILE).is_file() {
         return TaskState::Done {
@@ -257,5 +274,54 @@ fn task_state(dir: &Path, index: usize, folder: &str, queued: Option<&String>) -
         },
         // "done" without a summary: the series was moved away since.
         _ => to_do(),
+    }
+}
+
+/// The avalanches an unfinished series folder's replicas have recorded so
+/// far (each replica's log, its first, transient avalanche not counted, as
+/// the series does not count it); `None` when there is no such folder.
+fn recorded(partial: &Path, replicas: u32) -> Option<u64> {
+    if !partial.is_dir() {
+        return None;
+    }
+    let in_log = |k: u32| -> u64 {
+        let Ok(text) = std::fs::read_to_string(replica_log_path(partial, k)) else {
+            return 0;
+        };
+        let mut lines = text.lines();
+        let transient = lines
+            .next()
+            .and_then(|h| h.split(',').position(|c| c == "transient"));
+        lines
+            .filter(|l| transient.is_none_or(|t| l.split(',').nth(t) == Some("false")))
+            .count() as u64
+    };
+    Some((0..replicas).map(in_log).sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unfinished_series_counts_its_replicas_avalanches_without_the_transient_ones() {
+        let tmp = tempfile::tempdir().unwrap();
+        let partial = tmp.path().join("D3_G1.partial");
+        assert_eq!(recorded(&partial, 2), None, "no folder");
+        std::fs::create_dir_all(partial.join("replicas")).unwrap();
+        assert_eq!(recorded(&partial, 2), Some(0), "no log yet");
+        let header = "replica,index,size,transient,arch_found";
+        std::fs::write(
+            replica_log_path(&partial, 0),
+            format!("{header}\n0,0,8,true,true\n0,1,13,false,true\n0,2,4,false,true\n"),
+        )
+        .unwrap();
+        std::fs::write(
+            replica_log_path(&partial, 1),
+            format!("{header}\n1,0,3,true,true\n1,1,21,false,true\n"),
+        )
+        .unwrap();
+        assert_eq!(recorded(&partial, 2), Some(3));
+        assert_eq!(recorded(&partial, 1), Some(2), "only the plan's replicas");
     }
 }
