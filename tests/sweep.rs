@@ -550,3 +550,34 @@ fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
     assert!(silo::study::parse_vary("contact.damping=").is_err());
     assert!(silo::study::parse_variant("silo.width=30 silo.width=31").is_err());
 }
+
+/// A point excluded from the grid is not run; lifting the exclusion later
+/// extends the sweep in place: the excluded series runs, the others are
+/// kept, and every series is the full grid's, bit for bit.
+#[test]
+fn an_excluded_point_is_left_out_and_lifting_the_exclusion_extends_the_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("excluded");
+    let mut partial = plan();
+    partial.exclude = vec![[2.75, 0.5]];
+    let report = run_sweep(&partial, &dir, &opts(2)).unwrap();
+    assert_eq!(report.run, 3, "{}", report.table());
+    assert!(!dir.join("series/D2.75_G0.5").exists());
+    assert!(!dir.join("series/D2.75_G0.5.partial").exists());
+    let before = snapshot(&dir.join("series"));
+    let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert_eq!((report.run, report.skipped), (1, 3), "{}", report.table());
+    let after = snapshot(&dir.join("series"));
+    for (path, old) in &before {
+        assert_eq!(after.get(path), Some(old), "{} changed", path.display());
+    }
+    for (folder, _, _) in FOLDERS {
+        assert_eq!(
+            std::fs::read(dir.join(folder).join("avalanches.csv")).unwrap(),
+            std::fs::read(shared().join(folder).join("avalanches.csv")).unwrap(),
+            "{folder}"
+        );
+    }
+    let (back, _) = SweepPlan::from_toml_file(&dir.join("sweep.toml")).unwrap();
+    assert!(back.exclude.is_empty(), "sweep.toml is the full plan now");
+}
