@@ -107,6 +107,9 @@ pub struct PointStats {
     pub flow_rate_per_s_err: Option<f64>,
     pub kinetic_energy_mm2_s2: Option<f64>,
     pub kinetic_energy_mm2_s2_err: Option<f64>,
+    /// Its cost (`summary.json`'s wall time), to plan confirmation runs.
+    #[serde(default)]
+    pub wall_seconds: Option<f64>,
 }
 
 /// `ln <s> = a + b Gamma^0.5` at one outlet (§6.1).
@@ -288,6 +291,7 @@ pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> Varia
             flow_rate_per_s_err: s.flow_rate_per_s_err,
             kinetic_energy_mm2_s2: s.kinetic_energy_mm2_s2,
             kinetic_energy_mm2_s2_err: s.kinetic_energy_mm2_s2_err,
+            wall_seconds: s.wall_seconds,
         })
         .collect();
     // Mean avalanches of the series a fit can use (positive value and error).

@@ -47,6 +47,12 @@ pub struct SeriesResult {
     pub p_b: Option<f64>,
     pub p_b_err: Option<f64>,
     pub histogram: Vec<(u64, u64)>,
+    /// What the series cost, as its `summary.json` records it (summed over
+    /// the runs of a pooled baseline); `None` where the file lacks it.
+    #[serde(default)]
+    pub grain_steps: Option<u64>,
+    #[serde(default)]
+    pub wall_seconds: Option<f64>,
     pub warnings: Vec<String>,
 }
 
@@ -162,6 +168,8 @@ pub fn compute_series(
         p_b: None,
         p_b_err: None,
         histogram: histogram(&sizes),
+        grain_steps: data.summary.grain_steps,
+        wall_seconds: data.summary.wall_seconds,
         warnings,
     }
 }

@@ -152,6 +152,8 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             "p0_err",
             "p_b",
             "p_b_err",
+            "grain_steps",
+            "wall_seconds",
             "warning",
         ],
     );
@@ -187,6 +189,8 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.p0_err),
             num(s.p_b),
             num(s.p_b_err),
+            num(s.grain_steps.map(|g| g as f64)),
+            num(s.wall_seconds),
             joined(&s.warnings),
         ]);
     }

@@ -227,6 +227,7 @@ fn point(d: f64, g: f64, n: usize, m: f64, sem: f64) -> PointStats {
         flow_rate_per_s_err: Some(2.0),
         kinetic_energy_mm2_s2: Some(1000.0),
         kinetic_energy_mm2_s2_err: Some(30.0),
+        wall_seconds: None,
     }
 }
 
@@ -719,10 +720,35 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
             common::write_variant_series(t.path(), m, &mut rng, (D, g), n, 1.0);
         }
         common::write_variant_series(t.path(), BIG, &mut rng, (D, g), n, big_factor(g));
+        // What each run cost, as its summary.json records it: 10, 20, 30 s.
+        for (k, m) in members.iter().enumerate() {
+            let f = t
+                .path()
+                .join("series")
+                .join(m)
+                .join(format!("D{D}_G{g}/summary.json"));
+            let mut j: serde_json::Value =
+                serde_json::from_str(&fs::read_to_string(&f).unwrap()).unwrap();
+            j["wall_seconds"] = serde_json::json!(10.0 * (k + 1) as f64);
+            j["grain_steps"] = serde_json::json!(1000);
+            fs::write(&f, j.to_string()).unwrap();
+        }
     }
     let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
     let s = r.sensitivity.as_ref().unwrap();
     assert_eq!(s.pooled, ["replicate=1", "replicate=2", "replicate=3"]);
+    // The pool's cost is its runs' together; each run's is its own.
+    for g in GRAVITIES {
+        let top = r.series_at(D, g).unwrap();
+        assert_eq!(
+            (top.wall_seconds, top.grain_steps),
+            (Some(60.0), Some(3000))
+        );
+    }
+    let run2 = s.variants.iter().find(|v| v.name == "replicate=2").unwrap();
+    assert!(run2.series.iter().all(|p| p.wall_seconds == Some(20.0)));
+    let (h, _) = read_csv(&r.output_dir.join("series.csv"));
+    assert!(h.iter().any(|c| c == "wall_seconds") && h.iter().any(|c| c == "grain_steps"));
     let folder = |m: &str, g: f64| t.path().join("series").join(m).join(format!("D{D}_G{g}"));
     let pooled_sizes = |ms: &[&str], g: f64| -> Vec<f64> {
         ms.iter().flat_map(|m| sizes_of(&folder(m, g))).collect()
