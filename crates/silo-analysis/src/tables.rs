@@ -152,8 +152,10 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             "p0_err",
             "p_b",
             "p_b_err",
+            // The cost in grain-steps (as reproducible as the physics); the
+            // wall time is in analysis.json only, so that the tables of the
+            // same results are the same bytes wherever they ran.
             "grain_steps",
-            "wall_seconds",
             "warning",
         ],
     );
@@ -190,7 +192,6 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.p_b),
             num(s.p_b_err),
             num(s.grain_steps.map(|g| g as f64)),
-            num(s.wall_seconds),
             joined(&s.warnings),
         ]);
     }

@@ -748,7 +748,8 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
     let run2 = s.variants.iter().find(|v| v.name == "replicate=2").unwrap();
     assert!(run2.series.iter().all(|p| p.wall_seconds == Some(20.0)));
     let (h, _) = read_csv(&r.output_dir.join("series.csv"));
-    assert!(h.iter().any(|c| c == "wall_seconds") && h.iter().any(|c| c == "grain_steps"));
+    // The tables hold only what the physics fixes: grain-steps, not wall time.
+    assert!(h.iter().any(|c| c == "grain_steps") && !h.iter().any(|c| c == "wall_seconds"));
     let folder = |m: &str, g: f64| t.path().join("series").join(m).join(format!("D{D}_G{g}"));
     let pooled_sizes = |ms: &[&str], g: f64| -> Vec<f64> {
         ms.iter().flat_map(|m| sizes_of(&folder(m, g))).collect()
