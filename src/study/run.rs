@@ -62,7 +62,7 @@ fn estimated_cost(spec: &SeriesSpec) -> f64 {
 pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
     let started = Instant::now();
     let specs = plan.series()?;
-    check_start_first(&specs, &opts.start_first)?;
+    check_start_first(plan, &opts.start_first)?;
     let warnings = prepare_dir(plan, dir)?;
     let (mut outcomes, mut todo) = classify(&specs, dir, opts.in_plan_order)?;
     start_first(&specs, &mut todo, &opts.start_first);
@@ -128,15 +128,10 @@ fn classify(
 
 /// Refuses a `--start-first` name that is no variant of the plan (before
 /// anything is written), listing the plan's variants.
-fn check_start_first(specs: &[SeriesSpec], names: &[String]) -> Result<()> {
-    let mut variants: Vec<&str> = Vec::new();
-    for s in specs {
-        if !variants.contains(&s.variant.as_str()) {
-            variants.push(&s.variant);
-        }
-    }
+fn check_start_first(plan: &SweepPlan, names: &[String]) -> Result<()> {
+    let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
     for n in names {
-        if !variants.contains(&n.as_str()) {
+        if !variants.contains(n) {
             bail!(
                 "--start-first {n}: the plan has no such variant; its variants are: {}",
                 variants.join("; ")
@@ -343,7 +338,7 @@ mod tests {
 
     /// Two gravities, one varied key and two replicates: variants
     /// `baseline`, `protocol.removal=nearest`, `replicate=2`.
-    fn specs() -> Vec<SeriesSpec> {
+    fn plan() -> SweepPlan {
         let (key, values) = super::super::parse_vary("protocol.removal=nearest").unwrap();
         let mut plan = SweepPlan {
             outlets: vec![3.0],
@@ -354,12 +349,12 @@ mod tests {
             ..SweepPlan::default()
         };
         plan.vary.insert(key, values);
-        plan.series().unwrap()
+        plan
     }
 
     #[test]
     fn start_first_puts_the_named_variants_ahead_in_their_order_and_keeps_the_rest() {
-        let s = specs();
+        let s = plan().series().unwrap();
         let variant = |todo: &[usize]| -> Vec<String> {
             todo.iter()
                 .map(|&i| format!("{} G{}", s[i].variant, s[i].gravity))
@@ -389,9 +384,9 @@ mod tests {
 
     #[test]
     fn start_first_refuses_a_name_that_is_no_variant_and_lists_them() {
-        let s = specs();
-        assert!(check_start_first(&s, &["replicate=2".into()]).is_ok());
-        let e = check_start_first(&s, &["protocol.removal=random".into()])
+        let p = plan();
+        assert!(check_start_first(&p, &["replicate=2".into()]).is_ok());
+        let e = check_start_first(&p, &["protocol.removal=random".into()])
             .unwrap_err()
             .to_string();
         assert!(

@@ -20,8 +20,9 @@ pub enum Design {
     Full,
 }
 
-/// Name of the variant that changes nothing.
-pub const BASELINE: &str = "baseline";
+/// Name of the variant that changes nothing (`silo_results::layout`, where
+/// the analysis reads it too).
+pub use silo_results::layout::BASELINE_VARIANT as BASELINE;
 
 /// Keys set per series by the grid: a variant may not set them.
 const PER_SERIES_KEYS: [&str; 4] = ["seed", "avalanches", "silo.outlet", "protocol.gravity"];
@@ -40,9 +41,7 @@ pub struct Variant {
 }
 
 /// The name of the baseline's replicate `k` (`k >= 2`).
-pub fn replicate_name(k: u32) -> String {
-    format!("replicate={k}")
-}
+pub use silo_results::layout::replicate_variant as replicate_name;
 
 /// Parse one value typed on the command line: a TOML value (`30`, `1e-8`,
 /// `true`, `"text"`) or, failing that, a bare string (`reduced_mass`).

@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 pub const MOVES_SE: f64 = 3.0;
 
 /// Name of the variant that changes nothing (as `silo sweep` writes it).
-pub const BASELINE: &str = "baseline";
+pub use silo_results::layout::BASELINE_VARIANT as BASELINE;
 
 /// The quantities compared.
 pub const QUANTITIES: [&str; 7] = [

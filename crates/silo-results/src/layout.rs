@@ -27,6 +27,23 @@ pub const VTK_DIR: &str = "vtk";
 /// Every folder a series writes into its folder.
 pub const SERIES_DIRS: [&str; 4] = [CHECKPOINT_DIR, REPLICAS_DIR, SNAPSHOTS_DIR, VTK_DIR];
 
+/// The variant of a sweep that changes nothing: `DIR/series/baseline/`.
+pub const BASELINE_VARIANT: &str = "baseline";
+
+/// The variant of the baseline's run `k` with seeds of its own,
+/// `replicate=k` (`silo sweep --replicates`; the analysis calls the
+/// baseline's own folder `replicate=1`).
+pub fn replicate_variant(k: u32) -> String {
+    format!("replicate={k}")
+}
+
+/// `Some(k)` for a variant folder `replicate=k` with `k >= 2` (replicate 1
+/// is the baseline's own folder).
+pub fn replicate_of(variant: &str) -> Option<u32> {
+    let k: u32 = variant.strip_prefix("replicate=")?.parse().ok()?;
+    (k >= 2).then_some(k)
+}
+
 /// Where `silo analyze` writes, inside the folder it analyses.
 pub const ANALYSIS_DIR: &str = "analysis";
 
@@ -48,4 +65,19 @@ pub fn replica_log_path(series: &Path, replica: u32) -> PathBuf {
 /// so with it the folder is complete.
 pub fn is_finished_series(dir: &Path) -> bool {
     dir.join(SUMMARY_FILE).is_file() && dir.join(AVALANCHES_FILE).is_file()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_replicates_from_two_up_are_replicates() {
+        assert_eq!(replicate_of("replicate=2"), Some(2));
+        assert_eq!(replicate_of("replicate=17"), Some(17));
+        assert_eq!(replicate_of("replicate=1"), None);
+        assert_eq!(replicate_of("replicate=x"), None);
+        assert_eq!(replicate_of("silo.grains=315"), None);
+        assert_eq!(replicate_variant(3), "replicate=3");
+    }
 }

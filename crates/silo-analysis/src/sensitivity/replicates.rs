@@ -16,17 +16,10 @@ use crate::input::{SeriesData, Summary};
 use crate::study::same;
 use std::path::PathBuf;
 
-/// The name of replicate `k` of the baseline, as `silo sweep` writes it.
-pub fn replicate_name(k: u32) -> String {
-    format!("replicate={k}")
-}
-
-/// `Some(k)` for a variant `replicate=k` (k >= 2: replicate 1 is the
-/// baseline's own folder).
-pub fn replicate_number(name: &str) -> Option<u32> {
-    let k: u32 = name.strip_prefix("replicate=")?.parse().ok()?;
-    (k >= 2).then_some(k)
-}
+/// The names of the replicates' variant folders, as `silo sweep` writes them.
+pub use silo_results::layout::{
+    replicate_of as replicate_number, replicate_variant as replicate_name,
+};
 
 /// The label of a pool of replicates: their names joined by " + ".
 pub fn pool_label<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
@@ -96,19 +89,4 @@ pub fn pool(members: &[(String, Vec<SeriesData>)], warnings: &mut Vec<String>) -
         });
     }
     pooled
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn only_replicates_from_two_up_are_replicates() {
-        assert_eq!(replicate_number("replicate=2"), Some(2));
-        assert_eq!(replicate_number("replicate=17"), Some(17));
-        assert_eq!(replicate_number("replicate=1"), None);
-        assert_eq!(replicate_number("replicate=x"), None);
-        assert_eq!(replicate_number("silo.grains=315"), None);
-        assert_eq!(replicate_name(3), "replicate=3");
-    }
 }
