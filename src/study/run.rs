@@ -62,10 +62,10 @@ fn estimated_cost(spec: &SeriesSpec) -> f64 {
 pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
     let started = Instant::now();
     let specs = plan.series()?;
-    check_start_first(plan, &opts.start_first)?;
+    let first = resolve_start_first(plan, &opts.start_first)?;
     let warnings = prepare_dir(plan, dir)?;
     let (mut outcomes, mut todo) = classify(&specs, dir, opts.in_plan_order)?;
-    start_first(&specs, &mut todo, &opts.start_first);
+    start_first(&specs, &mut todo, &first);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {
         let stopped = results.iter().filter(|(_, r)| r.is_err()).count();
@@ -126,19 +126,49 @@ fn classify(
     Ok((outcomes, todo))
 }
 
-/// Refuses a `--start-first` name that is no variant of the plan (before
-/// anything is written), listing the plan's variants.
-fn check_start_first(plan: &SweepPlan, names: &[String]) -> Result<()> {
+/// The plan's names of the `--start-first` variants, refusing (before
+/// anything is written) a name that is no variant of the plan, with the
+/// plan's variants listed. A name matches a variant that sets the same keys
+/// to the same values in any order and spelling of the numbers
+/// (`silo.width=30,silo.grains=1050` is `silo.grains=1050,silo.width=30.0`).
+fn resolve_start_first(plan: &SweepPlan, names: &[String]) -> Result<Vec<String>> {
     let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
-    for n in names {
-        if !variants.contains(n) {
-            bail!(
-                "--start-first {n}: the plan has no such variant; its variants are: {}",
-                variants.join("; ")
-            );
-        }
-    }
-    Ok(())
+    names
+        .iter()
+        .map(|n| {
+            let wanted = settings_of_name(n);
+            match variants
+                .iter()
+                .find(|v| *v == n || settings_of_name(v) == wanted)
+            {
+                Some(v) => Ok(v.clone()),
+                None => bail!(
+                    "--start-first {n}: the plan has no such variant; its variants are: {}",
+                    variants.join("; ")
+                ),
+            }
+        })
+        .collect()
+}
+
+/// A variant's name read back as its settings, sorted by key, numbers as
+/// reals (so that `30` and `30.0` compare equal).
+fn settings_of_name(name: &str) -> Vec<(String, toml::Value)> {
+    let mut set: Vec<(String, toml::Value)> = name
+        .split(',')
+        .map(|item| match item.split_once('=') {
+            Some((k, v)) => {
+                let v = match super::variants::parse_value(v.trim()) {
+                    toml::Value::Integer(i) => toml::Value::Float(i as f64),
+                    v => v,
+                };
+                (k.trim().to_string(), v)
+            }
+            None => (item.trim().to_string(), toml::Value::Boolean(true)),
+        })
+        .collect();
+    set.sort_by(|a, b| a.0.cmp(&b.0));
+    set
 }
 
 /// Moves the series of the variants `names` to the front of `todo`, in the
@@ -385,8 +415,8 @@ mod tests {
     #[test]
     fn start_first_refuses_a_name_that_is_no_variant_and_lists_them() {
         let p = plan();
-        assert!(check_start_first(&p, &["replicate=2".into()]).is_ok());
-        let e = check_start_first(&p, &["protocol.removal=random".into()])
+        assert!(resolve_start_first(&p, &["replicate=2".into()]).is_ok());
+        let e = resolve_start_first(&p, &["protocol.removal=random".into()])
             .unwrap_err()
             .to_string();
         assert!(
@@ -395,5 +425,35 @@ mod tests {
                 && e.contains("baseline; protocol.removal=nearest; replicate=2"),
             "{e}"
         );
+    }
+
+    /// Regression: `--start-first silo.grains=1050,silo.width=30` was
+    /// refused because the plan spells the variant
+    /// `silo.grains=1050,silo.width=30.0`.
+    #[test]
+    fn start_first_matches_a_variant_whatever_the_order_of_its_keys_and_the_spelling_of_its_numbers(
+    ) {
+        let mut p = plan();
+        p.variants
+            .push(super::super::variants::parse_variant("silo.width=30 silo.grains=1050").unwrap());
+        let names = |given: &[&str]| {
+            let given: Vec<String> = given.iter().map(|g| g.to_string()).collect();
+            resolve_start_first(&p, &given)
+        };
+        let plan_name = "silo.grains=1050,silo.width=30.0";
+        assert!(p.variants().unwrap().iter().any(|v| v.name == plan_name));
+        for given in [
+            plan_name,
+            "silo.grains=1050,silo.width=30",
+            "silo.width=30,silo.grains=1050",
+        ] {
+            assert_eq!(
+                names(&[given]).unwrap(),
+                vec![plan_name.to_string()],
+                "{given}"
+            );
+        }
+        assert!(names(&["silo.width=30"]).is_err());
+        assert!(names(&["silo.grains=1050,silo.width=31"]).is_err());
     }
 }
