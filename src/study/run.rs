@@ -128,47 +128,23 @@ fn classify(
 
 /// The plan's names of the `--start-first` variants, refusing (before
 /// anything is written) a name that is no variant of the plan, with the
-/// plan's variants listed. A name matches a variant that sets the same keys
-/// to the same values in any order and spelling of the numbers
-/// (`silo.width=30,silo.grains=1050` is `silo.grains=1050,silo.width=30.0`).
+/// plan's variants listed. A name is matched by its settings
+/// ([`SweepPlan::variant_named`]), whatever the order of its keys and the
+/// spelling of its numbers.
 fn resolve_start_first(plan: &SweepPlan, names: &[String]) -> Result<Vec<String>> {
-    let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
     names
         .iter()
-        .map(|n| {
-            let wanted = settings_of_name(n);
-            match variants
-                .iter()
-                .find(|v| *v == n || settings_of_name(v) == wanted)
-            {
-                Some(v) => Ok(v.clone()),
-                None => bail!(
+        .map(|n| match plan.variant_named(n)? {
+            Some(v) => Ok(v),
+            None => {
+                let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
+                bail!(
                     "--start-first {n}: the plan has no such variant; its variants are: {}",
                     variants.join("; ")
-                ),
+                )
             }
         })
         .collect()
-}
-
-/// A variant's name read back as its settings, sorted by key, numbers as
-/// reals (so that `30` and `30.0` compare equal).
-fn settings_of_name(name: &str) -> Vec<(String, toml::Value)> {
-    let mut set: Vec<(String, toml::Value)> = name
-        .split(',')
-        .map(|item| match item.split_once('=') {
-            Some((k, v)) => {
-                let v = match super::variants::parse_value(v.trim()) {
-                    toml::Value::Integer(i) => toml::Value::Float(i as f64),
-                    v => v,
-                };
-                (k.trim().to_string(), v)
-            }
-            None => (item.trim().to_string(), toml::Value::Boolean(true)),
-        })
-        .collect();
-    set.sort_by(|a, b| a.0.cmp(&b.0));
-    set
 }
 
 /// Moves the series of the variants `names` to the front of `todo`, in the
@@ -455,5 +431,12 @@ mod tests {
         }
         assert!(names(&["silo.width=30"]).is_err());
         assert!(names(&["silo.grains=1050,silo.width=31"]).is_err());
+        // Names that set no valid key are refused, not a panic.
+        for bad in ["silo.nonsense=3", "silo.grains=many", "silo.grains", ""] {
+            assert!(names(&[bad]).is_err(), "{bad:?}");
+        }
+        // A replicate is named only by its own name: its settings are the
+        // baseline's.
+        assert_eq!(names(&["replicate=2"]).unwrap(), vec!["replicate=2"]);
     }
 }

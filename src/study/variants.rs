@@ -228,4 +228,35 @@ impl SweepPlan {
         }));
         Ok(out)
     }
+
+    /// The plan's name of the variant that `name` describes: `name` itself
+    /// if the plan has a variant so named, else the name the plan's own rule
+    /// ([`variant_name`]) gives the base with `name`'s `key=value` settings
+    /// applied, so that key order and the spelling of numbers do not matter
+    /// (`silo.width=30,silo.grains=1050` is `silo.grains=1050,silo.width=30.0`).
+    /// `None` when the plan has no such variant or `name` sets no valid keys.
+    pub fn variant_named(&self, name: &str) -> Result<Option<String>> {
+        let variants = self.variants()?;
+        if variants.iter().any(|v| v.name == name) {
+            return Ok(Some(name.to_string()));
+        }
+        let mut set = KeySet::new();
+        for item in name.split(',') {
+            let Some((key, value)) = item.split_once('=') else {
+                return Ok(None);
+            };
+            set.push((key.trim().to_string(), parse_value(value.trim())));
+        }
+        let Ok(config) = apply(&self.base, &set) else {
+            return Ok(None);
+        };
+        let base = toml::Value::try_from(&self.base).expect("a config serialises");
+        let canonical = variant_name(&base, &config);
+        // Only a variant of replicate 1 is named by its settings: a
+        // replicate's configuration is the baseline's.
+        Ok(variants
+            .into_iter()
+            .find(|v| v.replicate == 1 && v.name == canonical)
+            .map(|v| v.name))
+    }
 }
