@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# The sensitivity campaign of docs/sensitivity.md, run in the background on
+# this machine's cores, resumable from any stop (a lost machine included:
+# the finished series and the force-added .partial checkpoints are in git).
+#
+#   scripts/sensitivity-campaign.sh screening      start or resume the screening
+#   scripts/sensitivity-campaign.sh confirmation   start or resume the confirmation
+#   scripts/sensitivity-campaign.sh stop           SIGINT every sweep (each running
+#                                                  series checkpoints and stops)
+#   scripts/sensitivity-campaign.sh status         progress of both campaigns
+#
+# The sweeps run a copy of the release binary, runs/bin/silo, so that a
+# rebuild never changes the program under a running campaign; it is made
+# once from the checkout (runs/bin/COMMIT says from which commit). The
+# engine has not changed since the campaign began, so any build regenerates
+# its series bit for bit. Logs: runs/sensitivity-*.log. JOBS (default 2)
+# sets the number of series run at once.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+JOBS="${JOBS:-2}"
+BIN=runs/bin/silo
+
+binary() {
+    if [[ ! -x "$BIN" ]]; then
+        cargo build --release --bin silo
+        mkdir -p runs/bin
+        cp target/release/silo "$BIN"
+        git rev-parse --short HEAD > runs/bin/COMMIT
+    fi
+}
+
+# Starts `silo sweep` detached and niced (builds and benchmarks keep the
+# machine's priority), appending to its log.
+start() {
+    local name="$1"
+    shift
+    if pgrep -f "silo sweep --grid studies/sensitivity-$name.toml" > /dev/null; then
+        echo "the $name is already running" >&2
+        exit 1
+    fi
+    binary
+    setsid nohup nice -n 19 "$BIN" sweep --grid "studies/sensitivity-$name.toml" \
+        --out "runs/sensitivity-$name" --jobs "$JOBS" --quiet "$@" \
+        >> "runs/sensitivity-$name.log" 2>&1 < /dev/null &
+    echo "started the $name (log: runs/sensitivity-$name.log)"
+}
+
+case "${1:-}" in
+screening)
+    # The variants never measured (the pile's height and the silo's width,
+    # each with and without wall friction) first, then the replicate, then
+    # the rest in plan order. --start-first changes only the order.
+    start screening --in-plan-order \
+        --start-first silo.grains=1260 --start-first silo.grains=1260,silo.wall_friction=0.5 \
+        --start-first silo.grains=315 --start-first silo.grains=315,silo.wall_friction=0.5 \
+        --start-first silo.grains=1050,silo.width=30.0 \
+        --start-first silo.grains=1050,silo.wall_friction=0.5,silo.width=30.0 \
+        --start-first replicate=2
+    ;;
+confirmation)
+    start confirmation
+    ;;
+stop)
+    pkill -INT -f "silo sweep --grid studies/sensitivity-" || echo "no campaign is running"
+    ;;
+status)
+    binary
+    for c in screening confirmation; do
+        if [[ -d "runs/sensitivity-$c" ]]; then
+            "$BIN" sweep status "runs/sensitivity-$c" | head -1
+        else
+            echo "runs/sensitivity-$c: not started"
+        fi
+    done
+    ;;
+*)
+    sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+    exit 2
+    ;;
+esac
