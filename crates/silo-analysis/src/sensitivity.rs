@@ -110,6 +110,13 @@ pub struct PointStats {
     /// Its cost (`summary.json`'s wall time), to plan confirmation runs.
     #[serde(default)]
     pub wall_seconds: Option<f64>,
+    /// The settled pile before opening (m g / d; see `SeriesResult`).
+    #[serde(default)]
+    pub outlet_pressure: Option<f64>,
+    #[serde(default)]
+    pub bottom_pressure: Option<f64>,
+    #[serde(default)]
+    pub weight_per_width: Option<f64>,
 }
 
 /// `ln <s> = a + b Gamma^0.5` at one outlet (§6.1).
@@ -292,6 +299,9 @@ pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> Varia
             kinetic_energy_mm2_s2: s.kinetic_energy_mm2_s2,
             kinetic_energy_mm2_s2_err: s.kinetic_energy_mm2_s2_err,
             wall_seconds: s.wall_seconds,
+            outlet_pressure: s.outlet_pressure,
+            bottom_pressure: s.bottom_pressure,
+            weight_per_width: s.weight_per_width,
         })
         .collect();
     // Mean avalanches of the series a fit can use (positive value and error).

@@ -53,6 +53,17 @@ pub struct SeriesResult {
     pub grain_steps: Option<u64>,
     #[serde(default)]
     pub wall_seconds: Option<f64>,
+    /// The settled pile before the outlet opened, the mean over the
+    /// replicas (`summary.json`): the pressure on the closed outlet and on
+    /// the bottom, and the weight per width (all m g / d). With walls that
+    /// carry part of the weight (Janssen), the bottom pressure falls below
+    /// the weight per width.
+    #[serde(default)]
+    pub outlet_pressure: Option<f64>,
+    #[serde(default)]
+    pub bottom_pressure: Option<f64>,
+    #[serde(default)]
+    pub weight_per_width: Option<f64>,
     pub warnings: Vec<String>,
 }
 
@@ -170,6 +181,16 @@ pub fn compute_series(
         histogram: histogram(&sizes),
         grain_steps: data.summary.grain_steps,
         wall_seconds: data.summary.wall_seconds,
+        outlet_pressure: replica_mean(data.summary.outlet_pressure.as_deref()),
+        bottom_pressure: replica_mean(data.summary.bottom_pressure.as_deref()),
+        weight_per_width: data.summary.weight_per_width,
         warnings,
     }
+}
+
+/// The mean of one value per replica; `None` for none, or for any that is
+/// not finite (a summary from elsewhere).
+fn replica_mean(values: Option<&[f64]>) -> Option<f64> {
+    let v = values.filter(|v| !v.is_empty() && v.iter().all(|x| x.is_finite()))?;
+    Some(v.iter().sum::<f64>() / v.len() as f64)
 }

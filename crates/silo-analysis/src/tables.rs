@@ -156,6 +156,10 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             // wall time is in analysis.json only, so that the tables of the
             // same results are the same bytes wherever they ran.
             "grain_steps",
+            // The settled pile before opening (m g / d, replica means).
+            "outlet_pressure",
+            "bottom_pressure",
+            "weight_per_width",
             "warning",
         ],
     );
@@ -192,6 +196,9 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.p_b),
             num(s.p_b_err),
             num(s.grain_steps.map(|g| g as f64)),
+            num(s.outlet_pressure),
+            num(s.bottom_pressure),
+            num(s.weight_per_width),
             joined(&s.warnings),
         ]);
     }

@@ -228,6 +228,9 @@ fn point(d: f64, g: f64, n: usize, m: f64, sem: f64) -> PointStats {
         kinetic_energy_mm2_s2: Some(1000.0),
         kinetic_energy_mm2_s2_err: Some(30.0),
         wall_seconds: None,
+        outlet_pressure: None,
+        bottom_pressure: None,
+        weight_per_width: None,
     }
 }
 
@@ -731,6 +734,11 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
                 serde_json::from_str(&fs::read_to_string(&f).unwrap()).unwrap();
             j["wall_seconds"] = serde_json::json!(10.0 * (k + 1) as f64);
             j["grain_steps"] = serde_json::json!(1000);
+            // And its settled pile: one replica each, outlet pressures 1, 2, 6.
+            let outlet = [1.0, 2.0, 6.0][k];
+            j["outlet_pressure"] = serde_json::json!([outlet]);
+            j["bottom_pressure"] = serde_json::json!([4.0]);
+            j["weight_per_width"] = serde_json::json!(5.0);
             fs::write(&f, j.to_string()).unwrap();
         }
     }
@@ -747,7 +755,27 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
     }
     let run2 = s.variants.iter().find(|v| v.name == "replicate=2").unwrap();
     assert!(run2.series.iter().all(|p| p.wall_seconds == Some(20.0)));
-    let (h, _) = read_csv(&r.output_dir.join("series.csv"));
+    // The settled pile: the pool's outlet pressure is the mean over all its
+    // runs' replicas; each run keeps its own; the weight is the same.
+    for g in GRAVITIES {
+        let top = r.series_at(D, g).unwrap();
+        assert_eq!(
+            (
+                top.outlet_pressure,
+                top.bottom_pressure,
+                top.weight_per_width
+            ),
+            (Some(3.0), Some(4.0), Some(5.0))
+        );
+    }
+    assert!(run2.series.iter().all(|p| p.outlet_pressure == Some(2.0)));
+    let (h, series_rows) = read_csv(&r.output_dir.join("series.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    assert!(series_rows
+        .iter()
+        .all(|row| row[col("outlet_pressure")] == "3"
+            && row[col("bottom_pressure")] == "4"
+            && row[col("weight_per_width")] == "5"));
     // The tables hold only what the physics fixes: grain-steps, not wall time.
     assert!(h.iter().any(|c| c == "grain_steps") && !h.iter().any(|c| c == "wall_seconds"));
     let folder = |m: &str, g: f64| t.path().join("series").join(m).join(format!("D{D}_G{g}"));

@@ -131,6 +131,13 @@ pub struct Brief {
     pub e_rest: Option<f64>,
     pub grain_steps: Option<u64>,
     pub wall_seconds: Option<f64>,
+    /// Each replica's settled pile before its outlet opened: the pressure
+    /// on the closed outlet and the mean pressure on the bottom (m g / d).
+    pub outlet_pressure: Option<Vec<f64>>,
+    pub bottom_pressure: Option<Vec<f64>>,
+    /// The pile's weight per width (m g / d): the bottom pressure walls
+    /// that carry nothing leave.
+    pub weight_per_width: Option<f64>,
 }
 
 impl Brief {

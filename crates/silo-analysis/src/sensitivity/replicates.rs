@@ -65,12 +65,22 @@ pub fn pool(members: &[(String, Vec<SeriesData>)], warnings: &mut Vec<String>) -
         let sum = |f: &dyn Fn(&Summary) -> Option<u64>| -> Option<u64> {
             here.iter().map(|h| f(&h.1.summary)).sum()
         };
+        let replicas = |f: &dyn Fn(&Summary) -> Option<&Vec<f64>>| -> Option<Vec<f64>> {
+            here.iter()
+                .map(|h| f(&h.1.summary).cloned())
+                .collect::<Option<Vec<_>>>()
+                .map(|v| v.concat())
+        };
         let summary = Summary {
             outlet: Some(outlet),
             gravity: Some(gravity),
             avalanches: sum(&|s| s.avalanches),
             grain_steps: sum(&|s| s.grain_steps),
             wall_seconds: here.iter().map(|h| h.1.summary.wall_seconds).sum(),
+            // Every run's replicas: the pool's means are over all of them.
+            outlet_pressure: replicas(&|s| s.outlet_pressure.as_ref()),
+            bottom_pressure: replicas(&|s| s.bottom_pressure.as_ref()),
+            weight_per_width: here.first().and_then(|h| h.1.summary.weight_per_width),
             ..Summary::default()
         };
         let folders: Vec<String> = here
