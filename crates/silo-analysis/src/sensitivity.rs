@@ -38,6 +38,7 @@ pub use output::{
     baseline_lines, figure, moves_line, pooled_line, summary, table, CHANCE_BEYOND_3SE,
 };
 
+use crate::stats::SettledPile;
 use crate::study::{distinct, same};
 use crate::AnalysisReport;
 use serde::{Deserialize, Serialize};
@@ -110,13 +111,9 @@ pub struct PointStats {
     /// Its cost (`summary.json`'s wall time), to plan confirmation runs.
     #[serde(default)]
     pub wall_seconds: Option<f64>,
-    /// The settled pile before opening (m g / d; see `SeriesResult`).
-    #[serde(default)]
-    pub outlet_pressure: Option<f64>,
-    #[serde(default)]
-    pub bottom_pressure: Option<f64>,
-    #[serde(default)]
-    pub weight_per_width: Option<f64>,
+    /// The settled pile before its outlet opened.
+    #[serde(flatten)]
+    pub pile: SettledPile,
 }
 
 /// `ln <s> = a + b Gamma^0.5` at one outlet (§6.1).
@@ -299,9 +296,7 @@ pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> Varia
             kinetic_energy_mm2_s2: s.kinetic_energy_mm2_s2,
             kinetic_energy_mm2_s2_err: s.kinetic_energy_mm2_s2_err,
             wall_seconds: s.wall_seconds,
-            outlet_pressure: s.outlet_pressure,
-            bottom_pressure: s.bottom_pressure,
-            weight_per_width: s.weight_per_width,
+            pile: s.pile,
         })
         .collect();
     // Mean avalanches of the series a fit can use (positive value and error).

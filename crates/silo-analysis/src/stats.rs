@@ -53,18 +53,23 @@ pub struct SeriesResult {
     pub grain_steps: Option<u64>,
     #[serde(default)]
     pub wall_seconds: Option<f64>,
-    /// The settled pile before the outlet opened, the mean over the
-    /// replicas (`summary.json`): the pressure on the closed outlet and on
-    /// the bottom, and the weight per width (all m g / d). With walls that
-    /// carry part of the weight (Janssen), the bottom pressure falls below
-    /// the weight per width.
-    #[serde(default)]
-    pub outlet_pressure: Option<f64>,
-    #[serde(default)]
-    pub bottom_pressure: Option<f64>,
-    #[serde(default)]
-    pub weight_per_width: Option<f64>,
+    /// The settled pile before the outlet opened.
+    #[serde(flatten)]
+    pub pile: SettledPile,
     pub warnings: Vec<String>,
+}
+
+/// A series' settled pile before its outlet opened, the means over its
+/// replicas (`summary.json`), all in m g / d: the pressure on the closed
+/// outlet and on the bottom, and the weight per width. With walls that
+/// carry part of the weight (Janssen), the bottom pressure falls below the
+/// weight per width.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SettledPile {
+    pub outlet_pressure: Option<f64>,
+    pub bottom_pressure: Option<f64>,
+    pub weight_per_width: Option<f64>,
 }
 
 impl SeriesResult {
@@ -181,9 +186,11 @@ pub fn compute_series(
         histogram: histogram(&sizes),
         grain_steps: data.summary.grain_steps,
         wall_seconds: data.summary.wall_seconds,
-        outlet_pressure: replica_mean(data.summary.outlet_pressure.as_deref()),
-        bottom_pressure: replica_mean(data.summary.bottom_pressure.as_deref()),
-        weight_per_width: data.summary.weight_per_width,
+        pile: SettledPile {
+            outlet_pressure: replica_mean(data.summary.outlet_pressure.as_deref()),
+            bottom_pressure: replica_mean(data.summary.bottom_pressure.as_deref()),
+            weight_per_width: data.summary.weight_per_width,
+        },
         warnings,
     }
 }

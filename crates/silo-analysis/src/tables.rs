@@ -196,9 +196,9 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.p_b),
             num(s.p_b_err),
             num(s.grain_steps.map(|g| g as f64)),
-            num(s.outlet_pressure),
-            num(s.bottom_pressure),
-            num(s.weight_per_width),
+            num(s.pile.outlet_pressure),
+            num(s.pile.bottom_pressure),
+            num(s.pile.weight_per_width),
             joined(&s.warnings),
         ]);
     }

@@ -10,6 +10,7 @@ use silo_analysis::sensitivity::{
     self, compare_variants, Comparison, PointStats, Scale, SlopeFit, VariantResult, Verdict,
     MOVES_SE,
 };
+use silo_analysis::stats::SettledPile;
 use silo_analysis::{analyze, AnalysisOptions, AnalysisReport};
 use std::fs;
 use std::path::Path;
@@ -228,9 +229,7 @@ fn point(d: f64, g: f64, n: usize, m: f64, sem: f64) -> PointStats {
         kinetic_energy_mm2_s2: Some(1000.0),
         kinetic_energy_mm2_s2_err: Some(30.0),
         wall_seconds: None,
-        outlet_pressure: None,
-        bottom_pressure: None,
-        weight_per_width: None,
+        pile: Default::default(),
     }
 }
 
@@ -760,15 +759,18 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
     for g in GRAVITIES {
         let top = r.series_at(D, g).unwrap();
         assert_eq!(
-            (
-                top.outlet_pressure,
-                top.bottom_pressure,
-                top.weight_per_width
-            ),
-            (Some(3.0), Some(4.0), Some(5.0))
+            top.pile,
+            SettledPile {
+                outlet_pressure: Some(3.0),
+                bottom_pressure: Some(4.0),
+                weight_per_width: Some(5.0)
+            }
         );
     }
-    assert!(run2.series.iter().all(|p| p.outlet_pressure == Some(2.0)));
+    assert!(run2
+        .series
+        .iter()
+        .all(|p| p.pile.outlet_pressure == Some(2.0)));
     let (h, series_rows) = read_csv(&r.output_dir.join("series.csv"));
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     assert!(series_rows
