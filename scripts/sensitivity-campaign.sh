@@ -48,12 +48,15 @@ start() {
 
 case "${1:-}" in
 screening)
-    # The variants never measured (the pile's height and the silo's width,
-    # each with and without wall friction) first, then the replicate, then
-    # the rest in plan order. --start-first changes only the order.
+    # The pile's height first (twice the height, then the cheap half
+    # height, whose lost series complete the curves along the height, then
+    # twice the height with frictional walls), then the silo's width, the
+    # replicate and the rest in plan order. --start-first changes only the
+    # order in which series start, never a result.
     start screening --in-plan-order \
-        --start-first silo.grains=1260 --start-first silo.grains=1260,silo.wall_friction=0.5 \
+        --start-first silo.grains=1260 \
         --start-first silo.grains=315 --start-first silo.grains=315,silo.wall_friction=0.5 \
+        --start-first silo.grains=1260,silo.wall_friction=0.5 \
         --start-first silo.grains=1050,silo.width=30.0 \
         --start-first silo.grains=1050,silo.wall_friction=0.5,silo.width=30.0 \
         --start-first replicate=2

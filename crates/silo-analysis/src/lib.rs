@@ -361,6 +361,13 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             label,
         });
     }
+    // The base configuration, for the values of the keys a variant leaves
+    // alone: the baseline's own config.toml (any of its series: they differ
+    // only in the per-series keys).
+    let base_config: Option<toml::Value> = base_data.first().and_then(|d| {
+        let text = fs::read_to_string(sweep_dir.join(&d.rel_path).join("config.toml")).ok()?;
+        toml::from_str(&text).ok()
+    });
     let top_data = if replicate_runs.is_empty() {
         base_data
     } else {
@@ -377,6 +384,14 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
     results.insert(0, sensitivity::variant_result(&baseline, ".", &report));
     let mut sens = sensitivity::compare_variants_with(&baseline, results, own, opts.min_avalanches);
     sens.pooled = replicate_runs.iter().map(|m| m.0.clone()).collect();
+    let base_value = |key: &str| -> Option<f64> {
+        let mut v = base_config.as_ref()?;
+        for part in key.split('.') {
+            v = v.get(part)?;
+        }
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+    };
+    sens.levels = sensitivity::level_curves(&sens.variants, &baseline, &base_value);
     report.warnings.extend(sens.warnings.iter().cloned());
     for l in &links {
         if l.warnings > 0 {
@@ -485,11 +500,20 @@ fn write_report(report: &mut AnalysisReport, opts: &AnalysisOptions) -> Result<(
             .with_context(|| format!("cannot write {}", json.display()))?;
         files.push("sensitivity.csv".into());
         files.push("sensitivity.json".into());
+        if !s.levels.is_empty() {
+            let t = sensitivity::levels_table(&s.levels);
+            t.write_csv(&output_dir.join("sensitivity_levels.csv"))?;
+            files.push("sensitivity_levels.csv".into());
+        }
         if opts.figures {
-            files.extend(
-                plot::write_figure(&sensitivity::figure(s), &output_dir)
-                    .map_err(|e| anyhow!("{}: {e:#}", output_dir.display()))?,
-            );
+            let mut figs = vec![sensitivity::figure(s)];
+            figs.extend(sensitivity::levels_figures(&s.levels));
+            for f in &figs {
+                files.extend(
+                    plot::write_figure(f, &output_dir)
+                        .map_err(|e| anyhow!("{}: {e:#}", output_dir.display()))?,
+                );
+            }
         }
     }
     files.push("report.html".into());

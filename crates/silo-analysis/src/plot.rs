@@ -133,14 +133,30 @@ pub struct Figure {
     pub size: Option<(u32, u32)>,
 }
 
-/// Pixel size of a figure: 960 x 640 for one panel, 700 wide per panel else.
+/// The panels' layout, (rows, columns): one row of up to three, else rows
+/// of two columns or more (four panels are two by two).
+pub fn grid(panels: usize) -> (usize, usize) {
+    match panels {
+        0..=3 => (1, panels.max(1)),
+        n => {
+            let cols = n.div_ceil(2).clamp(2, 3);
+            (n.div_ceil(cols), cols)
+        }
+    }
+}
+
+/// Pixel size of a figure: 960 x 640 for one panel, 700 x 600 per panel
+/// of its [`grid`] else.
 pub fn size(fig: &Figure) -> (u32, u32) {
     if let Some(s) = fig.size {
         return s;
     }
     match fig.panels.len() {
         0 | 1 => (960, 640),
-        n => (700 * n as u32, 600),
+        n => {
+            let (rows, cols) = grid(n);
+            (700 * cols as u32, 600 * rows as u32)
+        }
     }
 }
 

@@ -449,6 +449,16 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
     }
     if r.options.figures {
         html_figure(&sensitivity::figure(s), h);
+        for f in sensitivity::levels_figures(&s.levels) {
+            html_figure(&f, h);
+        }
+    }
+    if !s.levels.is_empty() {
+        let _ = writeln!(
+            h,
+            "<p>Variants that differ only in the value of one numeric key are also set side by side against that              value (the figure{} above; table: <a href=\"sensitivity_levels.csv\">sensitivity_levels.csv</a>).</p>",
+            if r.options.figures { "s" } else { "s, with figures on," }
+        );
     }
     let moves: Vec<&sensitivity::Comparison> = s
         .rows

@@ -25,15 +25,20 @@
 //! across the variants at each point) is `sensitivity/baseline_check.rs`.
 //! With replicates of the baseline, the baseline compared with is their
 //! pool, and each replicate is compared with the others
-//! (`sensitivity/replicates.rs`).
+//! (`sensitivity/replicates.rs`). Variants that differ only in the value
+//! of one numeric key (the pile's height at three values, with and without
+//! frictional walls) are also set side by side against that value
+//! (`sensitivity/levels.rs`).
 
 mod baseline_check;
 mod compare;
+mod levels;
 mod output;
 pub mod replicates;
 
 pub use baseline_check::{baseline_checks, sign_test_p, MIN_VARIANTS, SUSPECT_P};
 pub use compare::{avalanches_to_resolve, compare_variants, compare_variants_with, OwnReference};
+pub use levels::{level_curves, levels_figures, levels_table, LevelCurve, LevelPoint, MIN_LEVELS};
 pub use output::{
     baseline_lines, figure, moves_line, pooled_line, summary, table, CHANCE_BEYOND_3SE,
 };
@@ -256,6 +261,10 @@ pub struct Sensitivity {
     /// baseline more often than chance allows (the baseline's own draw off)?
     #[serde(default)]
     pub baseline_checks: Vec<BaselineCheck>,
+    /// The numeric keys' responses (`sensitivity/levels.rs`): variants
+    /// that differ only in one key's value, side by side.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub levels: Vec<LevelCurve>,
     pub warnings: Vec<String>,
 }
 

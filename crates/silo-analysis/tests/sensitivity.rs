@@ -868,3 +868,137 @@ fn replicates_are_pooled_into_the_baseline_and_each_is_compared_with_the_others(
         .iter()
         .all(|c| c.reference == BIG && c.baseline_n == Some(n as f64)));
 }
+
+/// The pile's height at three values, with and without frictional walls:
+/// the variants that differ only in `silo.grains` are set side by side,
+/// the baseline placed at the base's value read from its `config.toml`.
+#[test]
+fn variants_that_differ_only_in_one_numeric_key_form_curves_along_its_value() {
+    const WALLS: &str = "silo.wall_friction=0.5";
+    let variants = [
+        ("baseline", 630.0),
+        ("silo.grains=315", 315.0),
+        ("silo.grains=1260", 1260.0),
+        (WALLS, 630.0),
+        ("silo.grains=315,silo.wall_friction=0.5", 315.0),
+        ("silo.grains=1260,silo.wall_friction=0.5", 1260.0),
+        (NULL, 630.0),
+    ];
+    let write = |dir: &Path, with_config: bool| {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for g in GRAVITIES {
+            for (name, grains) in variants {
+                // <s> falls with the height; the settled pile's pressure on
+                // the outlet grows with it, less where the walls hold it.
+                let factor = (630.0f64 / grains).sqrt();
+                common::write_variant_series(dir, name, &mut rng, (D, g), 200, factor);
+                let f = dir.join("series").join(name).join(format!("D{D}_G{g}"));
+                let walls = name.contains("wall_friction");
+                let weight = grains / 18.0 * g;
+                let share = if walls { 0.25 } else { 0.0 };
+                let mut j: serde_json::Value =
+                    serde_json::from_str(&fs::read_to_string(f.join("summary.json")).unwrap())
+                        .unwrap();
+                j["outlet_pressure"] = serde_json::json!([1.5 * weight * (1.0 - share)]);
+                j["bottom_pressure"] = serde_json::json!([weight * (1.0 - share)]);
+                j["weight_per_width"] = serde_json::json!(weight);
+                fs::write(f.join("summary.json"), j.to_string()).unwrap();
+                if with_config && name == "baseline" {
+                    fs::write(
+                        f.join("config.toml"),
+                        "seed = 1\n[silo]\ngrains = 630\nwall_friction = 0.0\n",
+                    )
+                    .unwrap();
+                }
+            }
+        }
+    };
+    let t = tempfile::tempdir().unwrap();
+    write(t.path(), true);
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    let s = r.sensitivity.as_ref().unwrap();
+    let curves: Vec<(&str, &str, Vec<f64>, Vec<&str>)> = s
+        .levels
+        .iter()
+        .map(|c| {
+            (
+                c.key.as_str(),
+                c.with.as_str(),
+                c.points.iter().map(|p| p.value).collect(),
+                c.points.iter().map(|p| p.variant.as_str()).collect(),
+            )
+        })
+        .collect();
+    // Two values of the wall friction are no curve, nor is a word.
+    assert_eq!(
+        curves,
+        [
+            (
+                "silo.grains",
+                "",
+                vec![315.0, 630.0, 1260.0],
+                vec!["silo.grains=315", "baseline", "silo.grains=1260"]
+            ),
+            (
+                "silo.grains",
+                WALLS,
+                vec![315.0, 630.0, 1260.0],
+                vec![
+                    "silo.grains=315,silo.wall_friction=0.5",
+                    WALLS,
+                    "silo.grains=1260,silo.wall_friction=0.5"
+                ]
+            ),
+        ]
+    );
+    // Each point carries its variant's own series and fits.
+    for c in &s.levels {
+        for p in &c.points {
+            let v = s.variants.iter().find(|v| v.name == p.variant).unwrap();
+            assert_eq!(p.series.len(), 2);
+            for (a, b) in p.series.iter().zip(&v.series) {
+                assert_eq!((a.mean_size, a.pile), (b.mean_size, b.pile));
+            }
+            assert_eq!(p.slopes.len(), 1);
+        }
+    }
+    // The table: one row per curve, variant and series, with the walls'
+    // share of the weight computed from the pressures.
+    let (h, table) = read_csv(&r.output_dir.join("sensitivity_levels.csv"));
+    assert_eq!(table.len(), 2 * 3 * GRAVITIES.len());
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    for row in &table {
+        let share: f64 = row[col("wall_share")].parse().unwrap();
+        let expected = if row[col("with")].is_empty() {
+            0.0
+        } else {
+            0.25
+        };
+        assert!((share - expected).abs() < 1e-12, "{row:?}");
+        let value: f64 = row[col("value")].parse().unwrap();
+        let g: f64 = row[col("gravity")].parse().unwrap();
+        let p: f64 = row[col("outlet_pressure")].parse().unwrap();
+        assert!(
+            (p - 1.5 * value / 18.0 * g * (1.0 - expected)).abs() < 1e-9 * p,
+            "{row:?}"
+        );
+    }
+    let svg = r.output_dir.join("sensitivity_levels_silo.grains.svg");
+    roxmltree::Document::parse(&fs::read_to_string(&svg).unwrap()).expect("the figure parses");
+    // Four panels, two by two.
+    let png = fs::File::open(r.output_dir.join("sensitivity_levels_silo.grains.png")).unwrap();
+    let info = png::Decoder::new(png).read_info().unwrap();
+    assert_eq!((info.info().width, info.info().height), (1400, 1200));
+    let html = fs::read_to_string(r.output_dir.join("report.html")).unwrap();
+    assert!(html.contains("src=\"sensitivity_levels_silo.grains.svg\""));
+    assert!(r.files.iter().any(|f| f == "sensitivity_levels.csv"));
+
+    // Without the baseline's config.toml the base's value is unknown: the
+    // variants that leave the key alone cannot be placed, two values remain,
+    // and there is no curve (nor a table).
+    let t = tempfile::tempdir().unwrap();
+    write(t.path(), false);
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    assert!(r.sensitivity.as_ref().unwrap().levels.is_empty());
+    assert!(!r.output_dir.join("sensitivity_levels.csv").exists());
+}

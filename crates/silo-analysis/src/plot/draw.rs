@@ -322,7 +322,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
 pub fn render<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let body = root.titled(&fig.title, font(24)).map_err(err)?;
-    let areas = body.split_evenly((1, fig.panels.len().max(1)));
+    let areas = body.split_evenly(super::grid(fig.panels.len()));
     for (a, p) in areas.iter().zip(&fig.panels) {
         draw_panel(a, p)?;
     }

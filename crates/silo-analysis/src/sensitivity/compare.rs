@@ -370,6 +370,7 @@ pub fn compare_variants_with(
         variants,
         baseline_checks: super::baseline_checks(&shared),
         rows,
+        levels: Vec::new(),
         warnings,
     }
 }
