@@ -456,8 +456,9 @@ fn sensitivity_section(r: &AnalysisReport, s: &sensitivity::Sensitivity, h: &mut
     if !s.levels.is_empty() {
         let _ = writeln!(
             h,
-            "<p>Variants that differ only in the value of one numeric key are also set side by side against that              value (the figure{} above; table: <a href=\"sensitivity_levels.csv\">sensitivity_levels.csv</a>).</p>",
-            if r.options.figures { "s" } else { "s, with figures on," }
+            "<p>Variants that differ only in the value of one numeric key are also set side by side against that \
+             value ({}table: <a href=\"sensitivity_levels.csv\">sensitivity_levels.csv</a>).</p>",
+            if r.options.figures { "the figures above; " } else { "" }
         );
     }
     let moves: Vec<&sensitivity::Comparison> = s

@@ -991,6 +991,10 @@ fn variants_that_differ_only_in_one_numeric_key_form_curves_along_its_value() {
     assert_eq!((info.info().width, info.info().height), (1400, 1200));
     let html = fs::read_to_string(r.output_dir.join("report.html")).unwrap();
     assert!(html.contains("src=\"sensitivity_levels_silo.grains.svg\""));
+    assert!(
+        html.contains("side by side against that value (the figures above; table:"),
+        "the report says what the curves are"
+    );
     assert!(r.files.iter().any(|f| f == "sensitivity_levels.csv"));
 
     // Without the baseline's config.toml the base's value is unknown: the
