@@ -362,9 +362,18 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         });
     }
     // The base configuration, for the values of the keys a variant leaves
-    // alone: the baseline's own config.toml (any of its series: they differ
-    // only in the per-series keys).
-    let base_config: Option<toml::Value> = base_data.first().and_then(|d| {
+    // alone: the config.toml of the sweep's own baseline (any of its series:
+    // they differ only in the per-series keys), which variants are named
+    // against even when another one is compared with (`--baseline`).
+    let base_folder = if baseline == sensitivity::BASELINE {
+        base_data.first()
+    } else {
+        groups
+            .iter()
+            .find(|g| g.0 == sensitivity::BASELINE)
+            .and_then(|g| g.1.first())
+    };
+    let base_config: Option<toml::Value> = base_folder.and_then(|d| {
         let text = fs::read_to_string(sweep_dir.join(&d.rel_path).join("config.toml")).ok()?;
         toml::from_str(&text).ok()
     });

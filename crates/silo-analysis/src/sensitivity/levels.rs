@@ -69,16 +69,9 @@ pub fn level_curves(
     let set: Vec<(&VariantResult, Vec<(String, String)>)> = variants
         .iter()
         .filter(|v| v.name == baseline || super::replicates::replicate_number(&v.name).is_none())
-        .map(|v| {
-            (
-                v,
-                if v.name == baseline {
-                    vec![]
-                } else {
-                    settings(&v.name)
-                },
-            )
-        })
+        // A name is its difference from the sweep's base, whichever variant
+        // is the baseline compared with (the base's own sets nothing).
+        .map(|v| (v, settings(&v.name)))
         .collect();
     let mut keys: Vec<&str> = set
         .iter()
