@@ -294,6 +294,44 @@ fn an_interrupted_series_continues_from_its_checkpoints() {
     assert_eq!(sessions.len(), 2, "continued, not started over");
 }
 
+/// Regression: a resumed sweep started new series first (slowest first)
+/// while the interrupted ones, whose checkpoints hold work already paid
+/// for, waited behind them; now they are continued before any new one.
+#[test]
+fn an_interrupted_series_is_continued_before_new_ones_start() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let (_tmp, dir) = copy_of(shared());
+    let specs = plan().series().unwrap();
+    let spec = |folder: &str| specs.iter().find(|s| s.folder == folder).unwrap();
+    // The fastest series (started last when slowest go first) interrupted,
+    // the slowest one not begun.
+    let (resumed, fresh) = (spec("series/D2.5_G1"), spec("series/D2.75_G0.5"));
+    for s in [resumed, fresh] {
+        std::fs::remove_dir_all(dir.join(&s.folder)).unwrap();
+    }
+    let partial = dir.join(format!("{}{}", resumed.folder, silo::study::PARTIAL_SUFFIX));
+    std::fs::create_dir_all(&partial).unwrap();
+    let stop = RunOptions {
+        interrupt: Some(Arc::new(AtomicBool::new(true))),
+        ..RunOptions::quiet(1)
+    };
+    assert!(series::run_series(&resumed.config, &partial, &stop).is_err());
+
+    let report = run_sweep(&plan(), &dir, &opts(1)).unwrap();
+    assert_eq!((report.run, report.skipped), (2, 2));
+    let finished = |s: &silo::study::SeriesSpec| {
+        std::fs::metadata(dir.join(&s.folder).join("summary.json"))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    assert!(
+        finished(resumed) < finished(fresh),
+        "the new series ran before the interrupted one was continued"
+    );
+}
+
 #[test]
 fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically() {
     use std::sync::atomic::{AtomicBool, Ordering};

@@ -29,8 +29,9 @@ pub struct SweepArgs {
     /// first, so a long campaign finishes whole variants early.
     #[arg(long)]
     in_plan_order: bool,
-    /// Start the series of this variant before all others (repeatable, in
-    /// the order given; the name as `silo sweep status` lists it, e.g.
+    /// Start the series of this variant before all others but the
+    /// interrupted ones, which always continue first (repeatable, in the
+    /// order given; the name as `silo sweep status` lists it, e.g.
     /// replicate=2 or silo.grains=315). Changes no result.
     #[arg(long, value_name = "VARIANT")]
     start_first: Vec<String>,

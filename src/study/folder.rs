@@ -22,7 +22,10 @@ pub(crate) fn series_paths(dir: &Path, folder: &str) -> (PathBuf, PathBuf) {
 /// Where a series stands in the sweep folder.
 pub(crate) enum State {
     Finished,
-    ToRun,
+    /// `resuming`: its `.partial` folder holds checkpoints that continue it.
+    ToRun {
+        resuming: bool,
+    },
 }
 
 /// Whether the series in `folder` is finished with `expected`, after
@@ -36,8 +39,11 @@ pub(crate) fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -
             format!("cannot remove the unfinished series {}", partial.display())
         })?;
     }
+    let to_run = State::ToRun {
+        resuming: partial.exists(),
+    };
     if !folder.exists() {
-        return Ok(State::ToRun);
+        return Ok(to_run);
     }
     if folder.join(SUMMARY_FILE).is_file() {
         let cfg = Config::from_file(&folder.join(CONFIG_FILE)).with_context(|| {
@@ -76,7 +82,7 @@ pub(crate) fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -
             folder.display()
         )
     })?;
-    Ok(State::ToRun)
+    Ok(to_run)
 }
 
 /// Check `dir` against the plan: create it and write `sweep.toml` if it is

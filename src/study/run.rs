@@ -1,7 +1,8 @@
 //! Running a sweep's series here: every unfinished series of the plan
 //! (`--jobs` at a time, slowest first, one progress bar), interrupted ones
-//! continued from their checkpoints, a failing one recorded while the
-//! others go on; or one series alone, as a SLURM task runs it.
+//! continued from their checkpoints before any new one starts, a failing
+//! one recorded while the others go on; or one series alone, as a SLURM
+//! task runs it.
 
 use super::folder::{prepare_series, prepare_sweep_dir, resumable, series_paths, State};
 use super::plan::{SeriesSpec, SweepPlan};
@@ -64,8 +65,8 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     let specs = plan.series()?;
     let first = resolve_start_first(plan, &opts.start_first)?;
     let warnings = prepare_dir(plan, dir)?;
-    let (mut outcomes, mut todo) = classify(&specs, dir, opts.in_plan_order)?;
-    start_first(&specs, &mut todo, &first);
+    let (mut outcomes, mut todo, resuming) = classify(&specs, dir, opts.in_plan_order)?;
+    start_first(&specs, &mut todo, &first, &resuming);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {
         let stopped = results.iter().filter(|(_, r)| r.is_err()).count();
@@ -100,20 +101,25 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
 }
 
 /// Classify every series before running any, so a refusal costs nothing:
-/// the outcome of those already finished, and the indices of the others in
-/// the order to start them (slowest first unless `in_plan_order`).
+/// the outcome of those already finished, the indices of the others in
+/// the order to start them (slowest first unless `in_plan_order`), and
+/// which series (by index) continue from checkpoints.
 fn classify(
     specs: &[SeriesSpec],
     dir: &Path,
     in_plan_order: bool,
-) -> Result<(Vec<Option<Outcome>>, Vec<usize>)> {
+) -> Result<(Vec<Option<Outcome>>, Vec<usize>, Vec<bool>)> {
     let mut outcomes: Vec<Option<Outcome>> = vec![None; specs.len()];
+    let mut resuming = vec![false; specs.len()];
     let mut todo = vec![];
     for (i, s) in specs.iter().enumerate() {
         let (folder, partial) = series_paths(dir, &s.folder);
         match prepare_series(&folder, &partial, &s.config)? {
             State::Finished => outcomes[i] = Some(Outcome::Skipped),
-            State::ToRun => todo.push(i),
+            State::ToRun { resuming: r } => {
+                resuming[i] = r;
+                todo.push(i);
+            }
         }
     }
     if !in_plan_order {
@@ -123,7 +129,7 @@ fn classify(
                 .then(a.cmp(&b))
         });
     }
-    Ok((outcomes, todo))
+    Ok((outcomes, todo, resuming))
 }
 
 /// The plan's names of the `--start-first` variants, refusing (before
@@ -147,15 +153,18 @@ fn resolve_start_first(plan: &SweepPlan, names: &[String]) -> Result<Vec<String>
         .collect()
 }
 
-/// Moves the series of the variants `names` to the front of `todo`, in the
-/// order of `names`, each keeping the order it had within its variant
-/// (a stable sort: the others keep theirs behind them).
-fn start_first(specs: &[SeriesSpec], todo: &mut [usize], names: &[String]) {
+/// Moves the interrupted series (`resuming`, by index into `specs`) to the
+/// front of `todo`, so the work their checkpoints hold is finished before
+/// new series start; then the series of the variants `names`, in the order
+/// of `names`. A stable sort: within each group the series keep the order
+/// they had, and the others keep theirs behind them.
+fn start_first(specs: &[SeriesSpec], todo: &mut [usize], names: &[String], resuming: &[bool]) {
     let rank = |i: &usize| {
-        names
+        let named = names
             .iter()
             .position(|n| *n == specs[*i].variant)
-            .unwrap_or(names.len())
+            .unwrap_or(names.len());
+        (!resuming[*i], named)
     };
     todo.sort_by_key(rank);
 }
@@ -263,7 +272,7 @@ pub fn run_series_at(
     let (folder, partial) = series_paths(dir, &spec.folder);
     match prepare_series(&folder, &partial, &spec.config)? {
         State::Finished => Ok(Outcome::Skipped),
-        State::ToRun => {
+        State::ToRun { .. } => {
             guarded(|| {
                 run_one(
                     &spec.config,
@@ -367,13 +376,15 @@ mod tests {
                 .collect()
         };
         let plan_order: Vec<usize> = (0..s.len()).collect();
+        let none_resuming = vec![false; s.len()];
         let mut todo = plan_order.clone();
-        start_first(&s, &mut todo, &[]);
+        start_first(&s, &mut todo, &[], &none_resuming);
         assert_eq!(todo, plan_order, "no names: the order is kept");
         start_first(
             &s,
             &mut todo,
             &["replicate=2".into(), "protocol.removal=nearest".into()],
+            &none_resuming,
         );
         assert_eq!(
             variant(&todo),
@@ -384,6 +395,40 @@ mod tests {
                 "protocol.removal=nearest G1",
                 "baseline G0.1",
                 "baseline G1",
+            ]
+        );
+    }
+
+    /// Regression: a resumed campaign started new series while the
+    /// checkpoints of the interrupted ones waited behind them (the work
+    /// they hold idle for hours); now they start first.
+    #[test]
+    fn interrupted_series_start_before_the_named_variants_and_the_rest() {
+        let s = plan().series().unwrap();
+        let variant = |todo: &[usize]| -> Vec<String> {
+            todo.iter()
+                .map(|&i| format!("{} G{}", s[i].variant, s[i].gravity))
+                .collect()
+        };
+        let find = |v: &str, g: f64| {
+            s.iter()
+                .position(|x| x.variant == v && x.gravity == g)
+                .unwrap()
+        };
+        let mut resuming = vec![false; s.len()];
+        resuming[find("baseline", 1.0)] = true;
+        resuming[find("protocol.removal=nearest", 0.1)] = true;
+        let mut todo: Vec<usize> = (0..s.len()).collect();
+        start_first(&s, &mut todo, &["replicate=2".into()], &resuming);
+        assert_eq!(
+            variant(&todo),
+            [
+                "baseline G1",
+                "protocol.removal=nearest G0.1",
+                "replicate=2 G0.1",
+                "replicate=2 G1",
+                "baseline G0.1",
+                "protocol.removal=nearest G1",
             ]
         );
     }
