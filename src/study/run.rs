@@ -65,7 +65,11 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     let specs = plan.series()?;
     let first = resolve_start_first(plan, &opts.start_first)?;
     let warnings = prepare_dir(plan, dir)?;
-    let (mut outcomes, mut todo, resuming) = classify(&specs, dir, opts.in_plan_order)?;
+    let Classified {
+        mut outcomes,
+        mut todo,
+        resuming,
+    } = classify(&specs, dir, opts.in_plan_order)?;
     start_first(&specs, &mut todo, &first, &resuming);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {
@@ -100,15 +104,19 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     Ok(report)
 }
 
-/// Classify every series before running any, so a refusal costs nothing:
-/// the outcome of those already finished, the indices of the others in
-/// the order to start them (slowest first unless `in_plan_order`), and
-/// which series (by index) continue from checkpoints.
-fn classify(
-    specs: &[SeriesSpec],
-    dir: &Path,
-    in_plan_order: bool,
-) -> Result<(Vec<Option<Outcome>>, Vec<usize>, Vec<bool>)> {
+/// Where the plan's series stand before any runs.
+struct Classified {
+    /// The outcome of each series already finished (by index into the specs).
+    outcomes: Vec<Option<Outcome>>,
+    /// The indices of the others, in the order to start them.
+    todo: Vec<usize>,
+    /// Which series (by index) continue from checkpoints.
+    resuming: Vec<bool>,
+}
+
+/// Classify every series before running any, so a refusal costs nothing;
+/// the series to run are ordered slowest first unless `in_plan_order`.
+fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Classified> {
     let mut outcomes: Vec<Option<Outcome>> = vec![None; specs.len()];
     let mut resuming = vec![false; specs.len()];
     let mut todo = vec![];
@@ -129,7 +137,11 @@ fn classify(
                 .then(a.cmp(&b))
         });
     }
-    Ok((outcomes, todo, resuming))
+    Ok(Classified {
+        outcomes,
+        todo,
+        resuming,
+    })
 }
 
 /// The plan's names of the `--start-first` variants, refusing (before
