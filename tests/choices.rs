@@ -448,6 +448,37 @@ fn the_bottom_of_a_settled_pile_between_smooth_walls_carries_its_whole_weight() 
     assert!(s["outlet_pressure"][0].as_f64().unwrap() > 0.0);
 }
 
+/// The walls' share of the weight, `1 - bottom / weight`, at each of the
+/// first `clogs` clogs of the small silo (the outlet open, the arch holding).
+fn wall_shares_at_clogs(wall_friction: f64, clogs: usize) -> Vec<f64> {
+    let mut c = small_config(60);
+    c.silo.wall_friction = wall_friction;
+    let weight = 60.0 * c.protocol.gravity;
+    let mut r = Replica::new(&c, 0, clogs as u64).unwrap();
+    r.keep_clogs = true;
+    let mut shares = vec![];
+    while shares.len() < clogs {
+        if let Some(Event::Avalanche(_)) = r.advance().unwrap() {
+            let loads = r.last_clog.take().unwrap().loads;
+            assert_eq!(loads.plug, 0.0, "no plug once the outlet is open");
+            shares.push(1.0 - loads.bottom / weight);
+        }
+    }
+    shares
+}
+
+/// After a flow, a clogged pile between smooth walls rests wholly on the
+/// fixed grains (the arch's feet included); frictional walls, slid along,
+/// hold a part of it, of either sign (pushed up by the flow, pulled down
+/// by the rebound as it stops).
+#[test]
+fn a_clogged_pile_rests_on_the_bottom_between_smooth_walls_and_partly_on_frictional_ones() {
+    let smooth = wall_shares_at_clogs(0.0, 8);
+    assert!(smooth.iter().all(|s| s.abs() < 0.015), "{smooth:?}");
+    let rough = wall_shares_at_clogs(0.5, 8);
+    assert!(rough.iter().any(|s| s.abs() > 0.02), "{rough:?}");
+}
+
 #[test]
 fn dt_scale_shortens_the_scheduled_step_at_every_gravity_and_is_written_out_resolved() {
     for gravity in [0.1, 3.0, 10.0] {

@@ -205,6 +205,10 @@ pub struct ClogState {
     pub arch: Vec<usize>,
     /// Index of the avalanche that ended in this clog.
     pub avalanche: u32,
+    /// Loads of the clogged pile on the bottom (the plug's part is zero:
+    /// the outlet is open). After the flow, unlike the settled fill of
+    /// `ReplicaState::opening_loads`, frictional walls have been slid along.
+    pub loads: BottomLoads,
 }
 
 impl Replica {
@@ -403,6 +407,7 @@ impl Replica {
                 omega: w.omega.clone(),
                 arch: arch.clone().unwrap_or_default(),
                 avalanche: st.records.len() as u32,
+                loads: self.silo.bottom_loads(&st.silo),
             });
         }
         let removed = match &arch {
