@@ -63,7 +63,9 @@ pub struct SeriesResult {
 /// replicas (`summary.json`), all in m g / d: the pressure on the closed
 /// outlet and on the bottom, and the weight per width. With walls that
 /// carry part of the weight (Janssen), the bottom pressure falls below the
-/// weight per width.
+/// weight per width; before any flow their friction is hardly mobilised,
+/// and its sign is the fill's, so frictional walls may even hold the fill
+/// down (bottom above the weight).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SettledPile {

@@ -133,7 +133,10 @@ pub fn level_curves(
 /// What a panel reads of a series: a value and its error.
 type Measure = dyn Fn(&PointStats) -> Option<(f64, Option<f64>)>;
 
-/// The walls' share of the settled pile's weight, `1 - bottom / weight`.
+/// The walls' share of the settled pile's weight, `1 - bottom / weight`:
+/// the fill before the outlet first opens, whose wall friction no flow has
+/// mobilised yet (the share at the clogs needs the engine: see
+/// `examples/clog_loads.rs`).
 fn wall_share(p: &SettledPile) -> Option<f64> {
     match (p.bottom_pressure, p.weight_per_width) {
         (Some(b), Some(w)) if w > 0.0 => Some(1.0 - b / w),
@@ -217,7 +220,7 @@ fn key_figure(key: &str, curves: &[&LevelCurve]) -> Figure {
             false,
         ),
         Panel::new(
-            "(d) the walls' share of the weight",
+            "(d) the walls' share of the settled fill",
             key,
             "1 − bottom pressure / weight per width",
             false,
@@ -306,7 +309,8 @@ fn key_figure(key: &str, curves: &[&LevelCurve]) -> Figure {
              does not set it); one line per such group and point (\"base\": the group through the baseline, which \
              sets nothing else). (a) <s> ± sem, (b) the slope of ln<s> against \
              Γ^0.5 ± its error, (c) the settled pile's pressure on the closed outlet before opening, in units of a \
-             grain's own weight per diameter, (d) the share of the pile's weight the side walls carry."
+             grain's own weight per diameter, (d) the share of the settled fill's weight the side walls carry, before any flow has \
+             mobilised their friction (at the clogs, after a flow, it can differ a lot: examples/clog_loads.rs)."
         ),
         panels: panels.into(),
         size: None,
