@@ -23,7 +23,17 @@ use silo::config::Config;
 use silo::series::protocol::{Event, Replica};
 use std::io::Write;
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [config, avalanches] = args.as_slice() else {
         bail!("usage: clog_loads CONFIG.toml AVALANCHES");
@@ -47,8 +57,10 @@ fn main() -> Result<()> {
     )?;
     let mut recorded = 0;
     while recorded < avalanches {
-        let Some(Event::Avalanche(a)) = replica.advance()? else {
-            continue;
+        let a = match replica.advance()? {
+            Some(Event::Avalanche(a)) => a,
+            Some(Event::Finished) => bail!("the replica finished after {recorded} avalanches"),
+            _ => continue,
         };
         let clog = replica.last_clog.take().context("kept at the clog")?;
         let bottom = clog.loads.bottom / cfg.silo.width;
