@@ -379,14 +379,16 @@ mod tests {
         plan
     }
 
+    /// The series of `todo` as "variant G<gravity>", in its order.
+    fn labels(s: &[SeriesSpec], todo: &[usize]) -> Vec<String> {
+        todo.iter()
+            .map(|&i| format!("{} G{}", s[i].variant, s[i].gravity))
+            .collect()
+    }
+
     #[test]
     fn start_first_puts_the_named_variants_ahead_in_their_order_and_keeps_the_rest() {
         let s = plan().series().unwrap();
-        let variant = |todo: &[usize]| -> Vec<String> {
-            todo.iter()
-                .map(|&i| format!("{} G{}", s[i].variant, s[i].gravity))
-                .collect()
-        };
         let plan_order: Vec<usize> = (0..s.len()).collect();
         let none_resuming = vec![false; s.len()];
         let mut todo = plan_order.clone();
@@ -399,7 +401,7 @@ mod tests {
             &none_resuming,
         );
         assert_eq!(
-            variant(&todo),
+            labels(&s, &todo),
             [
                 "replicate=2 G0.1",
                 "replicate=2 G1",
@@ -417,11 +419,6 @@ mod tests {
     #[test]
     fn interrupted_series_start_before_the_named_variants_and_the_rest() {
         let s = plan().series().unwrap();
-        let variant = |todo: &[usize]| -> Vec<String> {
-            todo.iter()
-                .map(|&i| format!("{} G{}", s[i].variant, s[i].gravity))
-                .collect()
-        };
         let find = |v: &str, g: f64| {
             s.iter()
                 .position(|x| x.variant == v && x.gravity == g)
@@ -433,7 +430,7 @@ mod tests {
         let mut todo: Vec<usize> = (0..s.len()).collect();
         start_first(&s, &mut todo, &["replicate=2".into()], &resuming);
         assert_eq!(
-            variant(&todo),
+            labels(&s, &todo),
             [
                 "baseline G1",
                 "protocol.removal=nearest G0.1",
