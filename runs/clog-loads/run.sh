@@ -17,4 +17,5 @@ probe() { # variant gravity
 }
 (probe silo.wall_friction=0.5 3; probe silo.wall_friction=0.5 0.1; probe silo.grains=315,silo.wall_friction=0.5 3; probe silo.grains=315,silo.wall_friction=0.5 0.1; probe baseline 3) &
 (probe silo.grains=1260,silo.wall_friction=0.5 0.1; probe silo.grains=1260,silo.wall_friction=0.5 3; probe silo.grains=1260 3) &
+(probe silo.grains=1050,silo.wall_friction=0.5,silo.width=30.0 3; probe silo.grains=1050,silo.wall_friction=0.5,silo.width=30.0 0.1) &
 wait
