@@ -62,7 +62,12 @@ screening)
         --start-first replicate=2
     ;;
 confirmation)
-    start confirmation
+    # The series that decide the open question first: the wide silo's and
+    # the baseline's at Gamma = 3, where the screening saw +52 %; then the
+    # rest of the wide silo (its slope), then plan order.
+    start confirmation --in-plan-order \
+        --start-first silo.grains=1050,silo.width=30.0/D3_G3 --start-first baseline/D3_G3 \
+        --start-first silo.grains=1050,silo.width=30.0
     ;;
 stop)
     pkill -INT -f "silo sweep --grid studies/sensitivity-" || echo "no campaign is running"

@@ -31,9 +31,10 @@ pub struct SweepArgs {
     in_plan_order: bool,
     /// Start the series of this variant before all others but the
     /// interrupted ones, which always continue first (repeatable, in the
-    /// order given; the name as `silo sweep status` lists it, e.g.
-    /// replicate=2 or silo.grains=315). Changes no result.
-    #[arg(long, value_name = "VARIANT")]
+    /// order given). A variant (replicate=2, silo.grains=315), one series
+    /// as `silo sweep status` lists it (series/silo.grains=315/D3_G3), or a
+    /// point (D3_G3: its series in every variant). Changes no result.
+    #[arg(long, value_name = "VARIANT|SERIES|POINT")]
     start_first: Vec<String>,
     /// Stop a series (with its checkpoints; a re-run resumes it) when one of
     /// its replicas records no avalanche for this many seconds of wall time

@@ -9,7 +9,7 @@ use super::plan::{SeriesSpec, SweepPlan};
 use super::report::{Outcome, SeriesReport, SweepReport};
 use super::RunOptions;
 use crate::config::Config;
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::Path;
@@ -28,9 +28,10 @@ pub struct SweepOptions {
     /// slowest first: a campaign that spans sessions then finishes whole
     /// variants early. Changes no result.
     pub in_plan_order: bool,
-    /// Variants (their folder names, as `silo sweep status` lists them)
-    /// whose series start before all others, in this order; the rest follow
-    /// in the order above. Changes no result.
+    /// Variants (`silo.grains=315`), series (`silo.grains=315/D3_G3`, as
+    /// `silo sweep status` lists them) or points (`D3_G3`) whose series start
+    /// before all others but the interrupted ones, in this order; the rest
+    /// follow in the order above. Changes no result.
     pub start_first: Vec<String>,
     /// Set by a signal handler: every running series checkpoints and stops,
     /// no new one starts; running the sweep again continues them.
@@ -63,7 +64,7 @@ fn estimated_cost(spec: &SeriesSpec) -> f64 {
 pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
     let started = Instant::now();
     let specs = plan.series()?;
-    let first = resolve_start_first(plan, &opts.start_first)?;
+    let first = resolve_start_first(plan, &specs, &opts.start_first)?;
     let warnings = prepare_dir(plan, dir)?;
     let Classified {
         mut outcomes,
@@ -144,38 +145,112 @@ fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Cla
     })
 }
 
-/// The plan's names of the `--start-first` variants, refusing (before
-/// anything is written) a name that is no variant of the plan, with the
-/// plan's variants listed. A name is matched by its settings
-/// ([`SweepPlan::variant_named`]), whatever the order of its keys and the
-/// spelling of its numbers.
-fn resolve_start_first(plan: &SweepPlan, names: &[String]) -> Result<Vec<String>> {
+/// What one `--start-first` names: a variant's series, or one series (the
+/// variant's at one point), or every series at one point.
+#[derive(Clone, Debug, PartialEq)]
+struct StartFirst {
+    /// The plan's name of the variant; `None`: every variant.
+    variant: Option<String>,
+    /// `(D, Gamma)`; `None`: every point.
+    point: Option<(f64, f64)>,
+}
+
+impl StartFirst {
+    fn matches(&self, s: &SeriesSpec) -> bool {
+        self.variant.as_ref().is_none_or(|v| *v == s.variant)
+            && self
+                .point
+                .is_none_or(|(d, g)| d == s.outlet && g == s.gravity)
+    }
+}
+
+/// The point of a series folder's name, `D3_G0.1` (any spelling of the
+/// numbers); `None` if `name` is not of that form.
+fn parse_point(name: &str) -> Option<(f64, f64)> {
+    let (d, g) = name.strip_prefix('D')?.split_once("_G")?;
+    Some((d.parse().ok()?, g.parse().ok()?))
+}
+
+/// Resolves each `--start-first` name against the plan, refusing (before
+/// anything is written) one that names nothing in it, with the plan's
+/// variants listed. A name is a variant (`silo.grains=315`), one series as
+/// `silo sweep status` lists it (`series/silo.grains=315/D3_G3`, the
+/// `series/` optional), or a point (`D3_G3`: its series in every variant).
+/// A variant is matched by its settings ([`SweepPlan::variant_named`]),
+/// whatever the order of its keys and the spelling of its numbers, and a
+/// point by its numbers.
+fn resolve_start_first(
+    plan: &SweepPlan,
+    specs: &[SeriesSpec],
+    names: &[String],
+) -> Result<Vec<StartFirst>> {
+    let no_variant = |n: &str| -> Result<StartFirst> {
+        let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
+        bail!(
+            "--start-first {n}: the plan has no such variant or series; its variants are: {} \
+             (name one, or one series as `silo sweep status` lists it, e.g. {}/D3_G3)",
+            variants.join("; "),
+            variants.first().map_or("baseline", String::as_str)
+        )
+    };
     names
         .iter()
-        .map(|n| match plan.variant_named(n)? {
-            Some(v) => Ok(v),
-            None => {
-                let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
+        .map(|n| {
+            let name = n.strip_prefix("series/").unwrap_or(n);
+            let (variant, point) = match name.rsplit_once('/') {
+                Some((v, p)) => (Some(v), Some(p)),
+                None if parse_point(name).is_some() => (None, Some(name)),
+                None => (Some(name), None),
+            };
+            let variant = match variant {
+                Some(v) => match plan
+                    .variant_named(v)
+                    .map_err(|e| anyhow!("--start-first {n}: {e:#}"))?
+                {
+                    Some(v) => Some(v),
+                    None => return no_variant(n),
+                },
+                None => None,
+            };
+            let point = match point {
+                Some(p) => match parse_point(p) {
+                    Some(p) => Some(p),
+                    None => {
+                        bail!("--start-first {n}: {p:?} is not a point D<outlet>_G<gravity>, like D3_G0.1")
+                    }
+                },
+                None => None,
+            };
+            let first = StartFirst { variant, point };
+            if !specs.iter().any(|s| first.matches(s)) {
+                let mut points: Vec<String> = vec![];
+                for s in specs {
+                    let p = format!("D{}_G{}", s.outlet, s.gravity);
+                    if !points.contains(&p) {
+                        points.push(p);
+                    }
+                }
                 bail!(
-                    "--start-first {n}: the plan has no such variant; its variants are: {}",
-                    variants.join("; ")
-                )
+                    "--start-first {n}: the plan has no such series; its points are: {}",
+                    points.join(", ")
+                );
             }
+            Ok(first)
         })
         .collect()
 }
 
 /// Moves the interrupted series (`resuming`, by index into `specs`) to the
 /// front of `todo`, so the work their checkpoints hold is finished before
-/// new series start; then the series of the variants `names`, in the order
-/// of `names`. A stable sort: within each group the series keep the order
-/// they had, and the others keep theirs behind them.
-fn start_first(specs: &[SeriesSpec], todo: &mut [usize], names: &[String], resuming: &[bool]) {
+/// new series start; then the series that `first` names, in the order of
+/// `first`. A stable sort: within each group the series keep the order they
+/// had, and the others keep theirs behind them.
+fn start_first(specs: &[SeriesSpec], todo: &mut [usize], first: &[StartFirst], resuming: &[bool]) {
     let rank = |i: &usize| {
-        let named = names
+        let named = first
             .iter()
-            .position(|n| *n == specs[*i].variant)
-            .unwrap_or(names.len());
+            .position(|f| f.matches(&specs[*i]))
+            .unwrap_or(first.len());
         (!resuming[*i], named)
     };
     todo.sort_by_key(rank);
@@ -379,6 +454,12 @@ mod tests {
         plan
     }
 
+    /// `names` resolved against [`plan`] as `--start-first` resolves them.
+    fn firsts(s: &[SeriesSpec], names: &[&str]) -> Vec<StartFirst> {
+        let names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        resolve_start_first(&plan(), s, &names).unwrap()
+    }
+
     /// The series of `todo` as "variant G<gravity>", in its order.
     fn labels(s: &[SeriesSpec], todo: &[usize]) -> Vec<String> {
         todo.iter()
@@ -394,12 +475,8 @@ mod tests {
         let mut todo = plan_order.clone();
         start_first(&s, &mut todo, &[], &none_resuming);
         assert_eq!(todo, plan_order, "no names: the order is kept");
-        start_first(
-            &s,
-            &mut todo,
-            &["replicate=2".into(), "protocol.removal=nearest".into()],
-            &none_resuming,
-        );
+        let first = firsts(&s, &["replicate=2", "protocol.removal=nearest"]);
+        start_first(&s, &mut todo, &first, &none_resuming);
         assert_eq!(
             labels(&s, &todo),
             [
@@ -428,7 +505,7 @@ mod tests {
         resuming[find("baseline", 1.0)] = true;
         resuming[find("protocol.removal=nearest", 0.1)] = true;
         let mut todo: Vec<usize> = (0..s.len()).collect();
-        start_first(&s, &mut todo, &["replicate=2".into()], &resuming);
+        start_first(&s, &mut todo, &firsts(&s, &["replicate=2"]), &resuming);
         assert_eq!(
             labels(&s, &todo),
             [
@@ -445,8 +522,9 @@ mod tests {
     #[test]
     fn start_first_refuses_a_name_that_is_no_variant_and_lists_them() {
         let p = plan();
-        assert!(resolve_start_first(&p, &["replicate=2".into()]).is_ok());
-        let e = resolve_start_first(&p, &["protocol.removal=random".into()])
+        let s = p.series().unwrap();
+        assert!(resolve_start_first(&p, &s, &["replicate=2".into()]).is_ok());
+        let e = resolve_start_first(&p, &s, &["protocol.removal=random".into()])
             .unwrap_err()
             .to_string();
         assert!(
@@ -466,9 +544,14 @@ mod tests {
         let mut p = plan();
         p.variants
             .push(super::super::variants::parse_variant("silo.width=30 silo.grains=1050").unwrap());
+        let s = p.series().unwrap();
         let names = |given: &[&str]| {
             let given: Vec<String> = given.iter().map(|g| g.to_string()).collect();
-            resolve_start_first(&p, &given)
+            resolve_start_first(&p, &s, &given).map(|f| {
+                f.into_iter()
+                    .map(|f| f.variant.unwrap())
+                    .collect::<Vec<_>>()
+            })
         };
         let plan_name = "silo.grains=1050,silo.width=30.0";
         assert!(p.variants().unwrap().iter().any(|v| v.name == plan_name));
@@ -492,5 +575,58 @@ mod tests {
         // A replicate is named only by its own name: its settings are the
         // baseline's.
         assert_eq!(names(&["replicate=2"]).unwrap(), vec!["replicate=2"]);
+    }
+
+    /// Regression: a campaign could start only whole variants first, so the
+    /// one series that decides a question (a variant's and the baseline's
+    /// at the same point) waited behind the variant's slower series.
+    #[test]
+    fn start_first_names_one_series_as_status_lists_it_or_every_series_at_a_point() {
+        let s = plan().series().unwrap();
+        let mut todo: Vec<usize> = (0..s.len()).collect();
+        let first = firsts(
+            &s,
+            &[
+                "series/protocol.removal=nearest/D3_G1",
+                "baseline/D3.0_G1.0",
+            ],
+        );
+        start_first(&s, &mut todo, &first, &vec![false; s.len()]);
+        assert_eq!(
+            labels(&s, &todo)[..2],
+            ["protocol.removal=nearest G1", "baseline G1"]
+        );
+        let mut todo: Vec<usize> = (0..s.len()).collect();
+        start_first(
+            &s,
+            &mut todo,
+            &firsts(&s, &["D3_G0.1"]),
+            &vec![false; s.len()],
+        );
+        assert_eq!(
+            labels(&s, &todo),
+            [
+                "baseline G0.1",
+                "protocol.removal=nearest G0.1",
+                "replicate=2 G0.1",
+                "baseline G1",
+                "protocol.removal=nearest G1",
+                "replicate=2 G1",
+            ]
+        );
+        // A point the plan lacks, or a malformed one, is refused by name.
+        let p = plan();
+        for bad in [
+            "baseline/D3_G2",
+            "D4_G1",
+            "baseline/D3",
+            "baseline/G1_D3",
+            "nonsense/D3_G1",
+        ] {
+            let e = resolve_start_first(&p, &s, &[bad.to_string()])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(&format!("--start-first {bad}")), "{bad}: {e}");
+        }
     }
 }
