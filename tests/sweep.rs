@@ -373,6 +373,22 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
         .collect();
     assert_eq!(partials.len(), 1, "one series was running: {partials:?}");
     assert!(partials[0].join("checkpoint/replica-000.bin").is_file());
+    // `silo sweep status` reads the time its checkpoint has spent.
+    let st = silo::study::status(&dir).unwrap();
+    let spent: Vec<_> = st
+        .series
+        .iter()
+        .filter_map(|s| match &s.state {
+            silo::study::TaskState::ToDo {
+                partial: Some(p), ..
+            } => Some(p.wall_seconds),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        matches!(spent[..], [Some(w)] if w > 0.0),
+        "the interrupted series' time spent: {spent:?}"
+    );
     let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
     assert_eq!(report.run + report.skipped, 4);
     for (folder, _, _) in FOLDERS {

@@ -2,12 +2,14 @@
 //! running, failed with the log to read, to do), for a SLURM sweep or a
 //! local one.
 
-use super::plan::{SweepPlan, PARTIAL_SUFFIX, PLAN_FILE};
+use super::plan::{SeriesSpec, SweepPlan, PARTIAL_SUFFIX, PLAN_FILE};
 use super::slurm::{
     hostname, lock_path, log_path, queued_tasks, read_record, squeue_state, unix_now, Attempt,
     TaskRecord, SBATCH_FILE,
 };
 use super::SUMMARY_FILE;
+use crate::config::Config;
+use crate::series::checkpoint;
 use anyhow::{Context, Result};
 use silo_results::layout::replica_log_path;
 use std::fs::{File, TryLockError};
@@ -35,12 +37,57 @@ pub enum TaskState {
         log: Option<PathBuf>,
     },
     /// Not run yet (or a local sweep's unfinished `.partial` folder is there:
-    /// `partial` holds the avalanches its replicas have recorded so far);
-    /// `queued`: the job it waits in.
+    /// `partial` says how far its replicas have come); `queued`: the job it
+    /// waits in.
     ToDo {
         queued: Option<String>,
-        partial: Option<u64>,
+        partial: Option<Partial>,
     },
+}
+
+/// How far an unfinished series' `.partial` folder has come.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Partial {
+    /// Avalanches its replicas have recorded (transients not counted).
+    pub recorded: u64,
+    /// Wall time its replicas' checkpoints have spent, summed over the
+    /// replicas (`None` where a checkpoint cannot be read).
+    pub wall_seconds: Option<f64>,
+}
+
+impl Partial {
+    /// `R of N avalanches recorded`, with the time spent and, at that rate,
+    /// the time still to go.
+    fn describe(&self, avalanches: u64, replicas: u32) -> String {
+        let mut d = format!("{} of {avalanches} avalanches recorded", self.recorded);
+        if let Some(w) = self.wall_seconds.filter(|w| *w > 0.0) {
+            let summed = if replicas > 1 {
+                ", summed over its replicas"
+            } else {
+                ""
+            };
+            d += &format!(" in {}", hours(w));
+            if self.recorded > 0 {
+                let left = avalanches.saturating_sub(self.recorded) as f64;
+                d += &format!(
+                    " (about {} more at that rate{summed})",
+                    hours(w / self.recorded as f64 * left)
+                );
+            } else if replicas > 1 {
+                d += summed;
+            }
+        }
+        d
+    }
+}
+
+/// Seconds as hours, or minutes below one hour.
+fn hours(s: f64) -> String {
+    if s < 3600.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
 }
 
 /// One series in [`Status`].
@@ -53,6 +100,8 @@ pub struct SeriesStatus {
     pub gravity: f64,
     /// Avalanches the series records when finished.
     pub avalanches: u64,
+    /// Replicas it runs.
+    pub replicas: u32,
     pub state: TaskState,
 }
 
@@ -92,9 +141,10 @@ impl SeriesStatus {
                 "to do",
                 match (queued, partial) {
                     (Some(j), _) => format!("queued in job {j}"),
-                    (None, Some(n)) => format!(
-                        "{}{PARTIAL_SUFFIX}: {n} of {} avalanches recorded; a local sweep is running it or was interrupted",
-                        self.folder, self.avalanches
+                    (None, Some(p)) => format!(
+                        "{}{PARTIAL_SUFFIX}: {}; a local sweep is running it or was interrupted",
+                        self.folder,
+                        p.describe(self.avalanches, self.replicas)
                     ),
                     (None, None) => String::new(),
                 },
@@ -208,40 +258,36 @@ pub fn status(dir: &Path) -> Result<Status> {
     let queued = queued_tasks(&dir);
     let mut series = vec![];
     for (index, spec) in plan.series()?.into_iter().enumerate() {
-        let state = task_state(
-            &dir,
-            index,
-            &spec.folder,
-            spec.config.replicas,
-            queued.get(&index),
-        );
+        let state = task_state(&dir, index, &spec, queued.get(&index));
         series.push(SeriesStatus {
             index,
             folder: spec.folder,
             outlet: spec.outlet,
             gravity: spec.gravity,
             avalanches: spec.config.avalanches,
+            replicas: spec.config.replicas,
             state,
         });
     }
     Ok(Status { dir, series })
 }
 
-/// Where the series `index` (in `folder`) of the sweep in `dir` stands:
+/// Where the series `index` (`spec`) of the sweep in `dir` stands:
 /// finished if it has its summary; else as its task's record says, checked
 /// against its lock and squeue; `queued` in the job it waits in.
-fn task_state(
-    dir: &Path,
-    index: usize,
-    folder: &str,
-    replicas: u32,
-    queued: Option<&String>,
-) -> TaskState {
+fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&String>) -> TaskState {
+    let folder = &spec.folder;
     let record = read_record(dir, index);
     let log = Some(log_path(dir, index)).filter(|l| l.is_file());
-    let to_do = || TaskState::ToDo {
-        queued: queued.cloned(),
-        partial: recorded(&dir.join(format!("{folder}{PARTIAL_SUFFIX}")), replicas),
+    let to_do = || {
+        let partial = dir.join(format!("{folder}{PARTIAL_SUFFIX}"));
+        TaskState::ToDo {
+            queued: queued.cloned(),
+            partial: recorded(&partial, spec.config.replicas).map(|recorded| Partial {
+                recorded,
+                wall_seconds: wall_seconds(&partial, &spec.config),
+            }),
+        }
     };
     if dir.join(folder).join(SUMMARY_FILE).is_file() {
         return TaskState::Done {
@@ -277,6 +323,19 @@ fn task_state(
     }
 }
 
+/// The wall time the replicas' checkpoints in an unfinished series folder
+/// have spent, summed (0 for a replica without one yet); `None` if one
+/// cannot be read (status only reports it: resuming is what judges it).
+fn wall_seconds(partial: &Path, cfg: &Config) -> Option<f64> {
+    (0..cfg.replicas)
+        .map(|k| match checkpoint::load(partial, cfg, k) {
+            Ok(Some(c)) => Some(c.wall_seconds),
+            Ok(None) => Some(0.0),
+            Err(_) => None,
+        })
+        .sum()
+}
+
 /// The avalanches an unfinished series folder's replicas have recorded so
 /// far (each replica's log, its first, transient avalanche not counted, as
 /// the series does not count it); `None` when there is no such folder.
@@ -302,6 +361,32 @@ fn recorded(partial: &Path, replicas: u32) -> Option<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unfinished_series_tells_the_time_spent_and_the_time_to_go_at_its_rate() {
+        let p = |recorded, wall_seconds| Partial {
+            recorded,
+            wall_seconds,
+        };
+        assert_eq!(
+            p(25, Some(1800.0)).describe(100, 1),
+            "25 of 100 avalanches recorded in 30 min (about 1.5 h more at that rate)"
+        );
+        assert_eq!(
+            p(30, Some(7200.0)).describe(300, 2),
+            "30 of 300 avalanches recorded in 2.0 h (about 18.0 h more at that rate, summed over its replicas)"
+        );
+        assert_eq!(
+            p(0, Some(120.0)).describe(100, 1),
+            "0 of 100 avalanches recorded in 2 min"
+        );
+        for unknown in [None, Some(0.0)] {
+            assert_eq!(
+                p(7, unknown).describe(100, 1),
+                "7 of 100 avalanches recorded"
+            );
+        }
+    }
 
     #[test]
     fn an_unfinished_series_counts_its_replicas_avalanches_without_the_transient_ones() {
