@@ -400,6 +400,65 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
     }
 }
 
+/// Regression: two sweeps on one folder ran the same series at once (twice
+/// the CPU, both writing its `.partial` folder; the second failed at the
+/// rename, and its preparation could remove the first's fresh `.partial`).
+/// Now a series whose lock another process holds is left to it, untouched,
+/// the others run, the sweep says so and fails, and `silo sweep status`
+/// shows the series running.
+#[test]
+fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run() {
+    let (_tmp, dir) = copy_of(shared());
+    let specs = plan().series().unwrap();
+    let index = |folder: &str| specs.iter().position(|s| s.folder == folder).unwrap();
+    let (held, free) = (index("series/D2.5_G1"), index("series/D2.75_G1"));
+    for i in [held, free] {
+        std::fs::remove_dir_all(dir.join(&specs[i].folder)).unwrap();
+    }
+    let partial = dir.join(format!(
+        "{}{}",
+        specs[held].folder,
+        silo::study::PARTIAL_SUFFIX
+    ));
+    std::fs::create_dir_all(&partial).unwrap();
+    std::fs::write(partial.join("being-written"), "by the other sweep").unwrap();
+    std::fs::create_dir_all(dir.join("tasks")).unwrap();
+    let other_sweep = std::fs::File::create(dir.join(format!("tasks/task-{held}.lock"))).unwrap();
+    other_sweep.lock().unwrap();
+
+    let e = format!("{:#}", run_sweep(&plan(), &dir, &opts(2)).unwrap_err());
+    assert!(
+        e.contains("series/D2.5_G1") && e.contains("another sweep is running it"),
+        "{e}"
+    );
+    assert!(
+        partial.join("being-written").is_file(),
+        "the other sweep's folder was touched"
+    );
+    assert!(dir.join(&specs[free].folder).join("summary.json").is_file());
+    let st = silo::study::status(&dir).unwrap();
+    assert!(
+        matches!(
+            st.series[held].state,
+            silo::study::TaskState::Running { .. }
+        ),
+        "{:?}",
+        st.series[held].state
+    );
+
+    drop(other_sweep);
+    let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert_eq!((report.run, report.skipped), (1, 3), "{}", report.table());
+    for i in [held, free] {
+        let f = &specs[i].folder;
+        assert_eq!(
+            std::fs::read(dir.join(f).join("avalanches.csv")).unwrap(),
+            std::fs::read(shared().join(f).join("avalanches.csv")).unwrap(),
+            "{f}"
+        );
+    }
+}
+
 /// [`plan`] on one point, with two varied keys and one multi-key variant.
 fn variant_plan() -> SweepPlan {
     let (_, v) = silo::study::parse_vary("protocol.removal=nearest").unwrap();

@@ -8,6 +8,7 @@
 //! DIR/series/D3_G0.1/         one finished series: config.toml, avalanches.csv, summary.json
 //! DIR/series/D3_G0.1.partial/ a series being run (renamed when finished)
 //! DIR/series/<variant>/D3_G0.1/  the same, in a plan with variants
+//! DIR/tasks/task-<i>.lock     held while a process prepares or runs series i
 //! ```
 //!
 //! - `plan.rs`: the plan ([`SweepPlan`]) with its one set of defaults, its
@@ -19,6 +20,8 @@
 //!   `report.rs`: what a local sweep did ([`SweepReport`]);
 //! - [`slurm`]: the sweep as a SLURM job array (script, submission, tasks);
 //! - `status.rs`: where every series of a sweep stands ([`status`], `silo sweep status`);
+//!   `lock.rs`: each series' lock, which keeps two processes (two local
+//!   sweeps, or a local sweep and a SLURM task) off one series;
 //! - [`bench`]: the standard benchmark (`silo bench`).
 //!
 //! A series is written into `<name>.partial` and renamed to `<name>` when
@@ -36,6 +39,7 @@ pub mod bench;
 mod folder;
 mod grid;
 mod keys;
+mod lock;
 mod plan;
 mod report;
 mod run;

@@ -5,9 +5,11 @@
 //! task runs it.
 
 use super::folder::{prepare_series, prepare_sweep_dir, resumable, series_paths, State};
+use super::lock;
 use super::plan::{SeriesSpec, SweepPlan};
 use super::report::{Outcome, SeriesReport, SweepReport};
 use super::RunOptions;
+use super::SUMMARY_FILE;
 use crate::config::Config;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -83,10 +85,11 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     let mut grain_steps = 0;
     for (i, r) in results {
         outcomes[i] = Some(match r {
-            Ok(g) => {
+            Ok(Some(g)) => {
                 grain_steps += g;
                 Outcome::Ran
             }
+            Ok(None) => Outcome::Skipped,
             Err(e) => Outcome::Failed(format!("{e:#}")),
         });
     }
@@ -115,6 +118,23 @@ struct Classified {
     resuming: Vec<bool>,
 }
 
+/// Why series `index` is not run here: another process holds its lock.
+fn busy(dir: &Path, index: usize) -> String {
+    let path = lock::lock_path(dir, index);
+    match lock::holder(dir, index) {
+        Some(h) => format!(
+            "another sweep is running it (pid {} on {}; its lock {} is held): not run here; run this sweep again once that one has finished",
+            h.pid,
+            h.host,
+            path.display()
+        ),
+        None => format!(
+            "another sweep was running it (its lock {} was held): not run here; run this sweep again once that one has finished",
+            path.display()
+        ),
+    }
+}
+
 /// Classify every series before running any, so a refusal costs nothing;
 /// the series to run are ordered slowest first unless `in_plan_order`.
 fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Classified> {
@@ -123,6 +143,18 @@ fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Cla
     let mut todo = vec![];
     for (i, s) in specs.iter().enumerate() {
         let (folder, partial) = series_paths(dir, &s.folder);
+        // An unfinished series is prepared under its lock (another sweep may
+        // be running it); a finished one is only read, and left untouched.
+        let _lock = match folder.join(SUMMARY_FILE).is_file() {
+            true => None,
+            false => match lock::take(dir, i, "silo sweep")? {
+                Some(l) => Some(l),
+                None => {
+                    outcomes[i] = Some(Outcome::Failed(busy(dir, i)));
+                    continue;
+                }
+            },
+        };
         match prepare_series(&folder, &partial, &s.config)? {
             State::Finished => outcomes[i] = Some(Outcome::Skipped),
             State::ToRun { resuming: r } => {
@@ -276,13 +308,15 @@ fn progress_bar(show: bool, total_avalanches: u64) -> ProgressBar {
 
 /// Run the series `todo` (indices into `specs`), `opts.jobs` at a time from
 /// one shared queue: each job takes the next series when free, none once
-/// interrupted. Returns each series run with its grain-steps or its error.
+/// interrupted, each under the series' lock. Returns each series run with
+/// its grain-steps (`None`: another sweep finished it meanwhile) or its
+/// error.
 fn run_queue(
     specs: &[SeriesSpec],
     todo: &[usize],
     dir: &Path,
     opts: &SweepOptions,
-) -> Vec<(usize, Result<u64>)> {
+) -> Vec<(usize, Result<Option<u64>>)> {
     let jobs = match opts.jobs {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         j => j,
@@ -295,7 +329,7 @@ fn run_queue(
     let series_msg = |done: usize| format!("{done}/{} series done", specs.len());
     bar.set_message(series_msg(done.load(Ordering::Relaxed)));
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Result<u64>)>> = Mutex::new(vec![]);
+    let results: Mutex<Vec<(usize, Result<Option<u64>>)>> = Mutex::new(vec![]);
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
@@ -305,15 +339,24 @@ fn run_queue(
                     }
                     let (folder, partial) = series_paths(dir, &specs[i].folder);
                     let r = guarded(|| {
-                        run_one(
-                            &specs[i].config,
-                            &folder,
-                            &partial,
-                            1,
-                            opts.interrupt.clone(),
-                            opts.stall_after_s,
-                            &|| bar.inc(1),
-                        )
+                        // Locked again, and prepared again under the lock:
+                        // another sweep may have run it since it was classified.
+                        let Some(_lock) = lock::take(dir, i, "silo sweep")? else {
+                            bail!(busy(dir, i));
+                        };
+                        match prepare_series(&folder, &partial, &specs[i].config)? {
+                            State::Finished => Ok(None),
+                            State::ToRun { .. } => run_one(
+                                &specs[i].config,
+                                &folder,
+                                &partial,
+                                1,
+                                opts.interrupt.clone(),
+                                opts.stall_after_s,
+                                &|| bar.inc(1),
+                            )
+                            .map(Some),
+                        }
                     });
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));

@@ -2,10 +2,11 @@
 //! running, failed with the log to read, to do), for a SLURM sweep or a
 //! local one.
 
+use super::lock::{self, lock_path};
 use super::plan::{SeriesSpec, SweepPlan, PARTIAL_SUFFIX, PLAN_FILE};
 use super::slurm::{
-    hostname, lock_path, log_path, queued_tasks, read_record, squeue_state, unix_now, Attempt,
-    TaskRecord, SBATCH_FILE,
+    hostname, log_path, queued_tasks, read_record, squeue_state, unix_now, Attempt, TaskRecord,
+    SBATCH_FILE,
 };
 use super::SUMMARY_FILE;
 use crate::config::Config;
@@ -23,11 +24,13 @@ pub enum TaskState {
         job: Option<String>,
         host: Option<String>,
     },
-    /// An attempt is running now.
+    /// An attempt is running now (a SLURM task, or a local sweep holding
+    /// the series' lock); `partial`: how far it has come.
     Running {
         job: Option<String>,
         host: String,
         since: u64,
+        partial: Option<Partial>,
     },
     /// The last attempt failed or was interrupted (cancelled, out of time or
     /// memory, node lost); `log` is the file to read.
@@ -81,9 +84,11 @@ impl Partial {
     }
 }
 
-/// Seconds as hours, or minutes below one hour.
+/// Seconds as hours, or minutes below one hour, or seconds below one minute.
 fn hours(s: f64) -> String {
-    if s < 3600.0 {
+    if s < 60.0 {
+        format!("{s:.0} s")
+    } else if s < 3600.0 {
         format!("{:.0} min", s / 60.0)
     } else {
         format!("{:.1} h", s / 3600.0)
@@ -122,12 +127,21 @@ impl SeriesStatus {
     fn state_and_detail(&self, now: u64) -> (&'static str, String) {
         match &self.state {
             TaskState::Done { job, host } => ("done", job_on(job, host)),
-            TaskState::Running { job, host, since } => (
+            TaskState::Running {
+                job,
+                host,
+                since,
+                partial,
+            } => (
                 "running",
                 format!(
-                    "{} for {} s",
+                    "{} for {}{}",
                     job_on(job, &Some(host.clone())),
-                    now.saturating_sub(*since)
+                    hours(now.saturating_sub(*since) as f64),
+                    partial.as_ref().map_or(String::new(), |p| format!(
+                        ": {}",
+                        p.describe(self.avalanches, self.replicas)
+                    ))
                 ),
             ),
             TaskState::Failed { why, log, .. } => (
@@ -142,7 +156,7 @@ impl SeriesStatus {
                 match (queued, partial) {
                     (Some(j), _) => format!("queued in job {j}"),
                     (None, Some(p)) => format!(
-                        "{}{PARTIAL_SUFFIX}: {}; a local sweep is running it or was interrupted",
+                        "{}{PARTIAL_SUFFIX}: {}; interrupted (no sweep holds its lock): running the sweep again continues it",
                         self.folder,
                         p.describe(self.avalanches, self.replicas)
                     ),
@@ -279,15 +293,16 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
     let folder = &spec.folder;
     let record = read_record(dir, index);
     let log = Some(log_path(dir, index)).filter(|l| l.is_file());
-    let to_do = || {
+    let progress = || {
         let partial = dir.join(format!("{folder}{PARTIAL_SUFFIX}"));
-        TaskState::ToDo {
-            queued: queued.cloned(),
-            partial: recorded(&partial, spec.config.replicas).map(|recorded| Partial {
-                recorded,
-                wall_seconds: wall_seconds(&partial, &spec.config),
-            }),
-        }
+        recorded(&partial, spec.config.replicas).map(|recorded| Partial {
+            recorded,
+            wall_seconds: wall_seconds(&partial, &spec.config),
+        })
+    };
+    let to_do = || TaskState::ToDo {
+        queued: queued.cloned(),
+        partial: progress(),
     };
     if dir.join(folder).join(SUMMARY_FILE).is_file() {
         return TaskState::Done {
@@ -301,6 +316,7 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
                 job: r.job,
                 host: r.host,
                 since: r.started,
+                partial: progress(),
             }
         }
         _ if queued.is_some() => to_do(),
@@ -318,8 +334,17 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
             job: r.job,
             log,
         },
-        // "done" without a summary: the series was moved away since.
-        _ => to_do(),
+        // A local sweep keeps no record: its lock says it runs. (Or "done"
+        // without a summary: the series was moved away since.)
+        _ => match lock::holder(dir, index) {
+            Some(h) => TaskState::Running {
+                job: None,
+                host: format!("{} (pid {})", h.host, h.pid),
+                since: h.since,
+                partial: progress(),
+            },
+            None => to_do(),
+        },
     }
 }
 

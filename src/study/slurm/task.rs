@@ -3,12 +3,12 @@
 //! `silo sweep status` where its last attempt stands.
 
 use super::{LOGS_DIR, TASKS_DIR};
+use crate::study::lock;
 use crate::study::{run_series_at, write_atomic, Outcome, SweepPlan, PLAN_FILE, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
-use std::fs::{File, TryLockError};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 /// Where the last attempt of a task stands, as its state file spells it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -59,10 +59,6 @@ fn state_path(dir: &Path, index: usize) -> PathBuf {
     dir.join(TASKS_DIR).join(format!("task-{index}.state"))
 }
 
-pub(crate) fn lock_path(dir: &Path, index: usize) -> PathBuf {
-    dir.join(TASKS_DIR).join(format!("task-{index}.lock"))
-}
-
 /// The log of task `index` under SLURM.
 pub fn log_path(dir: &Path, index: usize) -> PathBuf {
     dir.join(LOGS_DIR).join(format!("task-{index}.out"))
@@ -101,39 +97,17 @@ fn slurm_job() -> Option<String> {
 }
 
 /// Take the lock of task `index` (held until the returned file is dropped).
-/// `None` when another attempt holds it. `who` names the attempt in the log.
-fn lock_task(dir: &Path, index: usize, who: &str) -> Result<Option<File>> {
-    let path = lock_path(dir, index);
-    let lock_file = File::options()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .with_context(|| format!("cannot open {}", path.display()))?;
-    // `silo sweep status` takes the lock for an instant to test it: retry a little.
-    let deadline = Instant::now() + Duration::from_secs(3);
-    loop {
-        match lock_file.try_lock() {
-            Ok(()) => return Ok(Some(lock_file)),
-            Err(TryLockError::WouldBlock) if Instant::now() < deadline => {
-                std::thread::sleep(Duration::from_millis(50))
-            }
-            Err(TryLockError::WouldBlock) => {
-                println!(
-                    "silo sweep-task: {who}: another attempt of this task is running (its lock {} is held): nothing to do",
-                    path.display()
-                );
-                return Ok(None);
-            }
-            Err(TryLockError::Error(e)) => {
-                println!(
-                    "silo sweep-task: {who}: warning: cannot lock {} ({e}): going on without the lock",
-                    path.display()
-                );
-                return Ok(Some(lock_file));
-            }
-        }
+/// `None` when another attempt, or a local sweep, holds it. `who` names the
+/// attempt in the log.
+fn lock_task(dir: &Path, index: usize, who: &str) -> Result<Option<lock::SeriesLock>> {
+    let lock = lock::take(dir, index, &format!("silo sweep-task: {who}"))?;
+    if lock.is_none() {
+        println!(
+            "silo sweep-task: {who}: another attempt of this task is running (its lock {} is held): nothing to do",
+            lock::lock_path(dir, index).display()
+        );
     }
+    Ok(lock)
 }
 
 /// Run task `index` of the sweep in `dir` (the `silo sweep-task` of the job

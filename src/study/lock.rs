@@ -1,0 +1,139 @@
+//! The lock of each series of a sweep, `DIR/tasks/task-<i>.lock` (flock):
+//! held while a process prepares or runs the series, so that two sweeps on
+//! one folder (two local ones, or a local one and a SLURM task) never run
+//! the same series at once, and so that `silo sweep status` can tell a
+//! running series from an interrupted one. The holder writes who it is
+//! (pid, host, since when) into the file and empties it when it lets go;
+//! the file is never removed (removing a lock file while another process
+//! waits on it would let two processes hold "the" lock).
+
+use super::slurm::{hostname, unix_now, TASKS_DIR};
+use anyhow::{Context, Result};
+use std::fs::{File, TryLockError};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// How long a process waits for a lock before it takes the series as busy:
+/// `silo sweep status` holds each lock for an instant to test it.
+const PATIENCE: Duration = Duration::from_secs(3);
+
+/// The lock file of series `index` of the sweep in `dir`.
+pub(crate) fn lock_path(dir: &Path, index: usize) -> PathBuf {
+    dir.join(TASKS_DIR).join(format!("task-{index}.lock"))
+}
+
+/// Who holds a series' lock, as the holder wrote it.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Holder {
+    pub pid: u32,
+    pub host: String,
+    /// Unix seconds.
+    pub since: u64,
+}
+
+/// A held lock: released (and its holder's line erased) when dropped.
+#[must_use = "the lock is released when this is dropped"]
+pub(crate) struct SeriesLock(File);
+
+impl Drop for SeriesLock {
+    fn drop(&mut self) {
+        // Before the file closes, which releases the lock.
+        let _ = self.0.set_len(0);
+    }
+}
+
+/// Takes the lock of series `index` (held until the returned lock is
+/// dropped), writing this process into it. `Ok(None)`: another process
+/// holds it. Where the filesystem cannot lock, warns (once per call, naming
+/// `who`) and goes on without the lock, as before locks existed.
+pub(crate) fn take(dir: &Path, index: usize, who: &str) -> Result<Option<SeriesLock>> {
+    let tasks = dir.join(TASKS_DIR);
+    std::fs::create_dir_all(&tasks)
+        .with_context(|| format!("cannot create {}", tasks.display()))?;
+    let path = lock_path(dir, index);
+    let mut file = File::options()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    let deadline = Instant::now() + PATIENCE;
+    loop {
+        match file.try_lock() {
+            Ok(()) => break,
+            Err(TryLockError::WouldBlock) if Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(50))
+            }
+            Err(TryLockError::WouldBlock) => return Ok(None),
+            Err(TryLockError::Error(e)) => {
+                eprintln!(
+                    "{who}: warning: cannot lock {} ({e}): going on without the lock",
+                    path.display()
+                );
+                return Ok(Some(SeriesLock(file)));
+            }
+        }
+    }
+    // Who holds it, for `silo sweep status` (best effort: the lock is what
+    // keeps others off, not this text).
+    let text = format!("{} {} {}\n", std::process::id(), hostname(), unix_now());
+    let _ = file
+        .set_len(0)
+        .and_then(|_| file.write_all(text.as_bytes()));
+    Ok(Some(SeriesLock(file)))
+}
+
+/// Who holds the lock of series `index` now, if anyone (`None` also where
+/// there is no lock file or the filesystem cannot lock). A holder that
+/// wrote nothing (an older SLURM task) reads as pid 0 on an unknown host.
+pub(crate) fn holder(dir: &Path, index: usize) -> Option<Holder> {
+    let mut file = File::open(lock_path(dir, index)).ok()?;
+    match file.try_lock_shared() {
+        Err(TryLockError::WouldBlock) => {}
+        // Free (or not lockable): released at once when `file` drops.
+        _ => return None,
+    }
+    let mut text = String::new();
+    let _ = file.read_to_string(&mut text);
+    let mut words = text.split_whitespace();
+    let mut next = || words.next().unwrap_or_default().to_string();
+    let (pid, host, since) = (next(), next(), next());
+    Some(Holder {
+        pid: pid.parse().unwrap_or(0),
+        host: if host.is_empty() {
+            "an unknown host".into()
+        } else {
+            host
+        },
+        since: since.parse().unwrap_or(0),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_held_lock_is_refused_to_a_second_taker_and_names_its_holder_until_released() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        assert_eq!(holder(dir, 3), None, "no lock file yet");
+        let held = take(dir, 3, "test").unwrap().expect("free");
+        let h = holder(dir, 3).expect("held");
+        assert_eq!((h.pid, h.host), (std::process::id(), hostname()));
+        assert!(h.since > 0);
+        // Another open file description is another taker, as another process.
+        assert!(take(dir, 3, "test").unwrap().is_none(), "taken twice");
+        assert!(
+            take(dir, 4, "test").unwrap().is_some(),
+            "another series is free"
+        );
+        drop(held);
+        assert_eq!(holder(dir, 3), None, "released");
+        let left = std::fs::read(lock_path(dir, 3)).unwrap();
+        assert!(left.is_empty(), "the holder's line is erased: {left:?}");
+        assert!(take(dir, 3, "test").unwrap().is_some(), "free again");
+    }
+}
