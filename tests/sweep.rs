@@ -422,8 +422,9 @@ fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run(
     ));
     std::fs::create_dir_all(&partial).unwrap();
     std::fs::write(partial.join("being-written"), "by the other sweep").unwrap();
-    std::fs::create_dir_all(dir.join("tasks")).unwrap();
-    let other_sweep = std::fs::File::create(dir.join(format!("tasks/task-{held}.lock"))).unwrap();
+    let lock = dir.join(format!("tasks/locks/{}.lock", specs[held].folder));
+    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
+    let other_sweep = std::fs::File::create(lock).unwrap();
     other_sweep.lock().unwrap();
 
     let e = format!("{:#}", run_sweep(&plan(), &dir, &opts(2)).unwrap_err());

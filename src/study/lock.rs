@@ -1,8 +1,9 @@
-//! The lock of each series of a sweep, `DIR/tasks/task-<i>.lock` (flock):
-//! held while a process prepares or runs the series, so that two sweeps on
-//! one folder (two local ones, or a local one and a SLURM task) never run
-//! the same series at once, and so that `silo sweep status` can tell a
-//! running series from an interrupted one. The holder writes who it is
+//! The lock of each series of a sweep, `DIR/tasks/locks/<series>.lock`
+//! (flock; named after the series' folder, so that it names the same
+//! series when the plan is extended): held while a process prepares or runs
+//! the series, so that two sweeps on one folder (two local ones, or a local
+//! one and a SLURM task) never run the same series at once, and so that
+//! `silo sweep status` can tell a running series from an interrupted one. The holder writes who it is
 //! (pid, host, since when) into the file and empties it when it lets go;
 //! the file is never removed (removing a lock file while another process
 //! waits on it would let two processes hold "the" lock).
@@ -18,9 +19,12 @@ use std::time::{Duration, Instant};
 /// `silo sweep status` holds each lock for an instant to test it.
 const PATIENCE: Duration = Duration::from_secs(3);
 
-/// The lock file of series `index` of the sweep in `dir`.
-pub(crate) fn lock_path(dir: &Path, index: usize) -> PathBuf {
-    dir.join(TASKS_DIR).join(format!("task-{index}.lock"))
+/// The lock file of the series in `folder` (relative to the sweep folder
+/// `dir`, as `series/D3_G0.1`).
+pub(crate) fn lock_path(dir: &Path, folder: &str) -> PathBuf {
+    dir.join(TASKS_DIR)
+        .join("locks")
+        .join(format!("{folder}.lock"))
 }
 
 /// Who holds a series' lock, as the holder wrote it.
@@ -43,15 +47,15 @@ impl Drop for SeriesLock {
     }
 }
 
-/// Takes the lock of series `index` (held until the returned lock is
+/// Takes the lock of the series in `folder` (held until the returned lock is
 /// dropped), writing this process into it. `Ok(None)`: another process
 /// holds it. Where the filesystem cannot lock, warns (once per call, naming
 /// `who`) and goes on without the lock, as before locks existed.
-pub(crate) fn take(dir: &Path, index: usize, who: &str) -> Result<Option<SeriesLock>> {
-    let tasks = dir.join(TASKS_DIR);
-    std::fs::create_dir_all(&tasks)
-        .with_context(|| format!("cannot create {}", tasks.display()))?;
-    let path = lock_path(dir, index);
+pub(crate) fn take(dir: &Path, folder: &str, who: &str) -> Result<Option<SeriesLock>> {
+    let path = lock_path(dir, folder);
+    let parent = path.parent().expect("a lock file has a folder");
+    std::fs::create_dir_all(parent)
+        .with_context(|| format!("cannot create {}", parent.display()))?;
     let mut file = File::options()
         .create(true)
         .truncate(false)
@@ -85,11 +89,11 @@ pub(crate) fn take(dir: &Path, index: usize, who: &str) -> Result<Option<SeriesL
     Ok(Some(SeriesLock(file)))
 }
 
-/// Who holds the lock of series `index` now, if anyone (`None` also where
+/// Who holds the lock of the series in `folder` now, if anyone (`None` also where
 /// there is no lock file or the filesystem cannot lock). A holder that
 /// wrote nothing (an older SLURM task) reads as pid 0 on an unknown host.
-pub(crate) fn holder(dir: &Path, index: usize) -> Option<Holder> {
-    let mut file = File::open(lock_path(dir, index)).ok()?;
+pub(crate) fn holder(dir: &Path, folder: &str) -> Option<Holder> {
+    let mut file = File::open(lock_path(dir, folder)).ok()?;
     match file.try_lock_shared() {
         Err(TryLockError::WouldBlock) => {}
         // Free (or not lockable): released at once when `file` drops.
@@ -119,21 +123,27 @@ mod tests {
     fn a_held_lock_is_refused_to_a_second_taker_and_names_its_holder_until_released() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path();
-        assert_eq!(holder(dir, 3), None, "no lock file yet");
-        let held = take(dir, 3, "test").unwrap().expect("free");
-        let h = holder(dir, 3).expect("held");
+        assert_eq!(holder(dir, "series/a/D3_G1"), None, "no lock file yet");
+        let held = take(dir, "series/a/D3_G1", "test").unwrap().expect("free");
+        let h = holder(dir, "series/a/D3_G1").expect("held");
         assert_eq!((h.pid, h.host), (std::process::id(), hostname()));
         assert!(h.since > 0);
         // Another open file description is another taker, as another process.
-        assert!(take(dir, 3, "test").unwrap().is_none(), "taken twice");
         assert!(
-            take(dir, 4, "test").unwrap().is_some(),
+            take(dir, "series/a/D3_G1", "test").unwrap().is_none(),
+            "taken twice"
+        );
+        assert!(
+            take(dir, "series/b/D3_G1", "test").unwrap().is_some(),
             "another series is free"
         );
         drop(held);
-        assert_eq!(holder(dir, 3), None, "released");
-        let left = std::fs::read(lock_path(dir, 3)).unwrap();
+        assert_eq!(holder(dir, "series/a/D3_G1"), None, "released");
+        let left = std::fs::read(lock_path(dir, "series/a/D3_G1")).unwrap();
         assert!(left.is_empty(), "the holder's line is erased: {left:?}");
-        assert!(take(dir, 3, "test").unwrap().is_some(), "free again");
+        assert!(
+            take(dir, "series/a/D3_G1", "test").unwrap().is_some(),
+            "free again"
+        );
     }
 }

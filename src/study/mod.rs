@@ -8,7 +8,7 @@
 //! DIR/series/D3_G0.1/         one finished series: config.toml, avalanches.csv, summary.json
 //! DIR/series/D3_G0.1.partial/ a series being run (renamed when finished)
 //! DIR/series/<variant>/D3_G0.1/  the same, in a plan with variants
-//! DIR/tasks/task-<i>.lock     held while a process prepares or runs series i
+//! DIR/tasks/locks/series/D3_G0.1.lock  held while a process prepares or runs that series
 //! ```
 //!
 //! - `plan.rs`: the plan ([`SweepPlan`]) with its one set of defaults, its

@@ -118,10 +118,10 @@ struct Classified {
     resuming: Vec<bool>,
 }
 
-/// Why series `index` is not run here: another process holds its lock.
-fn busy(dir: &Path, index: usize) -> String {
-    let path = lock::lock_path(dir, index);
-    match lock::holder(dir, index) {
+/// Why the series in `folder` is not run here: another process holds its lock.
+fn busy(dir: &Path, folder: &str) -> String {
+    let path = lock::lock_path(dir, folder);
+    match lock::holder(dir, folder) {
         Some(h) => format!(
             "another sweep is running it (pid {} on {}; its lock {} is held): not run here; run this sweep again once that one has finished",
             h.pid,
@@ -147,10 +147,10 @@ fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Cla
         // be running it); a finished one is only read, and left untouched.
         let _lock = match folder.join(SUMMARY_FILE).is_file() {
             true => None,
-            false => match lock::take(dir, i, "silo sweep")? {
+            false => match lock::take(dir, &s.folder, "silo sweep")? {
                 Some(l) => Some(l),
                 None => {
-                    outcomes[i] = Some(Outcome::Failed(busy(dir, i)));
+                    outcomes[i] = Some(Outcome::Failed(busy(dir, &s.folder)));
                     continue;
                 }
             },
@@ -341,8 +341,8 @@ fn run_queue(
                     let r = guarded(|| {
                         // Locked again, and prepared again under the lock:
                         // another sweep may have run it since it was classified.
-                        let Some(_lock) = lock::take(dir, i, "silo sweep")? else {
-                            bail!(busy(dir, i));
+                        let Some(_lock) = lock::take(dir, &specs[i].folder, "silo sweep")? else {
+                            bail!(busy(dir, &specs[i].folder));
                         };
                         match prepare_series(&folder, &partial, &specs[i].config)? {
                             State::Finished => Ok(None),

@@ -236,7 +236,7 @@ impl Status {
 
 /// Whether the attempt `r` of task `index` still runs: its lock is held, or
 /// (where locks do not reach across nodes) squeue says its job runs.
-fn still_running(dir: &Path, index: usize, r: &TaskRecord) -> bool {
+fn still_running(dir: &Path, folder: &str, r: &TaskRecord) -> bool {
     let squeue_alive = || {
         r.job.as_deref().and_then(squeue_state).map(|s| {
             matches!(
@@ -245,7 +245,7 @@ fn still_running(dir: &Path, index: usize, r: &TaskRecord) -> bool {
             )
         })
     };
-    let lock = match File::open(lock_path(dir, index)) {
+    let lock = match File::open(lock_path(dir, folder)) {
         Ok(f) => f,
         Err(_) => return squeue_alive().unwrap_or(false),
     };
@@ -311,7 +311,7 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
         };
     }
     match record {
-        Some(r) if r.state == Attempt::Running && still_running(dir, index, &r) => {
+        Some(r) if r.state == Attempt::Running && still_running(dir, folder, &r) => {
             TaskState::Running {
                 job: r.job,
                 host: r.host,
@@ -336,7 +336,7 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
         },
         // A local sweep keeps no record: its lock says it runs. (Or "done"
         // without a summary: the series was moved away since.)
-        _ => match lock::holder(dir, index) {
+        _ => match lock::holder(dir, folder) {
             Some(h) => TaskState::Running {
                 job: None,
                 host: format!("{} (pid {})", h.host, h.pid),

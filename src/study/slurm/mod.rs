@@ -6,7 +6,7 @@
 //! DIR/slurm.toml              the #SBATCH options used (a later `--slurm` starts from them)
 //! DIR/logs/task-<i>.out       the output of every attempt of task i (appended)
 //! DIR/tasks/task-<i>.state    the last attempt of task i: running, done or failed, job, host
-//! DIR/tasks/task-<i>.lock     held (flock) while an attempt of task i runs
+//! DIR/tasks/locks/<series>.lock  held (flock) while an attempt of a task runs its series
 //! DIR/tasks/jobs.txt          the job ids submitted by `--submit`
 //! DIR/series/...              the results, exactly as a local sweep writes them
 //! ```

@@ -99,12 +99,12 @@ fn slurm_job() -> Option<String> {
 /// Take the lock of task `index` (held until the returned file is dropped).
 /// `None` when another attempt, or a local sweep, holds it. `who` names the
 /// attempt in the log.
-fn lock_task(dir: &Path, index: usize, who: &str) -> Result<Option<lock::SeriesLock>> {
-    let lock = lock::take(dir, index, &format!("silo sweep-task: {who}"))?;
+fn lock_task(dir: &Path, folder: &str, who: &str) -> Result<Option<lock::SeriesLock>> {
+    let lock = lock::take(dir, folder, &format!("silo sweep-task: {who}"))?;
     if lock.is_none() {
         println!(
             "silo sweep-task: {who}: another attempt of this task is running (its lock {} is held): nothing to do",
-            lock::lock_path(dir, index).display()
+            lock::lock_path(dir, folder).display()
         );
     }
     Ok(lock)
@@ -139,7 +139,7 @@ pub fn run_task(dir: &Path, index: usize, threads: usize) -> Result<TaskOutcome>
         job.as_ref().map_or(String::new(), |j| format!(", job {j}")),
         std::process::id()
     );
-    let Some(_lock) = lock_task(dir, index, &who)? else {
+    let Some(_lock) = lock_task(dir, &spec.folder, &who)? else {
         return Ok(TaskOutcome::Busy);
     };
     // A finished series is only checked (its config against the plan's):
