@@ -76,7 +76,8 @@ status)
     binary
     for c in screening confirmation; do
         if [[ -d "runs/sensitivity-$c" ]]; then
-            "$BIN" sweep status "runs/sensitivity-$c" | head -1
+            # The counts, then the series under way (running or interrupted).
+            "$BIN" sweep status "runs/sensitivity-$c" | awk 'NR == 1 || / running / || /\.partial:/'
         else
             echo "runs/sensitivity-$c: not started"
         fi
