@@ -29,7 +29,7 @@ pub struct SweepArgs {
     /// first, so a long campaign finishes whole variants early.
     #[arg(long)]
     in_plan_order: bool,
-    /// Start the series of this variant before all others but the
+    /// Start these series before all others but the
     /// interrupted ones, which always continue first (repeatable, in the
     /// order given). A variant (replicate=2, silo.grains=315), one series
     /// as `silo sweep status` lists it (series/silo.grains=315/D3_G3), or a
@@ -47,7 +47,7 @@ pub struct SweepArgs {
 
 #[derive(Subcommand)]
 enum SweepAction {
-    /// Where a sweep stands: series done, running, failed (with the log to read), to do.
+    /// Where a sweep stands: series done, running (with the avalanches recorded, the time spent and the time to go), failed (with the log to read), to do.
     Status(StatusArgs),
 }
 
