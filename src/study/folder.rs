@@ -33,7 +33,7 @@ pub(crate) enum State {
 /// one whose `config.toml` is not the expected one is refused.
 pub(crate) fn prepare_series(folder: &Path, partial: &Path, expected: &Config) -> Result<State> {
     // An interrupted run of this very series continues from its checkpoints
-    // (run_one checks them); anything else in `.partial` is started over.
+    // (run_one is told so); anything else in `.partial` is started over.
     if partial.exists() && !resumable(partial, expected) {
         std::fs::remove_dir_all(partial).with_context(|| {
             format!("cannot remove the unfinished series {}", partial.display())
@@ -161,7 +161,7 @@ fn extension(existing: &SweepPlan, plan: &SweepPlan, dir: &Path) -> Result<Optio
 /// Whether `partial` holds an interrupted run of `cfg` whose checkpoints
 /// this `silo` can continue (same configuration, same version): then the
 /// series goes on from them instead of starting over, with the same result.
-pub(crate) fn resumable(partial: &Path, cfg: &Config) -> bool {
+fn resumable(partial: &Path, cfg: &Config) -> bool {
     let resolved = cfg.resolved();
     let same_config = Config::from_file(&partial.join(CONFIG_FILE)).is_ok_and(|c| c == resolved);
     same_config

@@ -4,7 +4,7 @@
 //! one recorded while the others go on; or one series alone, as a SLURM
 //! task runs it.
 
-use super::folder::{prepare_series, prepare_sweep_dir, resumable, series_paths, State};
+use super::folder::{prepare_series, prepare_sweep_dir, series_paths, State};
 use super::lock;
 use super::plan::{SeriesSpec, SweepPlan};
 use super::report::{Outcome, SeriesReport, SweepReport};
@@ -346,16 +346,16 @@ fn run_queue(
                         };
                         match prepare_series(&folder, &partial, &specs[i].config)? {
                             State::Finished => Ok(None),
-                            State::ToRun { .. } => run_one(
-                                &specs[i].config,
-                                &folder,
-                                &partial,
-                                1,
-                                opts.interrupt.clone(),
-                                opts.stall_after_s,
-                                &|| bar.inc(1),
-                            )
-                            .map(Some),
+                            State::ToRun { resuming } => {
+                                let run = RunOptions {
+                                    resume: resuming,
+                                    interrupt: opts.interrupt.clone(),
+                                    stall_after_s: opts.stall_after_s,
+                                    ..RunOptions::quiet(1)
+                                };
+                                let cfg = &specs[i].config;
+                                run_one(cfg, &folder, &partial, &run, &|| bar.inc(1)).map(Some)
+                            }
                         }
                     });
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -402,18 +402,12 @@ pub fn run_series_at(
     let (folder, partial) = series_paths(dir, &spec.folder);
     match prepare_series(&folder, &partial, &spec.config)? {
         State::Finished => Ok(Outcome::Skipped),
-        State::ToRun { .. } => {
-            guarded(|| {
-                run_one(
-                    &spec.config,
-                    &folder,
-                    &partial,
-                    threads.max(1),
-                    None,
-                    None,
-                    &|| {},
-                )
-            })?;
+        State::ToRun { resuming } => {
+            let run = RunOptions {
+                resume: resuming,
+                ..RunOptions::quiet(threads.max(1))
+            };
+            guarded(|| run_one(&spec.config, &folder, &partial, &run, &|| {}))?;
             Ok(Outcome::Ran)
         }
     }
@@ -430,32 +424,20 @@ fn guarded<T>(f: impl FnOnce() -> Result<T>) -> Result<T> {
     })
 }
 
-/// Run one series into `partial` (continuing its checkpoints if it was
-/// interrupted), then rename it to `folder`. Returns its grain-steps.
+/// Run one series into `partial`, continuing its checkpoints if
+/// `opts.resume` (set where [`prepare_series`], just called under the
+/// series' lock, found them resumable; it removed anything else), then
+/// rename it to `folder`. Returns its grain-steps.
 fn run_one(
     cfg: &Config,
     folder: &Path,
     partial: &Path,
-    threads: usize,
-    interrupt: Option<Arc<AtomicBool>>,
-    stall_after_s: Option<f64>,
+    opts: &RunOptions,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<u64> {
-    let resume = partial.exists() && resumable(partial, cfg);
-    if !resume && partial.exists() {
-        std::fs::remove_dir_all(partial).with_context(|| {
-            format!("cannot remove the unfinished series {}", partial.display())
-        })?;
-    }
     std::fs::create_dir_all(partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
-    let opts = RunOptions {
-        resume,
-        interrupt,
-        stall_after_s,
-        ..RunOptions::quiet(threads)
-    };
-    let result = super::run_series_observed(cfg, partial, &opts, on_avalanche)?;
+    let result = super::run_series_observed(cfg, partial, opts, on_avalanche)?;
     std::fs::rename(partial, folder).with_context(|| {
         format!(
             "cannot rename {} to {}",
