@@ -332,17 +332,16 @@ fn an_interrupted_series_is_continued_before_new_ones_start() {
     );
 }
 
-#[test]
-fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically() {
+/// Runs [`plan`] into `dir` with one job, raising the interrupt flag (as
+/// SIGINT would) as soon as a series is under way (a `.partial` folder
+/// exists); returns the sweep's error.
+fn interrupted_once_a_series_is_under_way(dir: &Path) -> String {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("sweep");
     let flag = Arc::new(AtomicBool::new(false));
     let raiser = {
-        let (flag, dir) = (Arc::clone(&flag), dir.clone());
+        let (flag, dir) = (Arc::clone(&flag), dir.to_path_buf());
         std::thread::spawn(move || {
-            // Raise it as soon as a series is under way (as SIGINT would).
             while !std::fs::read_dir(dir.join("series")).is_ok_and(|mut d| {
                 d.any(|e| {
                     e.unwrap()
@@ -360,8 +359,16 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
         interrupt: Some(Arc::clone(&flag)),
         ..opts(1)
     };
-    let err = format!("{:#}", run_sweep(&plan(), &dir, &stopping).unwrap_err());
+    let err = format!("{:#}", run_sweep(&plan(), dir, &stopping).unwrap_err());
     raiser.join().unwrap();
+    err
+}
+
+#[test]
+fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let err = interrupted_once_a_series_is_under_way(&dir);
     assert!(
         err.contains("interrupted") && err.contains("run the same sweep again"),
         "{err}"
@@ -458,6 +465,32 @@ fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run(
             "{f}"
         );
     }
+}
+
+/// Regression: an interrupted sweep counted a series left to another sweep
+/// (its lock held) among the finished ones, and would have counted one
+/// refused while running among the checkpointed. Each is now counted once,
+/// in its own place.
+#[test]
+fn an_interrupted_sweep_counts_a_series_left_to_another_sweep_apart() {
+    let (_tmp, dir) = copy_of(shared());
+    let specs = plan().series().unwrap();
+    let index = |folder: &str| specs.iter().position(|s| s.folder == folder).unwrap();
+    let (held, free) = (index("series/D2.5_G1"), index("series/D2.75_G1"));
+    for i in [held, free] {
+        std::fs::remove_dir_all(dir.join(&specs[i].folder)).unwrap();
+    }
+    let lock = dir.join(format!("tasks/locks/{}.lock", specs[held].folder));
+    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
+    let other_sweep = std::fs::File::create(lock).unwrap();
+    other_sweep.lock().unwrap();
+
+    let err = interrupted_once_a_series_is_under_way(&dir);
+    assert!(
+        err.contains("1 running series checkpointed")
+            && err.contains("(2 finished in all; 1 left to another sweep that holds its lock)"),
+        "{err}"
+    );
 }
 
 /// [`plan`] on one point, with two varied keys and one multi-key variant.

@@ -11,6 +11,7 @@ use super::report::{Outcome, SeriesReport, SweepReport};
 use super::RunOptions;
 use super::SUMMARY_FILE;
 use crate::config::Config;
+use crate::series::Interrupted;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -76,11 +77,7 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     start_first(&specs, &mut todo, &first, &resuming);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {
-        let stopped = results.iter().filter(|(_, r)| r.is_err()).count();
-        bail!(
-            "interrupted: {stopped} running series checkpointed in their .partial folders; run the same sweep again to continue ({} finished in all)",
-            specs.len() - todo.len() + results.len() - stopped
-        );
+        bail!(interrupted_message(&specs, &outcomes, &results));
     }
     let mut grain_steps = 0;
     for (i, r) in results {
@@ -108,6 +105,44 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
     Ok(report)
 }
 
+/// What an interrupted sweep says: each series counted once, as stopped
+/// (checkpointed by the interrupt), finished (before or during this sweep),
+/// left to another sweep that holds its lock, or failed.
+fn interrupted_message(
+    specs: &[SeriesSpec],
+    outcomes: &[Option<Outcome>],
+    results: &[(usize, Result<Option<u64>>)],
+) -> String {
+    let (mut stopped, mut finished, mut busy) = (0, 0, 0);
+    let mut failed = vec![];
+    for o in outcomes.iter().flatten() {
+        match o {
+            Outcome::Failed(_) => busy += 1, // classify fails a series only as busy
+            _ => finished += 1,
+        }
+    }
+    for (i, r) in results {
+        match r {
+            Ok(_) => finished += 1,
+            Err(e) if e.chain().any(|c| c.is::<Interrupted>()) => stopped += 1,
+            Err(e) if e.chain().any(|c| c.is::<Busy>()) => busy += 1,
+            Err(e) => failed.push(format!("{}: {e:#}", specs[*i].folder)),
+        }
+    }
+    let mut msg = format!(
+        "interrupted: {stopped} running series checkpointed in their .partial folders; \
+         run the same sweep again to continue ({finished} finished in all"
+    );
+    if busy > 0 {
+        msg += &format!("; {busy} left to another sweep that holds its lock");
+    }
+    msg += ")";
+    if !failed.is_empty() {
+        msg += &format!("; {} failed:\n  {}", failed.len(), failed.join("\n  "));
+    }
+    msg
+}
+
 /// Where the plan's series stand before any runs.
 struct Classified {
     /// The outcome of each series already finished (by index into the specs).
@@ -118,10 +153,16 @@ struct Classified {
     resuming: Vec<bool>,
 }
 
-/// Why the series in `folder` is not run here: another process holds its lock.
-fn busy(dir: &Path, folder: &str) -> String {
+/// Why a series is not run here: another process holds its lock. A type of
+/// its own, so that an interrupted sweep counts such a series apart.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct Busy(String);
+
+/// The [`Busy`] error of the series in `folder`, naming the lock's holder.
+fn busy(dir: &Path, folder: &str) -> Busy {
     let path = lock::lock_path(dir, folder);
-    match lock::holder(dir, folder) {
+    Busy(match lock::holder(dir, folder) {
         Some(h) => format!(
             "another sweep is running it (pid {} on {}; its lock {} is held): not run here; run this sweep again once that one has finished",
             h.pid,
@@ -132,7 +173,7 @@ fn busy(dir: &Path, folder: &str) -> String {
             "another sweep was running it (its lock {} was held): not run here; run this sweep again once that one has finished",
             path.display()
         ),
-    }
+    })
 }
 
 /// Classify every series before running any, so a refusal costs nothing;
@@ -150,7 +191,7 @@ fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Cla
             false => match lock::take(dir, &s.folder, "silo sweep")? {
                 Some(l) => Some(l),
                 None => {
-                    outcomes[i] = Some(Outcome::Failed(busy(dir, &s.folder)));
+                    outcomes[i] = Some(Outcome::Failed(busy(dir, &s.folder).to_string()));
                     continue;
                 }
             },
@@ -342,7 +383,7 @@ fn run_queue(
                         // Locked again, and prepared again under the lock:
                         // another sweep may have run it since it was classified.
                         let Some(_lock) = lock::take(dir, &specs[i].folder, "silo sweep")? else {
-                            bail!(busy(dir, &specs[i].folder));
+                            return Err(busy(dir, &specs[i].folder).into());
                         };
                         match prepare_series(&folder, &partial, &specs[i].config)? {
                             State::Finished => Ok(None),
