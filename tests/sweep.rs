@@ -407,6 +407,26 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
     }
 }
 
+/// In `dir`, a copy of the finished [`plan`], removes two series, D = 2.5
+/// and D = 2.75 at Gamma = 1, and takes the first one's lock as another
+/// sweep running it would. Returns the plan's series, the two indices (held,
+/// free) and the lock, held until dropped.
+fn two_unfinished_one_held_by_another_sweep(
+    dir: &Path,
+) -> (Vec<silo::study::SeriesSpec>, [usize; 2], std::fs::File) {
+    let specs = plan().series().unwrap();
+    let index = |folder: &str| specs.iter().position(|s| s.folder == folder).unwrap();
+    let (held, free) = (index("series/D2.5_G1"), index("series/D2.75_G1"));
+    for i in [held, free] {
+        std::fs::remove_dir_all(dir.join(&specs[i].folder)).unwrap();
+    }
+    let lock = dir.join(format!("tasks/locks/{}.lock", specs[held].folder));
+    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
+    let other_sweep = std::fs::File::create(lock).unwrap();
+    other_sweep.lock().unwrap();
+    (specs, [held, free], other_sweep)
+}
+
 /// Regression: two sweeps on one folder ran the same series at once (twice
 /// the CPU, both writing its `.partial` folder; the second failed at the
 /// rename, and its preparation could remove the first's fresh `.partial`).
@@ -416,12 +436,7 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
 #[test]
 fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run() {
     let (_tmp, dir) = copy_of(shared());
-    let specs = plan().series().unwrap();
-    let index = |folder: &str| specs.iter().position(|s| s.folder == folder).unwrap();
-    let (held, free) = (index("series/D2.5_G1"), index("series/D2.75_G1"));
-    for i in [held, free] {
-        std::fs::remove_dir_all(dir.join(&specs[i].folder)).unwrap();
-    }
+    let (specs, [held, free], other_sweep) = two_unfinished_one_held_by_another_sweep(&dir);
     let partial = dir.join(format!(
         "{}{}",
         specs[held].folder,
@@ -429,10 +444,6 @@ fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run(
     ));
     std::fs::create_dir_all(&partial).unwrap();
     std::fs::write(partial.join("being-written"), "by the other sweep").unwrap();
-    let lock = dir.join(format!("tasks/locks/{}.lock", specs[held].folder));
-    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
-    let other_sweep = std::fs::File::create(lock).unwrap();
-    other_sweep.lock().unwrap();
 
     let e = format!("{:#}", run_sweep(&plan(), &dir, &opts(2)).unwrap_err());
     assert!(
@@ -468,22 +479,13 @@ fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run(
 }
 
 /// Regression: an interrupted sweep counted a series left to another sweep
-/// (its lock held) among the finished ones, and would have counted one
-/// refused while running among the checkpointed. Each is now counted once,
-/// in its own place.
+/// (its lock held) among the finished ones, and counted every series that
+/// failed among the checkpointed. Each is now counted once, in its own
+/// place.
 #[test]
 fn an_interrupted_sweep_counts_a_series_left_to_another_sweep_apart() {
     let (_tmp, dir) = copy_of(shared());
-    let specs = plan().series().unwrap();
-    let index = |folder: &str| specs.iter().position(|s| s.folder == folder).unwrap();
-    let (held, free) = (index("series/D2.5_G1"), index("series/D2.75_G1"));
-    for i in [held, free] {
-        std::fs::remove_dir_all(dir.join(&specs[i].folder)).unwrap();
-    }
-    let lock = dir.join(format!("tasks/locks/{}.lock", specs[held].folder));
-    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
-    let other_sweep = std::fs::File::create(lock).unwrap();
-    other_sweep.lock().unwrap();
+    let (_, _, _other_sweep) = two_unfinished_one_held_by_another_sweep(&dir);
 
     let err = interrupted_once_a_series_is_under_way(&dir);
     assert!(
