@@ -1,0 +1,46 @@
+#!/usr/bin/env python3
+"""The table of docs/sensitivity.md, "Where the kinetic energy is", from the
+probes' files here (run.sh writes them): per probe, energies per unit of
+gravity (m Gamma g d), the bulk's steady, unsteady, shear and fluctuation
+parts, and the per-avalanche descent over a steady one (duration-weighted
+over the avalanches of 10 grains or more, with its standard error)."""
+import csv, math, re, pathlib
+
+HERE = pathlib.Path(__file__).parent
+PROBES = [  # (probe, the table's name, grains)
+    ("baseline_G0.1", "baseline (30 d), Γ = 0.1", 630),
+    ("baseline_G3", "baseline (30 d), Γ = 3", 630),
+    ("silo.grains=1260_G0.1", "twice the height (60 d), Γ = 0.1", 1260),
+    ("silo.grains=1260+contact.scaling=weight_G3", "twice the height, Γ = 3, contacts scaled to the weight", 1260),
+    ("silo.grains=1260_G3", "twice the height, Γ = 3", 1260),
+]
+GRAINS_PER_HEIGHT = 19.5  # grains per d of height in the bulk (W = 18)
+
+for probe, label, n in PROBES:
+    if not (HERE / f"{probe}.profile.csv").exists():
+        continue
+    g = float(re.search(r"_G([0-9.]+)$", probe).group(1))
+    rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(HERE / f"{probe}.profile.csv"))]
+    full = [r for r in rows if r["grains"] > 60]  # bands full of grains
+    total = sum(r["energy"] for r in rows)
+    outlet = sum(r["energy"] for r in rows if r["band_top"] <= 8)
+    bulk = [r for r in full if r["band_bottom"] >= 8]
+    e, mf, bf, u = (sum(r[k] for r in bulk) for k in ("energy", "mean_flow", "band_flow", "uniform_descent"))
+    avalanches = [r for r in csv.DictReader(open(HERE / f"{probe}.csv"))]
+    flowing = [r for r in avalanches if int(r["size"]) >= 2]
+    q = sum(int(r["size"]) - 1 for r in flowing) / sum(float(r["duration_tau"]) for r in flowing)
+    ratios, weights = [], []
+    for r in (r for r in avalanches if int(r["size"]) >= 10):
+        v = (int(r["size"]) - 1) / float(r["duration_tau"]) / GRAINS_PER_HEIGHT
+        ratios.append(float(r["descent"]) / (0.5 * n * v * v))
+        weights.append(float(r["duration_tau"]))
+    w = sum(weights)
+    mean = sum(x * k for x, k in zip(ratios, weights)) / w
+    var = sum(k * (x - mean) ** 2 for x, k in zip(ratios, weights)) / w
+    n_eff = w * w / sum(k * k for k in weights)
+    print(
+        f"| {label} | {total / g:.1f} | {q / g ** 0.5:.2f} | {outlet / g:.1f} | {e / g:.1f} | {u / g:.1f} "
+        f"| {(bf - u) / g:.1f} | {(mf - bf) / g:.1f} | {(e - mf) / g:.1f} | {(total - outlet - e) / g:.1f} "
+        f"| {(bf - u) / u:.2f} | {bulk[0]['band_flow'] / bulk[0]['uniform_descent']:.2f} → "
+        f"{bulk[-1]['band_flow'] / bulk[-1]['uniform_descent']:.2f} | {mean:.2f} ± {math.sqrt(var / n_eff):.2f} |"
+    )
