@@ -450,6 +450,13 @@ fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run(
         e.contains("series/D2.5_G1") && e.contains("another sweep is running it"),
         "{e}"
     );
+    // Counted as left to the other sweep, not as failed.
+    assert!(
+        e.contains("1 of 4 series not finished here: 1 left to another sweep that holds its lock")
+            && e.contains("1 busy, 0 failed")
+            && !e.contains("FAILED"),
+        "{e}"
+    );
     assert!(
         partial.join("being-written").is_file(),
         "the other sweep's folder was touched"

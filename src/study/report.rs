@@ -14,6 +14,9 @@ pub enum Outcome {
     Skipped,
     /// Failed now (the message); its `.partial` folder is left for inspection.
     Failed(String),
+    /// Not run here: another sweep holds its lock (the message names it).
+    /// Not a failure of the series, but not finished by this sweep either.
+    Busy(String),
 }
 
 /// One row of the report.
@@ -85,26 +88,38 @@ impl SweepReport {
         }
     }
 
-    /// An error naming every failed series (with the table), if any failed.
+    /// An error naming every series this sweep did not finish, failed or
+    /// left to another sweep, if any (with the table).
     pub(crate) fn check_failures(&self) -> anyhow::Result<()> {
-        let failed: Vec<String> = self
-            .series
-            .iter()
-            .filter_map(|r| match &r.outcome {
-                Outcome::Failed(why) => Some(format!("{}: {why}", r.folder)),
-                _ => None,
-            })
-            .collect();
-        if !failed.is_empty() {
-            anyhow::bail!(
-                "{} of {} series failed (the finished ones are kept; re-running the sweep retries the others):\n{}\n{}",
-                failed.len(),
-                self.series.len(),
-                failed.join("\n"),
-                self.table()
-            );
+        let (mut failed, mut busy) = (vec![], vec![]);
+        for r in &self.series {
+            match &r.outcome {
+                Outcome::Failed(why) => failed.push(format!("{}: {why}", r.folder)),
+                Outcome::Busy(why) => busy.push(format!("{}: {why}", r.folder)),
+                Outcome::Ran | Outcome::Skipped => {}
+            }
         }
-        Ok(())
+        if failed.is_empty() && busy.is_empty() {
+            return Ok(());
+        }
+        let mut counts = vec![];
+        if !failed.is_empty() {
+            counts.push(format!("{} failed", failed.len()));
+        }
+        if !busy.is_empty() {
+            counts.push(format!(
+                "{} left to another sweep that holds its lock",
+                busy.len()
+            ));
+        }
+        anyhow::bail!(
+            "{} of {} series not finished here: {} (the finished ones are kept; re-running the sweep retries the others):\n{}\n{}",
+            failed.len() + busy.len(),
+            self.series.len(),
+            counts.join(", "),
+            [failed, busy].concat().join("\n"),
+            self.table()
+        );
     }
 
     /// A readable table for the terminal: one row per series and a total.
@@ -119,6 +134,7 @@ impl SweepReport {
                 Outcome::Ran => "ran",
                 Outcome::Skipped => "skipped",
                 Outcome::Failed(_) => "FAILED",
+                Outcome::Busy(_) => "busy",
             };
             let size = match (r.mean_size, r.mean_size_sem) {
                 (Some(m), Some(e)) => Some(format!("{m:.3} ± {e:.3}")),
@@ -137,19 +153,27 @@ impl SweepReport {
                 opt(r.wall_seconds.map(|w| format!("{w:.1}"))),
             );
         }
-        let failed = self.series.len() - self.run - self.skipped;
+        let busy = self
+            .series
+            .iter()
+            .filter(|r| matches!(r.outcome, Outcome::Busy(_)))
+            .count();
+        let failed = self.series.len() - self.run - self.skipped - busy;
         s += &format!(
-            "  {} series: {} run, {} skipped, {} failed; {:.3e} grain-steps in {:.1} s\n",
+            "  {} series: {} run, {} skipped, {} busy, {} failed; {:.3e} grain-steps in {:.1} s\n",
             self.series.len(),
             self.run,
             self.skipped,
+            busy,
             failed,
             self.grain_steps as f64,
             self.wall_seconds
         );
         for r in &self.series {
-            if let Outcome::Failed(why) = &r.outcome {
-                s += &format!("  {} failed: {why}\n", r.folder);
+            match &r.outcome {
+                Outcome::Failed(why) => s += &format!("  {} failed: {why}\n", r.folder),
+                Outcome::Busy(why) => s += &format!("  {} busy: {why}\n", r.folder),
+                Outcome::Ran | Outcome::Skipped => {}
             }
         }
         s

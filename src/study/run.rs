@@ -87,6 +87,7 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
                 Outcome::Ran
             }
             Ok(None) => Outcome::Skipped,
+            Err(e) if e.chain().any(|c| c.is::<Busy>()) => Outcome::Busy(format!("{e:#}")),
             Err(e) => Outcome::Failed(format!("{e:#}")),
         });
     }
@@ -115,10 +116,12 @@ fn interrupted_message(
 ) -> String {
     let (mut stopped, mut finished, mut busy) = (0, 0, 0);
     let mut failed = vec![];
-    for o in outcomes.iter().flatten() {
+    for (i, o) in outcomes.iter().enumerate() {
         match o {
-            Outcome::Failed(_) => busy += 1, // classify fails a series only as busy
-            _ => finished += 1,
+            Some(Outcome::Ran | Outcome::Skipped) => finished += 1,
+            Some(Outcome::Busy(_)) => busy += 1,
+            Some(Outcome::Failed(why)) => failed.push(format!("{}: {why}", specs[i].folder)),
+            None => {}
         }
     }
     for (i, r) in results {
@@ -191,7 +194,7 @@ fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Cla
             false => match lock::take(dir, &s.folder, "silo sweep")? {
                 Some(l) => Some(l),
                 None => {
-                    outcomes[i] = Some(Outcome::Failed(busy(dir, &s.folder).to_string()));
+                    outcomes[i] = Some(Outcome::Busy(busy(dir, &s.folder).to_string()));
                     continue;
                 }
             },
