@@ -18,19 +18,14 @@
 //! `1 - bottom / weight`. A probe, not a series: nothing is written to disk
 //! and it cannot be resumed.
 
+mod probe;
+
 use anyhow::{bail, Context, Result};
-use silo::config::Config;
 use silo::series::protocol::{Event, Replica};
 use std::io::Write;
 
 fn main() -> std::process::ExitCode {
-    match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    probe::exit(run())
 }
 
 fn run() -> Result<()> {
@@ -38,15 +33,8 @@ fn run() -> Result<()> {
     let [config, avalanches] = args.as_slice() else {
         bail!("usage: clog_loads CONFIG.toml AVALANCHES");
     };
-    let avalanches: u64 = avalanches
-        .parse()
-        .ok()
-        .filter(|&n| n > 0)
-        .with_context(|| format!("AVALANCHES must be a positive integer, not {avalanches:?}"))?;
-    let cfg = Config::from_file(std::path::Path::new(config))?;
-    for w in cfg.validate()? {
-        eprintln!("warning: {w}");
-    }
+    let avalanches = probe::positive("AVALANCHES", avalanches)?;
+    let cfg = probe::config(config)?;
     let mut replica = Replica::new(&cfg, 0, avalanches)?;
     replica.keep_clogs = true;
     let weight = cfg.silo.grains as f64 * cfg.protocol.gravity / cfg.silo.width;

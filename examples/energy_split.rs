@@ -33,8 +33,9 @@
 //! is the descent's unsteadiness).
 //! A probe, not a series: it writes nothing else and cannot be resumed.
 
+mod probe;
+
 use anyhow::{bail, Context, Result};
-use silo::config::Config;
 use silo::series::protocol::{Event, Phase, Replica};
 use silo::silo::SiloState;
 use std::io::Write;
@@ -164,13 +165,7 @@ impl Cells {
 }
 
 fn main() -> std::process::ExitCode {
-    match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    probe::exit(run())
 }
 
 fn run() -> Result<()> {
@@ -189,18 +184,9 @@ fn run() -> Result<()> {
             );
         }
     }
-    let positive = |what: &str, s: &str| -> Result<u64> {
-        s.parse()
-            .ok()
-            .filter(|&n: &u64| n > 0)
-            .with_context(|| format!("{what} must be a positive integer, not {s:?}"))
-    };
-    let avalanches = positive("AVALANCHES", avalanches)?;
-    let every = positive("EVERY", every)?;
-    let cfg = Config::from_file(std::path::Path::new(config))?;
-    for w in cfg.validate()? {
-        eprintln!("warning: {w}");
-    }
+    let avalanches = probe::positive("AVALANCHES", avalanches)?;
+    let every = probe::positive("EVERY", every)?;
+    let cfg = probe::config(config)?;
     let outlet_region = 3.0 * cfg.silo.outlet;
     let nx = (cfg.silo.width / CELL).ceil() as usize;
     let mut cells = Cells {

@@ -210,11 +210,10 @@ pub enum ConfigError {
         value: String,
         why: String,
     },
-    #[error("cannot read config {path}: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
+    // The I/O error is in the message, not a `source`: a source would be
+    // printed a second time by `{:#}`, which prints the chain.
+    #[error("cannot read config {path}: {error}")]
+    Read { path: String, error: std::io::Error },
     #[error("malformed config {path}: {message}")]
     Malformed { path: String, message: String },
 }
@@ -237,9 +236,9 @@ pub type Warnings = Vec<String>;
 impl Config {
     /// Read a TOML file; unknown keys and wrong types are errors.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Read {
             path: path.display().to_string(),
-            source,
+            error,
         })?;
         Self::from_toml(&text).map_err(|e| match e {
             ConfigError::Malformed { message, .. } => ConfigError::Malformed {

@@ -60,6 +60,13 @@ fn bad_flags_name_the_parameter() {
             err.contains(expect),
             "{args:?}: expected {expect:?} in {err:?}"
         );
+        // Regression: a missing config file's OS error was printed twice
+        // ("...: No such file or directory (os error 2): No such file ...").
+        let parts: Vec<&str> = err.trim().split(": ").collect();
+        assert!(
+            parts.windows(2).all(|w| w[0] != w[1]),
+            "{args:?}: a cause is printed twice in {err:?}"
+        );
     }
 }
 

@@ -458,6 +458,14 @@ fn refused(what: &str, args: &[String], code: i32, expect: &str, input: &Path) {
         "{what}: no error line\n{}",
         o.stderr
     );
+    // No cause printed twice, as a missing config's OS error once was.
+    for l in o.stderr.lines().filter(|l| l.starts_with("error")) {
+        let parts: Vec<&str> = l.split(": ").collect();
+        assert!(
+            parts.windows(2).all(|w| w[0] != w[1]),
+            "{what}: a cause is printed twice in\n{l}"
+        );
+    }
     assert!(
         listing(work.path()).is_empty(),
         "{what}: wrote {:?}",
