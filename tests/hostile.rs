@@ -172,6 +172,7 @@ const CASES: &[Case] = &[
     ),
     case("run --out {IN}/no/such/parent/run", 1, "does not exist"),
     case("run --out {IN}/a-file", 1, "not a directory"),
+    case("run --out {IN}/a-file/run", 1, "a-file is not a directory"),
     case("run --gravity 1e40", 1, "protocol.gravity"),
     case("run --resume {IN}/no-such-run", 1, "not found"),
     case("run --resume {IN}/finished", 1, "nothing to resume"),
@@ -306,7 +307,7 @@ const CASES: &[Case] = &[
     ),
     // silo analyze.
     case("analyze {IN}/no-such-sweep", 1, "does not exist"),
-    case("analyze {IN}/a-file", 1, "does not exist"),
+    case("analyze {IN}/a-file", 1, "is not a directory"),
     case("analyze {IN}/empty", 1, "no usable series"),
     case("analyze {IN}/absurd-size-sweep", 1, "beyond any avalanche"),
     case(
@@ -364,6 +365,7 @@ const CASES: &[Case] = &[
     case("movie --width-px 100000 --out {OUT}", 1, "--width-px"),
     case("movie --height-px 1 --out {OUT}", 1, "--height-px"),
     case("movie --out {IN}/no/such/folder/m.gif", 1, "does not exist"),
+    case("movie --out {IN}/a-file/m.gif", 1, "is not a folder"),
     case(
         "movie --mp4 {IN}/no/such/folder/m.mp4 --out {OUT}",
         1,

@@ -60,9 +60,13 @@ pub fn check_parent(flag: &str, path: &Path) -> Result<()> {
         .unwrap_or(Path::new("."));
     anyhow::ensure!(
         parent.is_dir(),
-        "invalid {flag} {}: folder {} does not exist",
+        "invalid {flag} {}: folder {} {}",
         path.display(),
-        parent.display()
+        parent.display(),
+        match parent.exists() {
+            true => "is not a folder",
+            false => "does not exist",
+        }
     );
     anyhow::ensure!(
         !path.is_dir(),

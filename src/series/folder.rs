@@ -33,8 +33,12 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<()> {
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         if !parent.is_dir() {
+            let why = match parent.exists() {
+                true => "is not a directory",
+                false => "does not exist",
+            };
             bail!(
-                "cannot create output directory {}: parent {} does not exist",
+                "cannot create output directory {}: parent {} {why}",
                 dir.display(),
                 parent.display()
             );

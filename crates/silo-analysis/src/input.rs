@@ -65,7 +65,11 @@ pub fn find_series_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
         Ok(())
     }
     if !dir.is_dir() {
-        bail!("sweep directory {} does not exist", dir.display());
+        let why = match dir.exists() {
+            true => "is not a directory",
+            false => "does not exist",
+        };
+        bail!("sweep directory {} {why}", dir.display());
     }
     let mut out = Vec::new();
     walk(dir, 1, dir, &mut out)?;
