@@ -7,16 +7,19 @@ over the avalanches of 10 grains or more, with its standard error)."""
 import csv, math, re, pathlib
 
 HERE = pathlib.Path(__file__).parent
-PROBES = [  # (probe, the table's name, grains)
-    ("baseline_G0.1", "baseline (30 d), Γ = 0.1", 630),
-    ("baseline_G3", "baseline (30 d), Γ = 3", 630),
-    ("silo.grains=1260_G0.1", "twice the height (60 d), Γ = 0.1", 1260),
-    ("silo.grains=1260+contact.scaling=weight_G3", "twice the height, Γ = 3, contacts scaled to the weight", 1260),
-    ("silo.grains=1260_G3", "twice the height, Γ = 3", 1260),
+PROBES = [  # (probe, the table's name, grains, width)
+    ("baseline_G0.1", "baseline (30 d), Γ = 0.1", 630, 18),
+    ("baseline_G3", "baseline (30 d), Γ = 3", 630, 18),
+    ("silo.grains=1260_G0.1", "twice the height (60 d), Γ = 0.1", 1260, 18),
+    ("silo.grains=1260+contact.scaling=weight_G3", "twice the height, Γ = 3, contacts scaled to the weight", 1260, 18),
+    ("silo.grains=1260_G3", "twice the height, Γ = 3", 1260, 18),
+    ("silo.grains=1050+silo.width=30.0_G0.1", "30 d wide (30 d), Γ = 0.1", 1050, 30),
+    ("silo.grains=1050+silo.width=30.0_G3", "30 d wide, Γ = 3", 1050, 30),
+    ("silo.grains=315_G3", "half the height (15 d), Γ = 3", 315, 18),
 ]
-GRAINS_PER_HEIGHT = 19.5  # grains per d of height in the bulk (W = 18)
+GRAINS_PER_HEIGHT = 19.5 / 18  # grains per d of height in the bulk, per d of width
 
-for probe, label, n in PROBES:
+for probe, label, n, width in PROBES:
     if not (HERE / f"{probe}.profile.csv").exists():
         continue
     g = float(re.search(r"_G([0-9.]+)$", probe).group(1))
@@ -31,7 +34,7 @@ for probe, label, n in PROBES:
     q = sum(int(r["size"]) - 1 for r in flowing) / sum(float(r["duration_tau"]) for r in flowing)
     ratios, weights = [], []
     for r in (r for r in avalanches if int(r["size"]) >= 10):
-        v = (int(r["size"]) - 1) / float(r["duration_tau"]) / GRAINS_PER_HEIGHT
+        v = (int(r["size"]) - 1) / float(r["duration_tau"]) / (GRAINS_PER_HEIGHT * width)
         ratios.append(float(r["descent"]) / (0.5 * n * v * v))
         weights.append(float(r["duration_tau"]))
     w = sum(weights)
