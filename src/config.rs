@@ -325,7 +325,7 @@ impl Config {
 
     /// Check every parameter against its range, before anything is written;
     /// returns warnings for values that are allowed but suspicious. The
-    /// checks go section by section ([`Config::validate_counts`], `silo`,
+    /// checks go section by section (`validate_counts`, `silo`,
     /// `contact`, `protocol`, `numerics`), then the combinations (time step
     /// against contact time, memory): a new key goes into its section's
     /// function.

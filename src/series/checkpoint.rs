@@ -28,7 +28,7 @@ pub const FORMAT: u32 = 4;
 /// The current layout without a checksum: resumed, unverified.
 pub const FORMAT_UNCHECKED: u32 = 3;
 /// The layout before the opening loads, no checksum: upgraded on resume
-/// (see [`legacy`]), unverified.
+/// (see `legacy`), unverified.
 pub const FORMAT_UNCHECKED_V2: u32 = 2;
 /// The layout of silo 0.2.0 (before wall friction and the opening mean),
 /// no checksum: upgraded on resume, unverified.

@@ -11,7 +11,7 @@
 //! - [`folder`]: preparing, overwriting and naming a series folder;
 //! - [`seeds`]: every generator's seed from the user's one.
 //!
-//! Each replica runs one schedule ([`run_replica`]): advance the protocol
+//! Each replica runs one schedule (`ReplicaRun::replica`): advance the protocol
 //! one step, call the outputs that are due, then the periodic checks
 //! (interrupt, another replica's failure, a stall).
 

@@ -50,6 +50,8 @@ pub fn number_list(s: &str) -> Result<Vec<f64>, String> {
 /// The flags of `silo sweep` that make its plan: each replaces (or, for
 /// `--vary` and `--variant`, adds to) what the grid file says, which
 /// replaces the defaults of [`SweepPlan::default`].
+// The flags' help names TOML tables ([base], [vary]), not items.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct PlanArgs {
     /// Outlet widths D, comma-separated.

@@ -22,7 +22,7 @@
 //! - `status.rs`: where every series of a sweep stands ([`status`], `silo sweep status`);
 //!   `lock.rs`: each series' lock, which keeps two processes (two local
 //!   sweeps, or a local sweep and a SLURM task) off one series;
-//! - [`bench`]: the standard benchmark (`silo bench`).
+//! - [`bench`](mod@bench): the standard benchmark (`silo bench`).
 //!
 //! A series is written into `<name>.partial` and renamed to `<name>` when
 //! `summary.json` is written, so a folder `series/<name>` holding

@@ -130,7 +130,7 @@ struct GridFile {
 /// One series of a sweep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SeriesSpec {
-    /// Name of its variant ([`BASELINE`] in a plan without variants).
+    /// Name of its variant ([`BASELINE`](crate::study::BASELINE) in a plan without variants).
     pub variant: String,
     /// Outlet width `D`.
     pub outlet: f64,

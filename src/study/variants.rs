@@ -197,7 +197,7 @@ impl SweepPlan {
     }
 
     /// The variants of the base, baseline first (see
-    /// [`SweepPlan::key_sets`]). Variants that come out equal to an earlier
+    /// `SweepPlan::key_sets`). Variants that come out equal to an earlier
     /// one are dropped.
     pub fn variants(&self) -> Result<Vec<Variant>> {
         let base = toml::Value::try_from(&self.base).expect("a config serialises");
@@ -231,7 +231,7 @@ impl SweepPlan {
 
     /// The plan's name of the variant that `name` describes: `name` itself
     /// if the plan has a variant so named, else the name the plan's own rule
-    /// ([`variant_name`]) gives the base with `name`'s `key=value` settings
+    /// (`variant_name`) gives the base with `name`'s `key=value` settings
     /// applied, so that key order and the spelling of numbers do not matter
     /// (`silo.width=30,silo.grains=1050` is `silo.grains=1050,silo.width=30.0`).
     /// `None` when the plan has no such variant or `name` sets no valid keys.
