@@ -29,3 +29,7 @@ run_probe silo.grains=1260+contact.scaling=weight_G3 runs/energy-split/configs/s
 probe silo.grains=1050,silo.width=30.0 3
 probe silo.grains=1050,silo.width=30.0 0.1
 probe silo.grains=315 3
+# The baseline with contacts as stiff relative to the weight at Gamma = 3
+# as at Gamma = 1 (the configuration of the screening's series
+# contact.scaling=weight/D3_G3, hence its trajectory).
+run_probe contact.scaling=weight_G3 runs/energy-split/configs/contact.scaling=weight_G3.toml

@@ -10,6 +10,7 @@ HERE = pathlib.Path(__file__).parent
 PROBES = [  # (probe, the table's name, grains, width)
     ("baseline_G0.1", "baseline (30 d), Γ = 0.1", 630, 18),
     ("baseline_G3", "baseline (30 d), Γ = 3", 630, 18),
+    ("contact.scaling=weight_G3", "baseline, Γ = 3, contacts scaled to the weight", 630, 18),
     ("silo.grains=1260_G0.1", "twice the height (60 d), Γ = 0.1", 1260, 18),
     ("silo.grains=1260+contact.scaling=weight_G3", "twice the height, Γ = 3, contacts scaled to the weight", 1260, 18),
     ("silo.grains=1260_G3", "twice the height, Γ = 3", 1260, 18),
