@@ -707,6 +707,43 @@ fn variants_name_their_keys_and_refuse_what_cannot_be_varied() {
     assert!(silo::study::parse_variant("silo.width=30 silo.width=31").is_err());
 }
 
+/// Regression: a variant equal to the base (a listed value that is the
+/// default) or to an earlier variant was dropped in silence, so a user who
+/// listed it could believe it measured a difference. It still runs once,
+/// under the earlier name, and the plan's warnings say so.
+#[test]
+fn a_variant_equal_to_the_base_or_to_an_earlier_one_runs_once_and_is_warned_of() {
+    let mut p = plan();
+    let (k, v) = silo::study::parse_vary("contact.damping=direct,reduced_mass").unwrap();
+    p.vary.insert(k, v);
+    p.variants
+        .push(silo::study::parse_variant("contact.damping=reduced_mass").unwrap());
+    let names: Vec<String> = p.variants().unwrap().into_iter().map(|v| v.name).collect();
+    assert_eq!(names, ["baseline", "contact.damping=reduced_mass"]);
+    let warnings = p.validate().unwrap();
+    let merged: Vec<&String> = warnings
+        .iter()
+        .filter(|w| w.contains("runs once"))
+        .collect();
+    assert_eq!(merged.len(), 2, "{warnings:?}");
+    assert!(
+        merged[0].contains("contact.damping=direct is the base configuration itself"),
+        "{}",
+        merged[0]
+    );
+    assert!(
+        merged[1].contains("as the variant contact.damping=reduced_mass, listed before it"),
+        "{}",
+        merged[1]
+    );
+    // A plan whose variants all differ warns of nothing of the kind.
+    assert!(!variant_plan()
+        .validate()
+        .unwrap()
+        .iter()
+        .any(|w| w.contains("runs once")));
+}
+
 /// A point excluded from the grid is not run; lifting the exclusion later
 /// extends the sweep in place: the excluded series runs, the others are
 /// kept, and every series is the full grid's, bit for bit.

@@ -199,6 +199,7 @@ impl SweepPlan {
                 }
             }
         }
+        warnings.extend(self.merged_variants()?);
         if let Some(dt) = self.base.numerics.dt {
             warnings.push(format!(
                 "the base fixes numerics.dt = {dt} for every gravity instead of following the schedule"

@@ -198,25 +198,45 @@ impl SweepPlan {
 
     /// The variants of the base, baseline first (see
     /// `SweepPlan::key_sets`). Variants that come out equal to an earlier
-    /// one are dropped.
+    /// one are dropped ([`SweepPlan::merged_variants`] says which).
     pub fn variants(&self) -> Result<Vec<Variant>> {
+        Ok(self.variants_and_merged()?.0)
+    }
+
+    /// One line for each listed variant that comes out equal to an earlier
+    /// one (a value that is the base's own, or a key set listed twice), so
+    /// runs once under the earlier one's name: a sweep warns of it, since
+    /// the user may believe it measures a difference.
+    pub fn merged_variants(&self) -> Result<Vec<String>> {
+        Ok(self.variants_and_merged()?.1)
+    }
+
+    fn variants_and_merged(&self) -> Result<(Vec<Variant>, Vec<String>)> {
         let base = toml::Value::try_from(&self.base).expect("a config serialises");
-        let mut out: Vec<Variant> = vec![];
+        let (mut out, mut merged): (Vec<Variant>, Vec<String>) = (vec![], vec![]);
         for set in self.key_sets()? {
-            let config = apply(&self.base, &set).with_context(|| {
-                let keys: Vec<String> = set
-                    .iter()
-                    .map(|(k, v)| format!("{k}={}", value_name(v)))
-                    .collect();
-                format!("invalid variant {}", keys.join(" "))
-            })?;
-            if !out.iter().any(|v| v.config == config) {
-                let name = variant_name(&base, &config);
-                out.push(Variant {
-                    name,
+            let keys: Vec<String> = set
+                .iter()
+                .map(|(k, v)| format!("{k}={}", value_name(v)))
+                .collect();
+            let keys = keys.join(" ");
+            let config =
+                apply(&self.base, &set).with_context(|| format!("invalid variant {keys}"))?;
+            match out.iter().find(|v| v.config == config) {
+                // The baseline's own (empty) key set is no listed variant.
+                Some(_) if set.is_empty() => {}
+                Some(earlier) if earlier.name == BASELINE => merged.push(format!(
+                    "the variant {keys} is the base configuration itself: it runs once, as the baseline"
+                )),
+                Some(earlier) => merged.push(format!(
+                    "the variant {keys} is the same configuration as the variant {}, listed before it: it runs once",
+                    earlier.name
+                )),
+                None => out.push(Variant {
+                    name: variant_name(&base, &config),
                     config,
                     replicate: 1,
-                });
+                }),
             }
         }
         // The baseline's replicates: its configuration, other seeds; after
@@ -226,7 +246,7 @@ impl SweepPlan {
             config: self.base.clone(),
             replicate: k,
         }));
-        Ok(out)
+        Ok((out, merged))
     }
 
     /// The plan's name of the variant that `name` describes: `name` itself
