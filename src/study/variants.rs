@@ -223,8 +223,6 @@ impl SweepPlan {
             let config =
                 apply(&self.base, &set).with_context(|| format!("invalid variant {keys}"))?;
             match out.iter().find(|v| v.config == config) {
-                // The baseline's own (empty) key set is no listed variant.
-                Some(_) if set.is_empty() => {}
                 Some(earlier) if earlier.name == BASELINE => merged.push(format!(
                     "the variant {keys} is the base configuration itself: it runs once, as the baseline"
                 )),
