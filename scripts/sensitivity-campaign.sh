@@ -65,12 +65,13 @@ confirmation)
     # The series that decide the open question first: the wide silo's and
     # the baseline's at Gamma = 3, where the screening saw +52 %; then the
     # rest of the wide silo (its slope) and the baseline at D = 3; then the
-    # cheap short pile and outlet convention (under an hour a series, so
-    # they finish within a session), then plan order (the baseline at
-    # D = 3.5, some hours).
+    # baseline at D = 3.5 (some hours, so it starts while the second job
+    # runs the cheap short pile and outlet convention, under an hour a
+    # series), then plan order.
     start confirmation --in-plan-order \
         --start-first silo.grains=1050,silo.width=30.0/D3_G3 --start-first baseline/D3_G3 \
         --start-first silo.grains=1050,silo.width=30.0 --start-first baseline/D3_G0.1 \
+        --start-first baseline/D3.5_G3 \
         --start-first silo.grains=315 --start-first silo.outlet_convention=centres
     ;;
 stop)

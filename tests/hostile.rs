@@ -365,7 +365,7 @@ const CASES: &[Case] = &[
     case("movie --width-px 100000 --out {OUT}", 1, "--width-px"),
     case("movie --height-px 1 --out {OUT}", 1, "--height-px"),
     case("movie --out {IN}/no/such/folder/m.gif", 1, "does not exist"),
-    case("movie --out {IN}/a-file/m.gif", 1, "is not a folder"),
+    case("movie --out {IN}/a-file/m.gif", 1, "a-file is not a directory"),
     case(
         "movie --mp4 {IN}/no/such/folder/m.mp4 --out {OUT}",
         1,

@@ -1,5 +1,6 @@
 //! Checks of flags shared by several subcommands, made before any work.
 
+use crate::series;
 use anyhow::Result;
 use std::path::Path;
 
@@ -54,19 +55,13 @@ pub fn check_panels(flag: &str, n: usize) -> Result<()> {
 /// The folder a file is to be written into must exist (nothing is created
 /// for it), checked before any work.
 pub fn check_parent(flag: &str, path: &Path) -> Result<()> {
-    let parent = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let parent = series::parent_folder(path);
     anyhow::ensure!(
         parent.is_dir(),
         "invalid {flag} {}: folder {} {}",
         path.display(),
         parent.display(),
-        match parent.exists() {
-            true => "is not a folder",
-            false => "does not exist",
-        }
+        series::why_not_a_directory(parent)
     );
     anyhow::ensure!(
         !path.is_dir(),

@@ -28,25 +28,36 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<()> {
             remove_results(dir)?;
         }
     } else {
-        let parent = dir
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
+        let parent = parent_folder(dir);
         if !parent.is_dir() {
-            let why = match parent.exists() {
-                true => "is not a directory",
-                false => "does not exist",
-            };
             bail!(
-                "cannot create output directory {}: parent {} {why}",
+                "cannot create output directory {}: parent {} {}",
                 dir.display(),
-                parent.display()
+                parent.display(),
+                why_not_a_directory(parent)
             );
         }
         std::fs::create_dir(dir)
             .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     }
     Ok(())
+}
+
+/// The folder `path` is made or written in: its parent, or `.` for a bare
+/// name.
+pub fn parent_folder(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
+/// Why `dir`, which is not a directory, cannot take files, in the words of
+/// every error that names such a folder: it is missing, or it is a file.
+pub fn why_not_a_directory(dir: &Path) -> &'static str {
+    match dir.exists() {
+        true => "is not a directory",
+        false => "does not exist",
+    }
 }
 
 /// Whether `dir` holds a finished series (its `summary.json`).

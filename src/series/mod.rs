@@ -22,7 +22,9 @@ pub mod protocol;
 pub mod records;
 pub mod seeds;
 
-pub use folder::{fresh_run_dir, has_results, prepare_out_dir, remove_results};
+pub use folder::{
+    fresh_run_dir, has_results, parent_folder, prepare_out_dir, remove_results, why_not_a_directory,
+};
 pub use records::summary_table;
 pub use silo_results::layout::{
     AVALANCHES_FILE, CONFIG_FILE, PROVENANCE_FILE, SERIES_DIRS, SERIES_FILES, SUMMARY_FILE,

@@ -87,7 +87,7 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
                 Outcome::Ran
             }
             Ok(None) => Outcome::Skipped,
-            Err(e) if e.chain().any(|c| c.is::<Busy>()) => Outcome::Busy(format!("{e:#}")),
+            Err(e) if is_busy(&e) => Outcome::Busy(format!("{e:#}")),
             Err(e) => Outcome::Failed(format!("{e:#}")),
         });
     }
@@ -128,7 +128,7 @@ fn interrupted_message(
         match r {
             Ok(_) => finished += 1,
             Err(e) if e.chain().any(|c| c.is::<Interrupted>()) => stopped += 1,
-            Err(e) if e.chain().any(|c| c.is::<Busy>()) => busy += 1,
+            Err(e) if is_busy(&e) => busy += 1,
             Err(e) => failed.push(format!("{}: {e:#}", specs[*i].folder)),
         }
     }
@@ -161,6 +161,12 @@ struct Classified {
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 struct Busy(String);
+
+/// Whether `e` says that a series was left to another sweep: a [`Busy`]
+/// anywhere in its chain of causes, whatever context wraps it.
+fn is_busy(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.is::<Busy>())
+}
 
 /// The [`Busy`] error of the series in `folder`, naming the lock's holder.
 fn busy(dir: &Path, folder: &str) -> Busy {
