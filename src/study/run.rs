@@ -128,7 +128,7 @@ fn interrupted_message(
         match r {
             Ok(_) => finished += 1,
             Err(e) if e.chain().any(|c| c.is::<Interrupted>()) => stopped += 1,
-            Err(e) if is_busy(&e) => busy += 1,
+            Err(e) if is_busy(e) => busy += 1,
             Err(e) => failed.push(format!("{}: {e:#}", specs[*i].folder)),
         }
     }
