@@ -4,7 +4,7 @@
 //! from and written to `DIR/sweep.toml`, and unrolled into series
 //! ([`SweepPlan::series`]).
 
-use super::variants::Design;
+use super::variants::{Design, Variant};
 use crate::config::Config;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -185,8 +185,9 @@ impl SweepPlan {
     /// warnings, each once.
     pub fn validate(&self) -> Result<Vec<String>> {
         self.check_grid()?;
+        let (variants, merged) = self.variants_and_merged()?;
         let mut warnings: Vec<String> = vec![];
-        for spec in self.series()? {
+        for spec in self.series_of(&variants) {
             let w = spec.config.validate().with_context(|| {
                 format!(
                     "invalid grid: the series outlet D = {}, gravity Gamma = {} ({}) is rejected",
@@ -199,7 +200,7 @@ impl SweepPlan {
                 }
             }
         }
-        warnings.extend(self.merged_variants()?);
+        warnings.extend(merged);
         if let Some(dt) = self.base.numerics.dt {
             warnings.push(format!(
                 "the base fixes numerics.dt = {dt} for every gravity instead of following the schedule"
@@ -272,9 +273,15 @@ impl SweepPlan {
     /// The series: variants outer (baseline first), then outlets, then
     /// gravities, less the points excluded.
     pub fn series(&self) -> Result<Vec<SeriesSpec>> {
+        Ok(self.series_of(&self.variants()?))
+    }
+
+    /// The series of `variants` (the plan's own, from
+    /// [`SweepPlan::variants`]), in the order of [`SweepPlan::series`].
+    fn series_of(&self, variants: &[Variant]) -> Vec<SeriesSpec> {
         let nested = self.has_variants();
         let mut out = vec![];
-        for variant in self.variants()? {
+        for variant in variants {
             for &outlet in &self.outlets {
                 for &gravity in &self.gravities {
                     if self.excludes(outlet, gravity) {
@@ -301,7 +308,7 @@ impl SweepPlan {
                 }
             }
         }
-        Ok(out)
+        out
     }
 
     /// The plan as written to `sweep.toml`: the base keys replaced per series

@@ -198,20 +198,16 @@ impl SweepPlan {
 
     /// The variants of the base, baseline first (see
     /// `SweepPlan::key_sets`). Variants that come out equal to an earlier
-    /// one are dropped ([`SweepPlan::merged_variants`] says which).
+    /// one are dropped (`SweepPlan::variants_and_merged` says which).
     pub fn variants(&self) -> Result<Vec<Variant>> {
         Ok(self.variants_and_merged()?.0)
     }
 
-    /// One line for each listed variant that comes out equal to an earlier
-    /// one (a value that is the base's own, or a key set listed twice), so
-    /// runs once under the earlier one's name: a sweep warns of it, since
-    /// the user may believe it measures a difference.
-    pub fn merged_variants(&self) -> Result<Vec<String>> {
-        Ok(self.variants_and_merged()?.1)
-    }
-
-    fn variants_and_merged(&self) -> Result<(Vec<Variant>, Vec<String>)> {
+    /// The variants, and one line for each listed variant that comes out
+    /// equal to an earlier one (a value that is the base's own, or a key set
+    /// listed twice), so runs once under the earlier one's name: a sweep
+    /// warns of it, since the user may believe it measures a difference.
+    pub(super) fn variants_and_merged(&self) -> Result<(Vec<Variant>, Vec<String>)> {
         let base = toml::Value::try_from(&self.base).expect("a config serialises");
         let (mut out, mut merged): (Vec<Variant>, Vec<String>) = (vec![], vec![]);
         for set in self.key_sets()? {
