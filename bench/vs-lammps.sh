@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Side by side: LAMMPS (../shared/bench/lammps decks) and `silo bench` on the
+# Side by side: LAMMPS (the decks of bench/lammps/) and `silo bench` on the
 # same silo (630 grains, D = 5, Gamma = 1, dt = 1e-4), the same number of
-# discharge steps, on this machine, alternating runs; prints both
+# discharge steps, on the machine it runs on, alternating runs; prints both
 # throughputs (grain-steps per second, one core) and their ratio.
 #   bench/vs-lammps.sh [STEPS] [RUNS]     (defaults 200000, 3)
 #   SILO_ISA=portable bench/vs-lammps.sh ...  times silo's portable code
@@ -10,7 +10,7 @@ set -euo pipefail
 steps=${1:-200000}
 runs=${2:-3}
 here=$(cd "$(dirname "$0")/.." && pwd)
-decks=${LAMMPS_DECKS:-$here/../shared/bench/lammps}
+decks=${LAMMPS_DECKS:-$here/bench/lammps}
 if ! command -v lmp >/dev/null; then
   echo "lmp not found: install Debian's LAMMPS with 'apt-get install -y lammps' (GRANULAR included)" >&2
   exit 1
