@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The sensitivity campaign of docs/sensitivity.md, run in the background on
-# this machine's cores, resumable from any stop (a lost machine included:
+# the machine's cores, resumable from any stop (a lost machine included:
 # the finished series and the force-added .partial checkpoints are in git).
 #
 #   scripts/sensitivity-campaign.sh screening      start or resume the screening
