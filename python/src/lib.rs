@@ -1,0 +1,164 @@
+//! `silo._native`, the Rust half of the Python package `silo`: each
+//! function takes the CLI's flags as `--flag=value` strings (parsed with
+//! clap as the binary parses them, so bad input gets the binary's message)
+//! and dotted configuration keys, and calls the library functions the
+//! `silo` binary calls, so that results are the same bytes. It holds no
+//! physics. Long work runs on a thread of its own while the GIL is
+//! released (`watch`); Ctrl-C checkpoints and raises `KeyboardInterrupt`.
+//!
+//! Errors: bad input (anything refused before work starts) is a
+//! `ValueError`, a failure while running a `RuntimeError`, both with the
+//! CLI's message.
+
+mod args;
+mod keys;
+mod pictures;
+mod run;
+mod sweep;
+mod watch;
+
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+/// Bad input: the CLI's message (its error chain, as `error: {e:#}`).
+pub(crate) fn value_error(e: anyhow::Error) -> PyErr {
+    PyValueError::new_err(format!("{e:#}"))
+}
+
+/// A failure while running.
+pub(crate) fn runtime_error(e: anyhow::Error) -> PyErr {
+    PyRuntimeError::new_err(format!("{e:#}"))
+}
+
+/// A `KeyboardInterrupt` that says what was kept.
+pub(crate) fn interrupted(message: String) -> PyErr {
+    PyKeyboardInterrupt::new_err(message)
+}
+
+/// Hand each warning to `warn` (Python's `warnings.warn`, through the
+/// package); an exception from it (warnings as errors) stops before
+/// anything is written.
+pub(crate) fn call_warn(warn: Option<&Bound<'_, PyAny>>, warnings: &[String]) -> PyResult<()> {
+    if let Some(w) = warn {
+        for m in warnings {
+            w.call1((m,))?;
+        }
+    }
+    Ok(())
+}
+
+/// The keys given from Python, in order.
+fn keys_of(keys: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<Vec<keys::Key>> {
+    keys.into_iter()
+        .map(|(k, v)| {
+            let v = keys::from_py(&k, &v).map_err(value_error)?;
+            Ok((k, v))
+        })
+        .collect()
+}
+
+/// Run one series as `silo run ARGV` would, with the dotted `keys` set on
+/// the configuration before the flags; returns its folder.
+#[pyfunction]
+#[pyo3(name = "run", signature = (argv, keys, progress=None, warn=None, native_bar=false))]
+fn py_run(
+    py: Python<'_>,
+    argv: Vec<String>,
+    keys: Vec<(String, Bound<'_, PyAny>)>,
+    progress: Option<Bound<'_, PyAny>>,
+    warn: Option<Bound<'_, PyAny>>,
+    native_bar: bool,
+) -> PyResult<String> {
+    let keys = keys_of(keys)?;
+    run::run(py, &argv, &keys, progress.as_ref(), warn.as_ref(), native_bar)
+}
+
+/// The resolved configuration `silo run ARGV` (with `keys`) would use, as
+/// TOML text, and its warnings; nothing is written.
+#[pyfunction]
+fn configuration(
+    argv: Vec<String>,
+    keys: Vec<(String, Bound<'_, PyAny>)>,
+) -> PyResult<(String, Vec<String>)> {
+    let keys = keys_of(keys)?;
+    let (cfg, warnings) = run::configuration(&argv, &keys).map_err(value_error)?;
+    Ok((cfg.to_toml(), warnings))
+}
+
+/// Run a sweep as `silo sweep ARGV` would, with `keys` set on its base;
+/// returns its report as JSON text.
+#[pyfunction]
+#[pyo3(name = "sweep", signature = (argv, keys, progress=None, warn=None, native_bar=false))]
+fn py_sweep(
+    py: Python<'_>,
+    argv: Vec<String>,
+    keys: Vec<(String, Bound<'_, PyAny>)>,
+    progress: Option<Bound<'_, PyAny>>,
+    warn: Option<Bound<'_, PyAny>>,
+    native_bar: bool,
+) -> PyResult<String> {
+    let keys = keys_of(keys)?;
+    sweep::sweep(py, &argv, &keys, progress.as_ref(), warn.as_ref(), native_bar)
+}
+
+/// Analyse as `silo analyze ARGV` would; returns the report as JSON text
+/// and the terminal table.
+#[pyfunction]
+fn analyze(py: Python<'_>, argv: Vec<String>) -> PyResult<(String, String)> {
+    pictures::analyze(py, &argv)
+}
+
+/// Snapshots as `silo snapshot ARGV` would (with `keys` on the base
+/// configuration); returns the PNG's and the SVG's paths.
+#[pyfunction]
+#[pyo3(signature = (argv, keys, warn=None))]
+fn snapshot(
+    py: Python<'_>,
+    argv: Vec<String>,
+    keys: Vec<(String, Bound<'_, PyAny>)>,
+    warn: Option<Bound<'_, PyAny>>,
+) -> PyResult<(String, String)> {
+    let keys = keys_of(keys)?;
+    pictures::snapshot(py, &argv, &keys, warn.as_ref())
+}
+
+/// The terminal table of a `summary.json` (its text), as `silo run`
+/// prints it; `None` when the text is not a summary of this version.
+#[pyfunction]
+fn summary_table(text: &str) -> Option<String> {
+    serde_json::from_str::<silo::series::Summary>(text)
+        .ok()
+        .map(|s| silo::series::summary_table(&s))
+}
+
+/// The columns of `avalanches.csv` in order, each with its pandas dtype
+/// (`int64`, `float64` or `bool`), read off the record's serialisation.
+#[pyfunction]
+fn avalanche_columns() -> Vec<(String, &'static str)> {
+    let record = serde_json::to_value(silo_results::Avalanche::default()).unwrap_or_default();
+    silo_results::avalanche::columns()
+        .into_iter()
+        .map(|c| {
+            let dtype = match record.get(&c) {
+                Some(serde_json::Value::Bool(_)) => "bool",
+                Some(serde_json::Value::Number(n)) if !n.is_f64() => "int64",
+                _ => "float64",
+            };
+            (c, dtype)
+        })
+        .collect()
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(py_run, m)?)?;
+    m.add_function(wrap_pyfunction!(configuration, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(snapshot, m)?)?;
+    m.add_function(wrap_pyfunction!(summary_table, m)?)?;
+    m.add_function(wrap_pyfunction!(avalanche_columns, m)?)?;
+    m.add("__version__", silo::series::PROVENANCE.version)?;
+    m.add("git_commit", silo::series::PROVENANCE.commit)?;
+    Ok(())
+}

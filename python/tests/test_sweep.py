@@ -1,0 +1,88 @@
+"""silo.sweep and silo.analyze: the series, the tables as DataFrames, and
+the same bytes as the binary."""
+
+import pytest
+
+import silo
+from conftest import TINY_KEYS, TINY_TOML, run_cli, same_results
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "sweep"
+    seen = []
+    w = silo.sweep(
+        outlets=[2.5], gravities=[1, 3], avalanches=4, seed=2, out=out, jobs=2,
+        progress=lambda d, t: seen.append((d, t)), **TINY_KEYS,
+    )
+    return w, seen
+
+
+def test_sweep_runs_every_series_and_skips_them_the_second_time(swept):
+    w, seen = swept
+    assert list(w.series["folder"]) == ["series/D2.5_G1", "series/D2.5_G3"]
+    assert list(w.series["outcome"]) == ["ran", "ran"]
+    assert list(w.series["avalanches"]) == [4, 4]
+    assert seen[0] == (0, 2) and seen[-1] == (2, 2)
+    assert "D2.5_G3" in w.table
+    results = w.results()
+    assert [r.summary["gravity"] for r in results] == [1.0, 3.0]
+    again = silo.sweep(outlets=[2.5], gravities=[1, 3], avalanches=4, seed=2, out=w.path, progress=False, **TINY_KEYS)
+    assert list(again.series["outcome"]) == ["skipped", "skipped"]
+
+
+def test_a_sweep_series_is_the_binary_s_run_of_its_config(swept, cli, tmp_path):
+    w, _ = swept
+    s = w.load("series/D2.5_G3")
+    code, err = run_cli(cli, "run", "--config", s.path / "config.toml", "--out", tmp_path / "cli", "--quiet")
+    assert code == 0, err
+    same_results(tmp_path / "cli", s.path, other_build=True)
+
+
+def test_the_same_sweep_from_the_binary_is_the_same_bytes(swept, cli, tmp_path):
+    w, _ = swept
+    base = tmp_path / "base.toml"
+    base.write_text(TINY_TOML)
+    out = tmp_path / "cli"
+    code, err = run_cli(
+        cli, "sweep", "--outlets", "2.5", "--gravities", "1,3", "--avalanches", 4, "--seed", 2,
+        "--config", base, "--out", out, "--quiet",
+    )
+    assert code == 0, err
+    for f in w.series["folder"]:
+        same_results(out / f, w.path / f, other_build=True)
+
+
+def test_analyze_gives_the_tables_as_dataframes(swept, cli, tmp_path):
+    w, _ = swept
+    a = silo.analyze(w.path, min_avalanches=2, figures=False)
+    assert a.path == w.path / "analysis"
+    series = a.tables["series"]
+    assert list(series["gravity"]) == [1.0, 3.0]
+    assert {"outlet", "mean_size", "mean_size_sem", "flow_rate_per_s"} <= set(series.columns)
+    assert series["mean_size"].dtype == "float64"
+    assert a["limit_sizes"] is a.tables["limit_sizes"]
+    assert (a.path / "report.html").is_file()
+    assert "series" in repr(a)
+    # The binary's analysis of the same folder: the same tables.
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(w.path / "series", copy / "series")
+    code, err = run_cli(cli, "analyze", copy, "--min-avalanches", 2, "--no-figures")
+    assert code == 0, err
+    for t in ("series", "limit_sizes", "k_fits", "scalings", "histograms"):
+        theirs = (copy / "analysis" / f"{t}.csv").read_text().replace(str(copy), str(w.path))
+        assert theirs == (a.path / f"{t}.csv").read_text(), t
+
+
+def test_sweep_with_a_variant(tmp_path):
+    w = silo.sweep(
+        outlets=[2.5], gravities=[3], avalanches=3, seed=2, out=tmp_path / "v",
+        vary={"silo.wall_friction": [0.3]}, progress=False, **TINY_KEYS,
+    )
+    assert list(w.series["variant"]) == ["baseline", "silo.wall_friction=0.3"]
+    a = silo.analyze(w.path, min_avalanches=2, figures=False)
+    assert "sensitivity" in a.tables
+    assert "silo.wall_friction=0.3" in a.variants
+    assert "series" in a.variants["silo.wall_friction=0.3"]
