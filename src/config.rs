@@ -5,7 +5,7 @@
 //! the input and always written out resolved, so `config.toml` in a result
 //! folder repeats the run exactly.
 
-use crate::engine::contact::ContactLaw;
+use crate::engine::contact::{ContactLaw, StepTime};
 use crate::silo::arch::Removal;
 use crate::silo::{OutletConvention, Reinjection};
 use serde::{Deserialize, Serialize};
@@ -13,6 +13,8 @@ use std::path::Path;
 
 /// The study's primary time step `delta` (tau).
 pub const DELTA: f64 = 1e-4;
+/// The source's settle and clog window (steps).
+pub const DEFAULT_WINDOW: u64 = 20_000;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -69,6 +71,14 @@ pub struct ProtocolConfig {
     pub rest_energy_per_grain: f64,
     /// Consecutive steps at or below `E_rest` that make a clog (and a settled fill).
     pub clog_window: u64,
+    /// The same window as a time in units of the actual gravity's
+    /// `sqrt(d / (Gamma g))` (`tau / sqrt(Gamma)`), when set: it replaces
+    /// `clog_window` (which must then keep its default), so the window lasts
+    /// the same number of free-fall times at every `Gamma`. Unset (default):
+    /// the window is counted in steps, as the source does. Never written
+    /// when unset; `summary.json` records the window in steps and in tau.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clog_window_time: Option<f64>,
     /// Give up settling the fill after this simulated time (tau); default `500 / sqrt(Gamma)`.
     pub settle_max_tau: Option<f64>,
     /// Give up an avalanche that has not clogged after this simulated time
@@ -117,6 +127,14 @@ pub struct Numerics {
     /// configuration holds the scaled `dt` beside it.
     #[serde(skip_serializing_if = "is_one")]
     pub dt_scale: f64,
+    /// When set, the time step is the contact's own time divided by this
+    /// many steps, at every `Gamma` (`dt = t_c(Gamma) / N`, with `t_c` of
+    /// the reading `contact.scaling` makes; an over-damped contact's
+    /// relaxation time where it has no `t_c`), instead of the source's
+    /// schedule. Never written when unset; a resolved configuration holds
+    /// the `dt` it gives beside it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps_per_contact: Option<f64>,
     /// Verlet skin (grain diameters).
     pub skin: f64,
     /// Instructions of the step: `"auto"` (AVX2 encodings where the CPU has
@@ -161,7 +179,8 @@ impl Default for ProtocolConfig {
         Self {
             gravity: 1.0,
             rest_energy_per_grain: 1e-6,
-            clog_window: 20_000,
+            clog_window: DEFAULT_WINDOW,
+            clog_window_time: None,
             settle_max_tau: None,
             avalanche_max_tau: None,
             max_zero_run: 10,
@@ -178,6 +197,7 @@ impl Default for Numerics {
         Self {
             dt: None,
             dt_scale: 1.0,
+            steps_per_contact: None,
             skin: 0.2,
             isa: crate::engine::Isa::Auto,
         }
@@ -274,10 +294,47 @@ impl Config {
         toml::to_string_pretty(self).expect("a config always serialises")
     }
 
+    /// The time step: `numerics.dt` if set, else the contact's time over
+    /// `numerics.steps_per_contact` if set, else the schedule times
+    /// `numerics.dt_scale`.
     pub fn dt(&self) -> f64 {
-        self.numerics
-            .dt
-            .unwrap_or_else(|| scheduled_dt(self.protocol.gravity) * self.numerics.dt_scale)
+        self.numerics.dt.unwrap_or_else(|| self.unset_dt())
+    }
+
+    /// The step `dt()` gives when `numerics.dt` is not set.
+    fn unset_dt(&self) -> f64 {
+        match self.numerics.steps_per_contact {
+            Some(n) => self.step_time().value() / n,
+            None => scheduled_dt(self.protocol.gravity) * self.numerics.dt_scale,
+        }
+    }
+
+    /// The contact law in force at this configuration's gravity.
+    pub fn contact_at_gravity(&self) -> ContactLaw {
+        self.contact.at_gravity(self.protocol.gravity)
+    }
+
+    /// The time that bounds the step at this configuration's gravity (see
+    /// [`ContactLaw::step_time`]).
+    pub fn step_time(&self) -> StepTime {
+        self.contact_at_gravity().step_time()
+    }
+
+    /// Consecutive steps at or below the threshold that make a clog (and a
+    /// settled fill): `protocol.clog_window`, or `protocol.clog_window_time`
+    /// in steps of `dt()` (rounded, at least one).
+    pub fn window_steps(&self) -> u64 {
+        match self.protocol.clog_window_time {
+            Some(t) => {
+                let steps = (t / (self.protocol.gravity.sqrt() * self.dt())).round();
+                if steps.is_finite() && steps >= 1.0 {
+                    (steps as u64).min(MAX_WINDOW_STEPS)
+                } else {
+                    1
+                }
+            }
+            None => self.protocol.clog_window,
+        }
     }
 
     pub fn settle_max_tau(&self) -> f64 {
@@ -308,10 +365,22 @@ impl Config {
         let mut c = Self::default().resolved();
         c.protocol.avalanche_max_tau = Some(c.avalanche_max_tau());
         let mut v = toml::Value::try_from(&c).expect("a config serialises");
-        v["numerics"]
+        let numerics = v["numerics"].as_table_mut().expect("[numerics] is a table");
+        numerics.insert("dt_scale".into(), toml::Value::Float(c.numerics.dt_scale));
+        // Unset by default; listed with the value that reads as the default
+        // at Gamma = 1 (the scheduled step, the 20 000-step window).
+        let tc = c.step_time().value();
+        numerics.insert(
+            "steps_per_contact".into(),
+            toml::Value::Float(tc / scheduled_dt(1.0)),
+        );
+        v["protocol"]
             .as_table_mut()
-            .expect("[numerics] is a table")
-            .insert("dt_scale".into(), toml::Value::Float(c.numerics.dt_scale));
+            .expect("[protocol] is a table")
+            .insert(
+                "clog_window_time".into(),
+                toml::Value::Float(DEFAULT_WINDOW as f64 * scheduled_dt(1.0)),
+            );
         v
     }
 
@@ -554,6 +623,24 @@ impl Config {
             MAX_WINDOW_STEPS,
             "steps at rest that make a clog",
         )?;
+        if let Some(t) = p.clog_window_time {
+            positive_range(
+                "protocol.clog_window_time",
+                t,
+                MAX_WINDOW_TIME,
+                "the settle and clog window in units of sqrt(d / (Gamma g))",
+            )?;
+            if p.clog_window != DEFAULT_WINDOW {
+                return Err(invalid(
+                    "protocol.clog_window_time",
+                    show_number(t),
+                    format!(
+                        "and protocol.clog_window = {} both set the window: give one of the two",
+                        p.clog_window
+                    ),
+                ));
+            }
+        }
         if p.energy_every == 0 || p.energy_every > 1000 {
             return Err(invalid(
                 "protocol.energy_every",
@@ -613,17 +700,42 @@ impl Config {
                 "must be at most 1: it shortens the scheduled step (set numerics.dt for any other step)",
             ));
         }
-        // A resolved configuration holds both, in agreement; a user who
-        // gives both must give the same step.
-        let scaled = scheduled_dt(self.protocol.gravity) * scale;
-        if scale != 1.0 && self.numerics.dt.is_some_and(|dt| dt != scaled) {
-            return Err(invalid(
-                "numerics.dt_scale",
-                show_number(scale),
-                format!(
-                    "scales the scheduled step to {scaled:e}, but numerics.dt is set to another: give one of the two"
-                ),
-            ));
+        if let Some(n) = self.numerics.steps_per_contact {
+            range(
+                "numerics.steps_per_contact",
+                n,
+                9.0,
+                MAX_STEPS_PER_CONTACT,
+                "steps of the contact's time: fewer than 9 is an unstable step",
+            )?;
+            if scale != 1.0 {
+                return Err(invalid(
+                    "numerics.steps_per_contact",
+                    show_number(n),
+                    "and numerics.dt_scale both set the step: give one of the two",
+                ));
+            }
+        }
+        // A resolved configuration holds the step beside the key that made
+        // it, in agreement; a user who gives both must give the same step.
+        let unset = self.unset_dt();
+        if let Some(dt) = self.numerics.dt.filter(|&dt| dt != unset) {
+            let made_by = if self.numerics.steps_per_contact.is_some() {
+                Some("numerics.steps_per_contact")
+            } else if scale != 1.0 {
+                Some("numerics.dt_scale")
+            } else {
+                None
+            };
+            if let Some(key) = made_by {
+                return Err(invalid(
+                    key,
+                    show_number(self.numerics.steps_per_contact.unwrap_or(scale)),
+                    format!(
+                        "gives the step {unset:e}, but numerics.dt is set to another ({dt:e}): give one of the two"
+                    ),
+                ));
+            }
         }
         let dt = self.dt();
         finite_pos("numerics.dt", dt)?;
@@ -634,30 +746,46 @@ impl Config {
                 format!("must be at least {MIN_DT:e} tau: smaller steps cannot reach a clog in any reasonable time"),
             ));
         }
-        let Some(tc) = c.at_gravity(p.gravity).contact_time() else {
-            return Err(invalid(
-                "contact.gamma_n",
-                c.gamma_n,
-                "the contact is over-damped (2 k_n < gamma_n^2): no contact time",
+        if let Some(t) = p.clog_window_time {
+            let steps = (t / (p.gravity.sqrt() * dt)).round();
+            if !(1.0..=MAX_WINDOW_STEPS as f64).contains(&steps) {
+                return Err(invalid(
+                    "protocol.clog_window_time",
+                    show_number(t),
+                    format!(
+                        "is {} steps of dt = {dt:e}: the window must be between 1 and {MAX_WINDOW_STEPS} steps",
+                        show_number(steps),
+                    ),
+                ));
+            }
+        }
+        let law = self.contact_at_gravity();
+        let time = law.step_time();
+        let (t, sym) = (time.value(), time.symbol());
+        let note = scaled_note(c, p.gravity);
+        if let StepTime::Relaxation(_) = time {
+            warnings.push(format!(
+                "the contact is over-damped at Gamma = {} (k_n = {}, gamma_n = {}{note}): grains do not rebound, and without contact.clamp_normal the dashpot holds them together (docs/gravity.md); the step is bounded by t_r = {t:.3e} tau, pi over the fast relaxation rate",
+                p.gravity,
+                show_number(law.kn),
+                show_number(law.gamma_n),
             ));
-        };
-        if dt > tc / 9.0 {
+        }
+        if dt > t / 9.0 {
             return Err(invalid(
                 "numerics.dt",
                 dt,
                 format!(
-                    "unstable time step: above t_c/9 = {:.3e} (contact time t_c = {:.3e} tau{})",
-                    tc / 9.0,
-                    tc,
-                    scaled_note(c, p.gravity)
+                    "unstable time step: above {sym}/9 = {:.3e} ({} {sym} = {t:.3e} tau{note})",
+                    t / 9.0,
+                    time.describe(),
                 ),
             ));
         }
-        if dt > tc / 50.0 {
+        if dt > t / 50.0 {
             warnings.push(format!(
-                "numerics.dt = {dt:.3e} is above t_c/50 = {:.3e} (t_c = {tc:.3e} tau{}): collisions are resolved in fewer than 50 steps and the restitution drifts from its analytic value",
-                tc / 50.0,
-                scaled_note(c, p.gravity)
+                "numerics.dt = {dt:.3e} is above {sym}/50 = {:.3e} ({sym} = {t:.3e} tau{note}): collisions are resolved in fewer than 50 steps and the restitution drifts from its analytic value",
+                t / 50.0,
             ));
         }
         Ok(())
@@ -804,7 +932,9 @@ pub const MIN_GRAVITY: f64 = 1e-6;
 pub const MAX_GRAVITY: f64 = 1e3;
 pub const MAX_WINDOW_STEPS: u64 = 100_000_000;
 pub const MAX_WAIT_TAU: f64 = 1e9;
+pub const MAX_WINDOW_TIME: f64 = 1e6;
 pub const MIN_DT: f64 = 1e-7;
+pub const MAX_STEPS_PER_CONTACT: f64 = 1e6;
 /// Above this outlet width clogs are rare enough to warn.
 pub const CLOG_RARE_OUTLET: f64 = 10.0;
 
@@ -871,12 +1001,17 @@ fn int_range(key: &'static str, v: u64, lo: u64, hi: u64, what: &str) -> Result<
 
 /// How `t_c` was scaled, for messages that quote it.
 fn scaled_note(c: &ContactLaw, gravity: f64) -> String {
-    match c.scaling {
-        crate::engine::contact::Scaling::Reference => String::new(),
-        crate::engine::contact::Scaling::Weight => {
-            format!(", contact.scaling = \"weight\" at Gamma = {gravity}: t_c ~ Gamma^-0.5")
-        }
-    }
+    use crate::engine::contact::Scaling;
+    let scales = match c.scaling {
+        Scaling::Reference => return String::new(),
+        Scaling::Weight => "k ~ Gamma, gamma ~ Gamma^0.5",
+        Scaling::WeightStiffness => "k ~ Gamma",
+        Scaling::WeightDamping => "gamma ~ Gamma^0.5",
+    };
+    format!(
+        ", contact.scaling = \"{}\" at Gamma = {gravity}: {scales}",
+        c.scaling.name()
+    )
 }
 
 #[cfg(test)]

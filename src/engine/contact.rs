@@ -57,18 +57,62 @@ pub enum SlidingSpring {
     SpringPlusDashpot,
 }
 
-/// In which units the contact constants are fixed (MODEL.md §9).
+/// In which units the contact constants are fixed (MODEL.md §9): each of
+/// `k` (m g/d) and `gamma` (m sqrt(g/d)) may be read in the reference `g` or
+/// in the actual gravity `Gamma g`. In units of `d`, `m` and `Gamma g` the
+/// model depends on `Gamma` only through the softness `k_n d / (m Gamma g)`
+/// and the damping ratio `gamma_n / sqrt(k_n m)`; the four readings fix them
+/// differently (docs/gravity.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Scaling {
     /// Default (MODEL.md §1): `k` and `gamma` are fixed in units of the
     /// reference `g`, so a contact gets softer relative to a grain's weight as
-    /// `Gamma` grows.
+    /// `Gamma` grows (softness `1e5 / Gamma`); the restitution is constant.
     Reference,
-    /// The constants are fixed in units of the actual gravity `Gamma g`:
+    /// Both constants in units of the actual gravity `Gamma g`:
     /// `k ~ Gamma`, `gamma ~ Gamma^0.5`, so overlaps under a grain's weight,
-    /// the restitution and `t_c sqrt(Gamma)` are the same at every `Gamma`.
+    /// the restitution and `t_c sqrt(Gamma)` are the same at every `Gamma`:
+    /// with `dt ~ Gamma^-0.5` the model is exactly gravity-free.
     Weight,
+    /// Only the stiffnesses in units of the actual gravity (`k ~ Gamma`,
+    /// `gamma` fixed): the softness is constant, the restitution rises with
+    /// `Gamma`, and below `Gamma` of about 0.45 the contact is over-damped.
+    WeightStiffness,
+    /// Only the dampings in units of the actual gravity (`gamma ~ Gamma^0.5`,
+    /// `k` fixed): the softness is `1e5 / Gamma`, the restitution falls with
+    /// `Gamma`, and above `Gamma` of about 2.2 the contact is over-damped.
+    WeightDamping,
+}
+
+impl Scaling {
+    /// Every reading, in the order of docs/gravity.md's table.
+    pub const ALL: [Scaling; 4] = [
+        Scaling::Reference,
+        Scaling::Weight,
+        Scaling::WeightStiffness,
+        Scaling::WeightDamping,
+    ];
+
+    /// The factors on the stiffnesses and on the dampings at `gravity`.
+    pub fn factors(self, gravity: f64) -> (f64, f64) {
+        match self {
+            Scaling::Reference => (1.0, 1.0),
+            Scaling::Weight => (gravity, gravity.sqrt()),
+            Scaling::WeightStiffness => (gravity, 1.0),
+            Scaling::WeightDamping => (1.0, gravity.sqrt()),
+        }
+    }
+
+    /// The name `config.toml` uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scaling::Reference => "reference",
+            Scaling::Weight => "weight",
+            Scaling::WeightStiffness => "weight_stiffness",
+            Scaling::WeightDamping => "weight_damping",
+        }
+    }
 }
 
 /// Material constants of the contact law, in units of m, g, d.
@@ -119,22 +163,19 @@ const GRAIN_FIXED_REDUCED_MASS: f64 = 1.0;
 
 impl ContactLaw {
     /// The constants in force at gravity `Gamma`: unchanged under
-    /// [`Scaling::Reference`]; under [`Scaling::Weight`] the stiffnesses
-    /// times `Gamma` and the dampings times `Gamma^0.5` (a contact equally
-    /// stiff relative to a grain's weight at every gravity).
+    /// [`Scaling::Reference`]; otherwise the stiffnesses times `Gamma` and/or
+    /// the dampings times `Gamma^0.5`, as [`Scaling::factors`] says.
     pub fn at_gravity(&self, gravity: f64) -> ContactLaw {
-        match self.scaling {
-            Scaling::Reference => self.clone(),
-            Scaling::Weight => {
-                let root = gravity.sqrt();
-                ContactLaw {
-                    kn: self.kn * gravity,
-                    kt: self.kt * gravity,
-                    gamma_n: self.gamma_n * root,
-                    gamma_t: self.gamma_t * root,
-                    ..self.clone()
-                }
-            }
+        if self.scaling == Scaling::Reference {
+            return self.clone();
+        }
+        let (stiffness, damping) = self.scaling.factors(gravity);
+        ContactLaw {
+            kn: self.kn * stiffness,
+            kt: self.kt * stiffness,
+            gamma_n: self.gamma_n * damping,
+            gamma_t: self.gamma_t * damping,
+            ..self.clone()
         }
     }
 
@@ -182,9 +223,68 @@ impl ContactLaw {
     }
 
     /// Grain–grain contact time `t_c`, the shortest of the model: it bounds
-    /// the time step (MODEL.md §4).
+    /// the time step (MODEL.md §4). `None` when the contact is over-damped.
     pub fn contact_time(&self) -> Option<f64> {
         self.head_on(GRAIN_GRAIN_REDUCED_MASS).map(|(_, tc)| tc)
+    }
+
+    /// The time that bounds the step, of the grain–grain contact: `t_c`
+    /// when the contact is under-damped; when it is over-damped (no
+    /// rebound, so no `t_c`), `pi / lambda` with `lambda = beta +
+    /// sqrt(beta^2 - omega_0^2)` its fast relaxation rate, from the
+    /// stiffness (`omega_0^2 = k_n / m_r`) and the damping rate
+    /// (`beta = gamma_n / 2 m_r`). At critical damping both are the undamped
+    /// half-period `pi / omega_0`; deep in the over-damped range `lambda`
+    /// tends to the dashpot's rate `gamma_n / m_r`, which an explicit step
+    /// must resolve.
+    pub fn step_time(&self) -> StepTime {
+        match self.contact_time() {
+            Some(tc) => StepTime::ContactTime(tc),
+            None => {
+                let pl = self.pair(GRAIN_GRAIN_REDUCED_MASS);
+                let w0sq = pl.kn / pl.reduced_mass;
+                let beta = pl.gn / (2.0 * pl.reduced_mass);
+                let lambda = beta + (beta * beta - w0sq).max(0.0).sqrt();
+                StepTime::Relaxation(std::f64::consts::PI / lambda)
+            }
+        }
+    }
+}
+
+/// The time scale of a contact that bounds the step (see
+/// [`ContactLaw::step_time`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepTime {
+    /// An under-damped contact: its contact time `t_c` (tau).
+    ContactTime(f64),
+    /// An over-damped contact: `pi` over its fast relaxation rate (tau).
+    Relaxation(f64),
+}
+
+impl StepTime {
+    /// The time itself (tau).
+    pub fn value(self) -> f64 {
+        match self {
+            StepTime::ContactTime(t) | StepTime::Relaxation(t) => t,
+        }
+    }
+
+    /// How messages name it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            StepTime::ContactTime(_) => "t_c",
+            StepTime::Relaxation(_) => "t_r",
+        }
+    }
+
+    /// What it is, for messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            StepTime::ContactTime(_) => "contact time",
+            StepTime::Relaxation(_) => {
+                "the contact is over-damped: pi over its fast relaxation rate"
+            }
+        }
     }
 }
 

@@ -154,7 +154,10 @@ pub fn run_series_with(
             );
         }
     } else {
-        write_atomic(&out.join(CONFIG_FILE), cfg.to_toml().as_bytes())?;
+        write_atomic(
+            &out.join(CONFIG_FILE),
+            records::config_text(&cfg).as_bytes(),
+        )?;
     }
     append_provenance(out, PROVENANCE)?;
     let started = Instant::now();

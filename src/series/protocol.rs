@@ -120,7 +120,7 @@ impl ProtocolParams {
             e_rest: cfg.rest_energy(),
             rest_energy: cfg.protocol.rest_energy,
             removal: cfg.protocol.removal,
-            window: cfg.protocol.clog_window,
+            window: cfg.window_steps(),
             settle_max_steps: (cfg.settle_max_tau() / dt).ceil() as u64,
             flow_max_steps: (cfg.avalanche_max_tau() / dt).ceil() as u64,
             max_zero_run: cfg.protocol.max_zero_run,

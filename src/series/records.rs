@@ -7,6 +7,7 @@ use crate::series::PROVENANCE;
 use anyhow::{Context, Result};
 use silo_results::io::write_atomic;
 use silo_results::layout::replica_log_path;
+use silo_results::summary::ContactAtGravity;
 use silo_results::{avalanche, Avalanche, SeriesStats, Summary};
 use std::io::Write;
 use std::path::Path;
@@ -71,6 +72,53 @@ impl AvalancheLog {
     }
 }
 
+/// The contact law of `cfg` at its gravity, as `summary.json` records it.
+pub fn contact_at_gravity(cfg: &Config) -> ContactAtGravity {
+    let law = cfg.contact_at_gravity();
+    let grain_grain = law.head_on(0.5);
+    let grain_wall = law.head_on(1.0);
+    ContactAtGravity {
+        scaling: cfg.contact.scaling.name().into(),
+        kn: law.kn,
+        kt: law.kt,
+        gamma_n: law.gamma_n,
+        gamma_t: law.gamma_t,
+        softness: law.kn / cfg.protocol.gravity,
+        restitution_grain_grain: grain_grain.map(|(e, _)| e),
+        contact_time_grain_grain: grain_grain.map(|(_, t)| t),
+        restitution_grain_wall: grain_wall.map(|(e, _)| e),
+        contact_time_grain_wall: grain_wall.map(|(_, t)| t),
+        over_damped: grain_grain.is_none(),
+        step_time: law.step_time().value(),
+    }
+}
+
+/// `config.toml`'s text: the configuration, then, as comments (never read
+/// back), the contact law it resolves to at its gravity.
+pub fn config_text(cfg: &Config) -> String {
+    let c = contact_at_gravity(cfg);
+    let pair = |e: Option<f64>, t: Option<f64>| match (e, t) {
+        (Some(e), Some(t)) => format!("restitution {e:.4}, t_c = {t:.4e} tau"),
+        _ => "over-damped, no rebound".into(),
+    };
+    format!(
+        "{}\n# The contact law at Gamma = {} (contact.scaling = \"{}\"), not read back:\n\
+         # k_n = {:e}, k_t = {:e} (m g/d); gamma_n = {:e}, gamma_t = {:e} (m sqrt(g/d)); softness k_n/Gamma = {:e}\n\
+         # grain-grain: {}; grain-wall: {}; the step is bounded by {:.4e} tau\n",
+        cfg.to_toml().trim_end(),
+        cfg.protocol.gravity,
+        c.scaling,
+        c.kn,
+        c.kt,
+        c.gamma_n,
+        c.gamma_t,
+        c.softness,
+        pair(c.restitution_grain_grain, c.contact_time_grain_grain),
+        pair(c.restitution_grain_wall, c.contact_time_grain_wall),
+        c.step_time,
+    )
+}
+
 /// The summary of the finished replicas of `cfg` (resolved), `wall`
 /// seconds of wall time in all.
 pub fn summary(cfg: &Config, replicas: &[Replica], records: &[Avalanche], wall: f64) -> Summary {
@@ -104,8 +152,9 @@ pub fn summary(cfg: &Config, replicas: &[Replica], records: &[Avalanche], wall: 
         }),
         bottom_pressure: per_replica(&|r| r.state.opening_loads.map(|l| l.bottom / cfg.silo.width)),
         weight_per_width: f64::from(cfg.silo.grains) * cfg.protocol.gravity / cfg.silo.width,
-        clog_window_steps: cfg.protocol.clog_window,
-        clog_window_tau: cfg.protocol.clog_window as f64 * dt,
+        clog_window_steps: cfg.window_steps(),
+        clog_window_tau: cfg.window_steps() as f64 * dt,
+        contact: Some(contact_at_gravity(cfg)),
         transients_excluded: !cfg.protocol.include_transient,
         stats: SeriesStats::of(records, cfg.protocol.include_transient),
         avalanches_recorded: records.len() as u64,

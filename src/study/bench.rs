@@ -182,7 +182,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
     // the first quiet step: the fill starts at rest, so the first steps are
     // quiet while every grain is still in the air.)
     let mut r = Replica::new(&cfg, 0, u64::MAX)?;
-    let quiet_enough = REST_QUIET_STEPS.min(cfg.protocol.clog_window.saturating_sub(1));
+    let quiet_enough = REST_QUIET_STEPS.min(cfg.window_steps().saturating_sub(1));
     loop {
         match r.state.phase {
             Phase::Settling { quiet, .. }
@@ -198,8 +198,8 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
             // than stepping through the whole series.
             _ => anyhow::bail!(
                 "the outlet opened before the pile lay quiet for {quiet_enough} steps after step {REST_QUIET_STEPS} \
-                 (protocol.clog_window = {}): no settled pile to time the rest phase on",
-                cfg.protocol.clog_window
+                 (a window of {} steps): no settled pile to time the rest phase on",
+                cfg.window_steps()
             ),
         }
     }

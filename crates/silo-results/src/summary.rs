@@ -43,6 +43,10 @@ pub struct Summary {
     pub weight_per_width: f64,
     pub clog_window_steps: u64,
     pub clog_window_tau: f64,
+    /// The contact law in force at this series' gravity (absent in series
+    /// written before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactAtGravity>,
     pub transients_excluded: bool,
     #[serde(flatten)]
     pub stats: SeriesStats,
@@ -53,6 +57,34 @@ pub struct Summary {
     pub grain_steps: u64,
     pub wall_seconds: f64,
     pub grain_steps_per_second: f64,
+}
+
+/// The contact constants a series ran with, resolved at its gravity by the
+/// reading `contact.scaling` makes of them (docs/gravity.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactAtGravity {
+    /// `contact.scaling`: which constants are in units of the actual gravity.
+    pub scaling: String,
+    /// Normal and tangential stiffness (m g / d, reference `g`).
+    pub kn: f64,
+    pub kt: f64,
+    /// Normal and tangential damping (m sqrt(g/d), reference `g`), before
+    /// any reduced mass.
+    pub gamma_n: f64,
+    pub gamma_t: f64,
+    /// The softness `kappa = k_n d / (m Gamma g)`.
+    pub softness: f64,
+    /// Head-on restitution and contact time (tau) of two grains, and of a
+    /// grain against a fixed grain or a wall; `null` where over-damped.
+    pub restitution_grain_grain: Option<f64>,
+    pub contact_time_grain_grain: Option<f64>,
+    pub restitution_grain_wall: Option<f64>,
+    pub contact_time_grain_wall: Option<f64>,
+    /// The two-grain contact is over-damped (no rebound, no contact time).
+    pub over_damped: bool,
+    /// The time that bounds the step (tau): the two-grain contact time, or
+    /// where over-damped pi over the fast relaxation rate.
+    pub step_time: f64,
 }
 
 /// The statistics of a series, as `summary.json` gives them (MODEL.md §5).
@@ -179,6 +211,7 @@ mod tests {
             weight_per_width: 1.0,
             clog_window_steps: 1,
             clog_window_tau: 1.0,
+            contact: None,
             transients_excluded: true,
             stats: SeriesStats::of(&[], false),
             avalanches_recorded: 0,
