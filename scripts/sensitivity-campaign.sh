@@ -5,6 +5,7 @@
 #
 #   scripts/sensitivity-campaign.sh screening      start or resume the screening
 #   scripts/sensitivity-campaign.sh confirmation   start or resume the confirmation
+#   scripts/sensitivity-campaign.sh gravity        start or resume the gravity channels
 #   scripts/sensitivity-campaign.sh stop           SIGINT every sweep (each running
 #                                                  series checkpoints and stops)
 #   scripts/sensitivity-campaign.sh status         progress of both campaigns
@@ -74,12 +75,17 @@ confirmation)
         --start-first baseline/D3.5_G3 \
         --start-first silo.grains=315 --start-first silo.outlet_convention=centres
     ;;
+gravity)
+    # The baseline first (its replicate later), then the readings of the
+    # constants, the numerical channels and the hints, in plan order.
+    start gravity --in-plan-order
+    ;;
 stop)
     pkill -INT -f "silo sweep --grid studies/sensitivity-" || echo "no campaign is running"
     ;;
 status)
     binary
-    for c in screening confirmation; do
+    for c in screening confirmation gravity; do
         if [[ -d "runs/sensitivity-$c" ]]; then
             # The counts, then the series under way (running or interrupted).
             "$BIN" sweep status "runs/sensitivity-$c" | awk 'NR == 1 || / running / || /\.partial:/'
@@ -89,7 +95,7 @@ status)
     done
     ;;
 *)
-    sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
     ;;
 esac
