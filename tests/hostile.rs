@@ -841,8 +841,9 @@ mod fuzz {
     use proptest::prelude::*;
     use silo::config::Config;
 
-    /// A TOML value of any type, weighted towards the troublesome ones.
-    fn value() -> impl Strategy<Value = String> {
+    /// A TOML value of any type, weighted towards the troublesome ones;
+    /// `names` are the strings some key accepts (any key may be given any).
+    fn value(names: Vec<String>) -> impl Strategy<Value = String> {
         prop_oneof![
             prop::num::f64::ANY.prop_map(|v| {
                 if v.is_nan() {
@@ -863,18 +864,17 @@ mod fuzz {
             (0i64..1000).prop_map(|v| v.to_string()),
             prop_oneof![
                 Just("true".to_string()),
-                Just("\"auto\"".to_string()),
-                Just("\"portable\"".to_string()),
-                Just("\"direct\"".to_string()),
-                Just("\"reduced_mass\"".to_string()),
-                Just("\"capped\"".to_string()),
+                Just("false".to_string()),
                 Just("[]".to_string()),
                 Just("\"x\"".to_string()),
+                Just("\"\"".to_string()),
             ],
+            prop::sample::select(names).prop_map(|n| format!("\"{n}\"")),
         ]
     }
 
-    /// Every key of a configuration, by section.
+    /// Every key of a configuration, by section (`every_key_of_the_configuration_is_fuzzed`
+    /// fails when the configuration has one this list lacks).
     const KEYS: &[(&str, &str)] = &[
         ("", "seed"),
         ("", "avalanches"),
@@ -886,6 +886,10 @@ mod fuzz {
         ("silo", "fill_packing"),
         ("silo", "reinjection_gap"),
         ("silo", "relocate_below"),
+        ("silo", "outlet_convention"),
+        ("silo", "reinjection"),
+        ("silo", "reinjection_height"),
+        ("silo", "wall_friction"),
         ("contact", "kn"),
         ("contact", "kt"),
         ("contact", "gamma_n"),
@@ -894,21 +898,180 @@ mod fuzz {
         ("contact", "damping"),
         ("contact", "sliding_spring"),
         ("contact", "clamp_normal"),
+        ("contact", "scaling"),
         ("protocol", "gravity"),
         ("protocol", "rest_energy_per_grain"),
         ("protocol", "clog_window"),
+        ("protocol", "clog_window_time"),
         ("protocol", "settle_max_tau"),
         ("protocol", "avalanche_max_tau"),
         ("protocol", "max_zero_run"),
         ("protocol", "include_transient"),
         ("protocol", "energy_every"),
+        ("protocol", "rest_energy"),
+        ("protocol", "removal"),
         ("numerics", "dt"),
+        ("numerics", "dt_scale"),
+        ("numerics", "steps_per_contact"),
         ("numerics", "skin"),
         ("numerics", "isa"),
     ];
 
+    /// `key = "?"` in its section.
+    fn one_line(sec: &str, key: &str, value: &str) -> String {
+        if sec.is_empty() {
+            format!("{key} = {value}\n")
+        } else {
+            format!("[{sec}]\n{key} = {value}\n")
+        }
+    }
+
+    /// The names a string-valued key accepts, as its refusal of a name it
+    /// does not accept lists them (serde: "unknown variant `?`, expected
+    /// one of `a`, `b`, `c`" or "expected `a` or `b`"); empty for a key
+    /// that takes no name. So every value of every enumeration is drawn,
+    /// values added later included.
+    fn names_of(sec: &str, key: &str) -> Vec<String> {
+        let Err(e) = Config::from_toml(&one_line(sec, key, "\"?\"")) else {
+            return vec![];
+        };
+        let e = e.to_string();
+        let Some((_, expected)) = e.split_once("unknown variant `?`, expected ") else {
+            return vec![];
+        };
+        expected
+            .split('`')
+            .skip(1)
+            .step_by(2)
+            .filter(|n| {
+                !n.is_empty()
+                    && n.bytes()
+                        .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+            })
+            .map(String::from)
+            .collect()
+    }
+
+    /// The keys of `Config::every_key()`, as `(section, key)`.
+    fn every_key() -> Vec<(String, String)> {
+        let mut out = vec![];
+        for (k, v) in Config::every_key().as_table().expect("a table") {
+            match v.as_table() {
+                Some(t) => out.extend(t.keys().map(|key| (k.clone(), key.clone()))),
+                None => out.push((String::new(), k.clone())),
+            }
+        }
+        out
+    }
+
+    /// A future key is fuzzed only if it is listed: this fails when the
+    /// configuration has a key [`KEYS`] lacks (or [`KEYS`] one it has not).
+    #[test]
+    fn every_key_of_the_configuration_is_fuzzed() {
+        let keys = every_key();
+        assert!(keys.len() >= 30, "{keys:?}");
+        let missing: Vec<String> = keys
+            .iter()
+            .filter(|(s, k)| !KEYS.contains(&(s.as_str(), k.as_str())))
+            .map(|(s, k)| {
+                if s.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{s}.{k}")
+                }
+            })
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "keys of Config::every_key() the fuzz does not draw (add them to KEYS in tests/hostile.rs): {missing:?}"
+        );
+        let unknown: Vec<String> = KEYS
+            .iter()
+            .filter(|&&(s, k)| !keys.iter().any(|(ks, kk)| ks == s && kk == k))
+            .map(|(s, k)| format!("{s}.{k}"))
+            .collect();
+        assert!(
+            unknown.is_empty(),
+            "KEYS in tests/hostile.rs lists keys the configuration does not have: {unknown:?}"
+        );
+    }
+
+    /// Every key whose value is a name has its names drawn: they are read
+    /// from its refusal of another name, and its default is among them.
+    #[test]
+    fn every_named_value_of_the_configuration_is_fuzzed() {
+        let every = Config::every_key();
+        let mut named = 0;
+        for (sec, key) in every_key() {
+            let v = if sec.is_empty() {
+                &every[&key]
+            } else {
+                &every[&sec][&key]
+            };
+            let Some(default) = v.as_str() else { continue };
+            let names = names_of(&sec, &key);
+            assert!(
+                names.iter().any(|n| n == default) && names.len() >= 2,
+                "{sec}.{key}: names {names:?} read from its refusal, default {default:?}"
+            );
+            named += 1;
+        }
+        assert!(named >= 8, "{named} named keys");
+    }
+
+    /// A value near a key's default (what `every_key` lists): a number
+    /// scaled by up to a factor 1e4 either way, an integer too; a name
+    /// among the key's own.
+    fn near(default: Option<toml::Value>, names: Vec<String>) -> Option<BoxedStrategy<String>> {
+        if !names.is_empty() {
+            return Some(
+                prop::sample::select(names)
+                    .prop_map(|n| format!("\"{n}\""))
+                    .boxed(),
+            );
+        }
+        match default? {
+            toml::Value::Float(v) => Some(
+                (-4.0f64..4.0)
+                    .prop_map(move |e| format!("{:e}", v * 10f64.powf(e)))
+                    .boxed(),
+            ),
+            toml::Value::Integer(v) => Some(
+                (-4.0f64..4.0)
+                    .prop_map(move |e| format!("{}", (v as f64 * 10f64.powf(e)).round() as i64))
+                    .boxed(),
+            ),
+            _ => None,
+        }
+    }
+
     fn config_text() -> impl Strategy<Value = String> {
-        prop::collection::vec((0..KEYS.len(), value()), 0..6).prop_map(|kv| {
+        let every = Config::every_key();
+        let names: Vec<Vec<String>> = KEYS.iter().map(|(s, k)| names_of(s, k)).collect();
+        let mut all: Vec<String> = names.iter().flatten().cloned().collect();
+        all.sort();
+        all.dedup();
+        // Each entry a key and a value: any value, or half the time one
+        // near the key's default (most of them accepted, so that many
+        // configurations get as far as a step).
+        let strategies: Vec<BoxedStrategy<String>> = KEYS
+            .iter()
+            .zip(names)
+            .map(|(&(sec, key), names)| {
+                let default = if sec.is_empty() {
+                    every.get(key)
+                } else {
+                    every.get(sec).and_then(|t| t.get(key))
+                };
+                match near(default.cloned(), names) {
+                    Some(near) => prop_oneof![value(all.clone()), near].boxed(),
+                    None => value(all.clone()).boxed(),
+                }
+            })
+            .collect();
+        let entry =
+            (0..KEYS.len()).prop_flat_map(move |k| strategies[k].clone().prop_map(move |v| (k, v)));
+        prop::collection::vec(entry, 1..8).prop_map(|kv| {
             let mut sections: std::collections::BTreeMap<&str, Vec<String>> = Default::default();
             for (k, v) in kv {
                 let (sec, key) = KEYS[k];
@@ -928,23 +1091,78 @@ mod fuzz {
         })
     }
 
+    /// Configurations validation accepts that no run can finish (found by
+    /// the fuzz below, or of the same kind): each must be refused by
+    /// validation or settle, open its outlet and clog once.
+    #[test]
+    fn what_validation_accepts_can_settle_and_clog() {
+        const SMALL: &str = "[silo]\nwidth = 8.0\ngrains = 60\n[protocol]\nclog_window = 3000\n";
+        let cases = [
+            // A settling limit below one step: refused at the first.
+            "[protocol]\nsettle_max_tau = 4.2771868038302884e-228\n".to_string(),
+            // A settling limit shorter than the quiet window (0.3 tau)
+            // that ends the settling.
+            format!("{SMALL}settle_max_tau = 0.2\n"),
+            // An avalanche limit shorter than the quiet window that ends
+            // an avalanche.
+            format!("{SMALL}avalanche_max_tau = 0.2\n"),
+        ];
+        let mut failures = vec![];
+        for text in &cases {
+            let cfg = Config::from_toml(text).unwrap();
+            if cfg.validate().is_err() {
+                continue;
+            }
+            let mut r = silo::series::protocol::Replica::new(&cfg.resolved(), 0, 1).unwrap();
+            let outcome = loop {
+                match r.advance() {
+                    Err(e) => break Err(e),
+                    Ok(Some(silo::series::protocol::Event::Avalanche(_))) => break Ok(()),
+                    Ok(_) => {}
+                }
+            };
+            if let Err(e) = outcome {
+                failures.push(format!("{text}-> {e}"));
+            }
+        }
+        assert!(
+            failures.is_empty(),
+            "accepted by validation, refused by the run:\n{}",
+            failures.join("\n")
+        );
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
         /// Parsing and validation never panic; whatever is accepted writes
-        /// its config.toml and runs a step without panicking.
+        /// its config.toml, and (if small enough to try) builds its
+        /// replica and runs a step without error: a configuration that
+        /// validation accepts and the run refuses is a validation bug.
         #[test]
         fn validation_never_panics_and_what_it_accepts_runs_a_step(text in config_text()) {
             let Ok(cfg) = Config::from_toml(&text) else { return Ok(()) };
             let Ok(_) = cfg.validate() else { return Ok(()) };
-            let written = cfg.resolved().to_toml();
-            prop_assert_eq!(Config::from_toml(&written).unwrap(), cfg.resolved());
+            let resolved = cfg.resolved();
+            let written = resolved.to_toml();
+            prop_assert_eq!(Config::from_toml(&written).unwrap(), resolved.clone());
+            prop_assert!(resolved.validate().is_ok(), "the resolved configuration is refused:\n{}", written);
             // Keep the step cheap: small silos only.
             let m = cfg.memory_estimate();
             if cfg.silo.grains > 5000 || m.fixed_grains > 100_000 || cfg.replicas > 4 || m.total() > 1 << 28 {
                 return Ok(());
             }
-            if let Ok(mut r) = silo::series::protocol::Replica::new(&cfg, 0, 1) {
-                let _ = r.advance();
+            let mut r = match silo::series::protocol::Replica::new(&resolved, 0, 1) {
+                Ok(r) => r,
+                Err(e) => {
+                    return Err(TestCaseError::fail(format!(
+                        "validation accepts it but the replica cannot be built: {e}\n{text}"
+                    )))
+                }
+            };
+            if let Err(e) = r.advance() {
+                return Err(TestCaseError::fail(format!(
+                    "validation accepts it but its first step fails: {e}\n{text}"
+                )));
             }
         }
     }
