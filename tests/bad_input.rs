@@ -12,10 +12,10 @@ fn every_rejected_configuration_says_why() {
     let files = bad_configs();
     assert!(files.len() >= 20);
     let tmp = tempfile::tempdir().unwrap();
-    for (f, _, expect) in files {
-        let expect = expect.as_str();
+    for bad in files {
+        let (f, expect) = (&bad.path, bad.expect("run"));
         let out = tmp.path().join(f.file_stem().unwrap());
-        let (ok, err) = silo(&run_args(&f, &out, &[]));
+        let (ok, err) = silo(&run_args(f, &out, &[]));
         assert!(!ok, "{} was accepted", f.display());
         assert!(
             err.contains(expect),

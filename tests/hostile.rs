@@ -445,6 +445,10 @@ fn expand(args: &str, input: &Path, out: &Path) -> Vec<String> {
 
 /// Run one refused command in an empty working folder and check all of it.
 fn refused(what: &str, args: &[String], code: i32, expect: &str, input: &Path) {
+    assert!(
+        !expect.trim().is_empty(),
+        "{what}: an empty expectation, which every message contains"
+    );
     let before = listing(input);
     let work = tempfile::tempdir().unwrap();
     let o = silo_in(work.path(), args, Duration::from_secs(60));
@@ -509,8 +513,8 @@ fn every_hostile_command_is_refused_cleanly_and_writes_nothing() {
 #[test]
 fn every_rejected_configuration_is_refused_by_every_subcommand() {
     let input = tempfile::tempdir().unwrap();
-    for (f, text, expect) in bad_configs() {
-        let expect = expect.as_str();
+    for bad in bad_configs() {
+        let (f, text) = (&bad.path, &bad.text);
         let p = f.to_str().unwrap().to_string();
         let commands: [&[&str]; 4] = [
             &["run", "--quiet", "--config", &p, "--out", "out"],
@@ -565,10 +569,9 @@ fn every_rejected_configuration_is_refused_by_every_subcommand() {
             let args: Vec<String> = cmd.iter().map(|s| s.to_string()).collect();
             let what = format!("{} {}", cmd[0], f.display());
             // Combinations of values may be refused by another key first
-            // (replicas against the sweep's avalanches, ...): the run names
-            // the file's own key, the others only refuse cleanly.
-            let expect = if cmd[0] == "run" { expect } else { "" };
-            refused(&what, &args, 1, expect, input.path());
+            // (replicas against the sweep's avalanches, ...): the file says
+            // so in a `# expect for SUBCOMMAND:` line.
+            refused(&what, &args, 1, bad.expect(cmd[0]), input.path());
         }
     }
 }
@@ -806,7 +809,7 @@ fn an_avalanche_that_never_clogs_stops_at_its_limit_in_simulated_time() {
     let cfg = tmp.path().join("wide.toml");
     std::fs::write(
         &cfg,
-        "avalanches = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
+        "avalanches = 2\n[silo]\nwidth = 12.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
     )
     .unwrap();
     let out = tmp.path().join("r");

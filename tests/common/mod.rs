@@ -119,9 +119,35 @@ pub fn assert_same_avalanches(run: &Path, full: &Path) {
     );
 }
 
+/// One file of `tests/bad_configs/`: a rejected configuration and the
+/// message its refusal must contain.
+pub struct BadConfig {
+    pub path: PathBuf,
+    pub text: String,
+    /// The first line's `# expect: MSG`: what `silo run` says, and every
+    /// subcommand unless the file names its own.
+    pub expect: String,
+    /// `# expect for SUBCOMMAND: MSG` lines: where another subcommand's
+    /// refusal names another key first (the sweep's avalanches against the
+    /// replicas, ...).
+    pub expect_for: BTreeMap<String, String>,
+}
+
+impl BadConfig {
+    /// The message `subcommand`'s refusal must contain (never empty).
+    pub fn expect(&self, subcommand: &str) -> &str {
+        self.expect_for
+            .get(subcommand)
+            .unwrap_or(&self.expect)
+            .as_str()
+    }
+}
+
 /// Every file of `tests/bad_configs/` in name order, with its text and
-/// the message its first line expects (`# expect: ...`).
-pub fn bad_configs() -> Vec<(PathBuf, String, String)> {
+/// the messages it expects (`# expect: ...` on its first line, perhaps
+/// `# expect for SUBCOMMAND: ...` lines after it). An empty expectation
+/// (which any message contains) fails.
+pub fn bad_configs() -> Vec<BadConfig> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_configs");
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
@@ -135,11 +161,33 @@ pub fn bad_configs() -> Vec<(PathBuf, String, String)> {
             let expect = text
                 .lines()
                 .next()
-                .unwrap()
+                .unwrap_or("")
                 .strip_prefix("# expect: ")
-                .expect("first line: # expect: ...")
+                .unwrap_or_else(|| panic!("{}: first line: # expect: ...", f.display()))
+                .trim()
                 .to_string();
-            (f, text, expect)
+            assert!(!expect.is_empty(), "{}: an empty # expect:", f.display());
+            let mut expect_for = BTreeMap::new();
+            for line in text.lines().skip(1) {
+                let Some(rest) = line.strip_prefix("# expect for ") else {
+                    continue;
+                };
+                let (cmd, msg) = rest.split_once(": ").unwrap_or_else(|| {
+                    panic!("{}: {line:?}: # expect for SUBCOMMAND: MSG", f.display())
+                });
+                assert!(
+                    ["sweep", "snapshot", "movie"].contains(&cmd) && !msg.trim().is_empty(),
+                    "{}: {line:?}: a subcommand that reads a configuration, and a message",
+                    f.display()
+                );
+                expect_for.insert(cmd.to_string(), msg.trim().to_string());
+            }
+            BadConfig {
+                path: f,
+                text,
+                expect,
+                expect_for,
+            }
         })
         .collect()
 }
