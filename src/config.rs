@@ -477,17 +477,21 @@ impl Config {
                 ),
             ));
         }
+        if s.outlet > 0.5 * s.width {
+            return Err(invalid(
+                "silo.outlet",
+                show_number(s.outlet),
+                format!(
+                    "spans more than half the silo (W = {}): an arch across it is so rare that the run would flow until protocol.avalanche_max_tau = {:.3e} tau without a clog; widen the silo (silo.width) or narrow the outlet",
+                    s.width,
+                    self.avalanche_max_tau()
+                ),
+            ));
+        }
         if s.outlet > CLOG_RARE_OUTLET {
             warnings.push(format!(
                 "silo.outlet = {} is above {CLOG_RARE_OUTLET}: clogs become exponentially rare with D, an avalanche may flow until protocol.avalanche_max_tau = {:.3e} tau and stop the run",
                 s.outlet,
-                self.avalanche_max_tau()
-            ));
-        } else if s.outlet > 0.5 * s.width {
-            warnings.push(format!(
-                "silo.outlet = {} spans more than half the silo (W = {}): an arch may never form, and the run stops at protocol.avalanche_max_tau = {:.3e} tau",
-                s.outlet,
-                s.width,
                 self.avalanche_max_tau()
             ));
         }
