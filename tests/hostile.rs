@@ -11,9 +11,9 @@
 mod common;
 
 use common::{
-    assert_same_avalanches, bad_configs, killed_run, run_args, tiny_config, PANIC_SIGNS, TINY,
+    assert_same_avalanches, bad_configs, finish_within, killed_run, run_args, tiny_config,
+    wait_within, PANIC_SIGNS, TINY, WAIT,
 };
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -26,7 +26,7 @@ struct Output {
 
 /// Run `silo args` in `cwd`, killed (and failed) after `limit`.
 fn silo_in(cwd: &Path, args: &[String], limit: Duration) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_silo"))
+    let child = Command::new(env!("CARGO_BIN_EXE_silo"))
         .args(args)
         .current_dir(cwd)
         .env("RUST_BACKTRACE", "1")
@@ -35,35 +35,11 @@ fn silo_in(cwd: &Path, args: &[String], limit: Duration) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let started = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if started.elapsed() > limit {
-            child.kill().unwrap();
-            child.wait().unwrap();
-            panic!("silo {args:?} hung: still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let (mut stdout, mut stderr) = (String::new(), String::new());
-    child
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut stdout)
-        .unwrap();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
+    let o = finish_within(child, limit, &format!("silo {args:?}"));
     Output {
-        code: status.code(),
-        stderr,
-        stdout,
+        code: o.status.code(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
     }
 }
 
@@ -757,15 +733,24 @@ fn an_interrupted_overwrite_never_leaves_old_results_beside_the_new_config() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
+    let started = Instant::now();
     loop {
         let now = std::fs::read_to_string(out.join("config.toml")).unwrap_or_default();
         if !now.is_empty() && now != old_config {
             break;
         }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the overwriting run ended ({status}) before it could be killed once its config.toml was written");
+        }
+        if started.elapsed() > WAIT {
+            child.kill().unwrap();
+            wait_within(&mut child, WAIT, "the killed overwriting run");
+            panic!("the overwriting run wrote no new config.toml within {WAIT:?}, killed");
+        }
         std::thread::sleep(Duration::from_millis(1));
     }
     child.kill().unwrap();
-    child.wait().unwrap();
+    wait_within(&mut child, WAIT, "the killed overwriting run");
     for f in ["summary.json", "avalanches.csv"] {
         assert!(!out.join(f).exists(), "old {f} beside the new config.toml");
     }
@@ -809,7 +794,7 @@ fn an_avalanche_that_never_clogs_stops_at_its_limit_in_simulated_time() {
     let cfg = tmp.path().join("wide.toml");
     std::fs::write(
         &cfg,
-        "avalanches = 2\n[silo]\nwidth = 12.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
+        "avalanches = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
     )
     .unwrap();
     let out = tmp.path().join("r");

@@ -4,7 +4,10 @@
 
 mod common;
 
-use common::{assert_same_avalanches, finish, kill_run_when, run_args, silo, tiny_config};
+use common::{
+    assert_same_avalanches, finish, finish_within, kill_run_when, run_args, silo, tiny_config,
+    wait_within, WAIT,
+};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
@@ -77,13 +80,19 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
     };
     let mut kills = 0;
     let mut killed_when_complete = false;
+    let started = std::time::Instant::now();
     loop {
         std::thread::sleep(delay());
         if child.try_wait().unwrap().is_some() {
             break; // finished before this kill
         }
+        if started.elapsed() > WAIT {
+            child.kill().unwrap();
+            wait_within(&mut child, WAIT, "the killed run");
+            panic!("not finished after {kills} kills and {WAIT:?}");
+        }
         child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        wait_within(&mut child, WAIT, "the killed run");
         kills += 1;
         if run.join("summary.json").is_file() {
             // Killed after the results were complete (summary.json is written
@@ -101,7 +110,7 @@ fn killed_at_random_moments_and_resumed_gives_the_uninterrupted_results() {
         ]);
     }
     if !killed_when_complete {
-        assert!(child.wait().unwrap().success());
+        assert!(wait_within(&mut child, WAIT, "the last resumed run").success());
     }
     assert!(
         kills >= 5,
@@ -130,7 +139,7 @@ fn sigterm_checkpoints_and_says_how_to_resume() {
         .status()
         .unwrap();
     assert!(status.success());
-    let out = child.wait_with_output().unwrap();
+    let out = finish_within(child, WAIT, "the run after SIGTERM");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(

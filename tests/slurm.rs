@@ -10,7 +10,10 @@
 
 mod common;
 
-use common::{copy_of, s, snapshot, summary_sans_timing, tiny_plan as plan};
+use common::{
+    copy_of, output_within, s, snapshot, summary_sans_timing, tiny_plan as plan, try_output_within,
+    wait_within, WAIT,
+};
 use silo::study::slurm::{self, SlurmOptions};
 use silo::study::TaskState;
 use silo::study::{run_sweep, SweepOptions, SweepPlan};
@@ -54,7 +57,18 @@ fn local() -> &'static Path {
 }
 
 fn silo(args: &[&str]) -> Output {
-    Command::new(SILO).args(args).output().unwrap()
+    output_within(
+        Command::new(SILO).args(args),
+        WAIT,
+        &format!("silo {args:?}"),
+    )
+}
+
+/// A short external command (SLURM's, the shell's) to its end, at most a
+/// minute; `Err` if it is not installed.
+fn external(cmd: &mut Command) -> std::io::Result<Output> {
+    let what = format!("{cmd:?}");
+    try_output_within(cmd, Duration::from_secs(60), &what)
 }
 
 fn text(o: &Output) -> String {
@@ -189,12 +203,8 @@ fn the_job_script_has_the_array_throttle_log_and_options() {
             abs.display()
         )
     );
-    let bash = Command::new("bash")
-        .arg("-n")
-        .arg(abs.join("sweep.sbatch"))
-        .status()
-        .unwrap();
-    assert!(bash.success(), "the script is not valid bash");
+    let bash = external(Command::new("bash").arg("-n").arg(abs.join("sweep.sbatch"))).unwrap();
+    assert!(bash.status.success(), "the script is not valid bash");
     // The plan is written, the folders exist, nothing ran.
     let (back, _) = SweepPlan::from_toml_file(&abs.join("sweep.toml")).unwrap();
     assert_eq!(back.series().unwrap(), plan().series().unwrap());
@@ -290,11 +300,13 @@ fn submit_without_sbatch_says_to_install_slurm_or_drop_submit() {
     let dir = tmp.path().join("sweep");
     let empty = tmp.path().join("bin");
     std::fs::create_dir(&empty).unwrap();
-    let o = Command::new(SILO)
-        .args(["sweep", "--grid", s(&grid), "--out", s(&dir), "--submit"])
-        .env("PATH", &empty)
-        .output()
-        .unwrap();
+    let o = output_within(
+        Command::new(SILO)
+            .args(["sweep", "--grid", s(&grid), "--out", s(&dir), "--submit"])
+            .env("PATH", &empty),
+        WAIT,
+        "silo sweep --submit without sbatch",
+    );
     let t = text(&o);
     assert!(!o.status.success(), "{t}");
     assert!(
@@ -360,7 +372,7 @@ fn sweep_tasks_run_by_hand_equal_the_local_sweep_and_are_idempotent() {
 /// (SIGSTOP) so that it is caught part way.
 fn start_stopped_task(dir: &Path, i: usize) -> std::process::Child {
     let log = std::fs::File::create(dir.join(format!("logs/task-{i}.out"))).unwrap();
-    let child = Command::new(SILO)
+    let mut child = Command::new(SILO)
         .args(["sweep-task", s(dir), "--index", &i.to_string()])
         .stdout(Stdio::from(log))
         .stderr(Stdio::null())
@@ -369,17 +381,22 @@ fn start_stopped_task(dir: &Path, i: usize) -> std::process::Child {
     let state = dir.join(format!("tasks/task-{i}.state"));
     let t0 = Instant::now();
     while !std::fs::read_to_string(&state).is_ok_and(|s| s.contains("running")) {
-        assert!(
-            t0.elapsed() < Duration::from_secs(30),
-            "task {i} never started"
-        );
+        let why = match child.try_wait().unwrap() {
+            Some(status) => Some(format!("ended ({status})")),
+            None if t0.elapsed() > Duration::from_secs(30) => {
+                Some("did not start within 30 s".into())
+            }
+            None => None,
+        };
+        if let Some(why) = why {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("task {i} {why} before it was seen running");
+        }
         std::thread::sleep(Duration::from_millis(2));
     }
-    let stop = Command::new("kill")
-        .args(["-STOP", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(stop.success());
+    let stop = external(Command::new("kill").args(["-STOP", &child.id().to_string()])).unwrap();
+    assert!(stop.status.success());
     child
 }
 
@@ -408,7 +425,7 @@ fn status_tells_done_running_failed_and_to_do_and_a_killed_task_is_redone() {
         "{st}"
     );
     running.kill().unwrap();
-    running.wait().unwrap();
+    wait_within(&mut running, WAIT, "the killed task 1");
     assert!(
         dir.join("series/D2.5_G1.partial").is_dir(),
         "killed part way"
@@ -475,8 +492,8 @@ fn status_tells_done_running_failed_and_to_do_and_a_killed_task_is_redone() {
 /// Whether a SLURM cluster answers; with `SILO_SLURM=1` it must.
 fn cluster() -> bool {
     let required = std::env::var("SILO_SLURM").is_ok_and(|v| v == "1");
-    let sbatch = Command::new("sbatch").arg("--version").output();
-    let sinfo = Command::new("sinfo").args(["-h", "-o", "%a"]).output();
+    let sbatch = external(Command::new("sbatch").arg("--version"));
+    let sinfo = external(Command::new("sinfo").args(["-h", "-o", "%a"]));
     let why = match (&sbatch, &sinfo) {
         (Err(_), _) => "sbatch is not installed".to_string(),
         (_, Ok(o)) if o.status.success() && String::from_utf8_lossy(&o.stdout).contains("up") => {
@@ -516,15 +533,12 @@ fn job_id(stdout: &str) -> String {
 fn wait_for(job: &str, limit: Duration) {
     let t0 = Instant::now();
     loop {
-        let o = Command::new("squeue")
-            .args(["-h", "-j", job, "-o", "%i %T"])
-            .output()
-            .unwrap();
+        let o = external(Command::new("squeue").args(["-h", "-j", job, "-o", "%i %T"])).unwrap();
         if o.status.success() && o.stdout.iter().all(|b| b.is_ascii_whitespace()) {
             return;
         }
         if t0.elapsed() > limit {
-            let _ = Command::new("scancel").arg(job).status();
+            let _ = external(Command::new("scancel").arg(job));
             panic!(
                 "job {job} still there after {limit:?}: {}",
                 String::from_utf8_lossy(&o.stdout)
@@ -625,8 +639,8 @@ fn slurm_array_cancelled_part_way_and_resubmitted_redoes_only_the_unfinished() {
         assert!(t0.elapsed() < Duration::from_secs(120), "{}", st.table());
         std::thread::sleep(Duration::from_millis(20));
     }
-    let c = Command::new("scancel").arg(&first).status().unwrap();
-    assert!(c.success());
+    let c = external(Command::new("scancel").arg(&first)).unwrap();
+    assert!(c.status.success());
     wait_for(&first, Duration::from_secs(60));
     let st = silo::study::status(&dir).unwrap();
     let (done, running, failed, todo) = st.counts();

@@ -339,9 +339,13 @@ fn interrupted_once_a_series_is_under_way(dir: &Path) -> String {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let flag = Arc::new(AtomicBool::new(false));
+    // The raiser gives up (and the test fails) if the sweep ends, or no
+    // series is under way within the time limit, before it sees one.
+    let ended = Arc::new(AtomicBool::new(false));
     let raiser = {
-        let (flag, dir) = (Arc::clone(&flag), dir.to_path_buf());
+        let (flag, ended, dir) = (Arc::clone(&flag), Arc::clone(&ended), dir.to_path_buf());
         std::thread::spawn(move || {
+            let started = std::time::Instant::now();
             while !std::fs::read_dir(dir.join("series")).is_ok_and(|mut d| {
                 d.any(|e| {
                     e.unwrap()
@@ -350,18 +354,30 @@ fn interrupted_once_a_series_is_under_way(dir: &Path) -> String {
                         .ends_with(".partial")
                 })
             }) {
+                if ended.load(Ordering::Relaxed) || started.elapsed() > common::WAIT {
+                    return false;
+                }
                 std::thread::sleep(std::time::Duration::from_millis(5));
             }
             flag.store(true, Ordering::Relaxed);
+            true
         })
     };
     let stopping = SweepOptions {
         interrupt: Some(Arc::clone(&flag)),
         ..opts(1)
     };
-    let err = format!("{:#}", run_sweep(&plan(), dir, &stopping).unwrap_err());
-    raiser.join().unwrap();
-    err
+    let ran = run_sweep(&plan(), dir, &stopping);
+    ended.store(true, Ordering::Relaxed);
+    assert!(
+        raiser.join().unwrap(),
+        "the sweep ended, or {:?} passed, before a series was seen under way (a .partial folder)",
+        common::WAIT
+    );
+    format!(
+        "{:#}",
+        ran.expect_err("the sweep ended without being interrupted")
+    )
 }
 
 #[test]

@@ -3,9 +3,10 @@
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, SystemTime};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::time::{Duration, Instant, SystemTime};
 
 /// A series of a few seconds: two replicas of a small silo.
 pub const TINY: &str = "avalanches = 14\nreplicas = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 2.5\n[protocol]\nclog_window = 3000\n";
@@ -53,9 +54,92 @@ pub fn silo() -> Command {
     Command::new(env!("CARGO_BIN_EXE_silo"))
 }
 
-/// `silo args` to the end: whether it succeeded, and its stderr.
+/// The longest a test waits for a `silo` command, or for a file a running
+/// one writes, before it fails: every run of the tests takes seconds.
+pub const WAIT: Duration = Duration::from_secs(300);
+
+/// Waits for `child` to exit, at most `limit`: past it the child is killed
+/// and the test fails, naming `what`.
+pub fn wait_within(child: &mut Child, limit: Duration, what: &str) -> ExitStatus {
+    let started = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} hung: still running after {limit:?}, killed");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// The output of a started `child` (its piped stdout and stderr read as it
+/// writes them, so a full pipe cannot block it), waiting at most `limit`:
+/// past it the child is killed and the test fails, naming `what`.
+pub fn finish_within(mut child: Child, limit: Duration, what: &str) -> Output {
+    fn drain<R: Read + Send + 'static>(pipe: Option<R>) -> std::thread::JoinHandle<Vec<u8>> {
+        std::thread::spawn(move || {
+            let mut bytes = vec![];
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    }
+    let (stdout, stderr) = (drain(child.stdout.take()), drain(child.stderr.take()));
+    let status = wait_within(&mut child, limit, what);
+    Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+    }
+}
+
+/// `cmd` run to its end with its output captured (stdin closed), at most
+/// `limit`: past it the command is killed and the test fails, naming
+/// `what`. `Err` if it cannot be started (not installed).
+pub fn try_output_within(
+    cmd: &mut Command,
+    limit: Duration,
+    what: &str,
+) -> std::io::Result<Output> {
+    let child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    Ok(finish_within(child, limit, what))
+}
+
+/// [`try_output_within`] of a command that must start.
+pub fn output_within(cmd: &mut Command, limit: Duration, what: &str) -> Output {
+    try_output_within(cmd, limit, what).unwrap_or_else(|e| panic!("{what}: cannot start: {e}"))
+}
+
+/// Asks `until` every `poll` until it holds, at most `limit`: past it the
+/// test fails, saying what it waited for (`what`).
+pub fn poll_until(limit: Duration, poll: Duration, what: &str, mut until: impl FnMut() -> bool) {
+    let started = Instant::now();
+    while !until() {
+        assert!(
+            started.elapsed() <= limit,
+            "waited {limit:?} for {what} in vain"
+        );
+        std::thread::sleep(poll);
+    }
+}
+
+/// `silo args` to the end (at most [`WAIT`]): whether it succeeded, and its stderr.
 pub fn finish<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> (bool, String) {
-    let out = silo().args(args).output().unwrap();
+    let what = format!(
+        "silo {:?}",
+        args.iter()
+            .map(|a| a.as_ref().to_owned())
+            .collect::<Vec<_>>()
+    );
+    let out = output_within(silo().args(args), WAIT, &what);
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
@@ -85,7 +169,9 @@ pub fn s(p: &Path) -> &str {
 }
 
 /// Start `silo run` of `cfg` into `out` and kill it once `until()` holds
-/// (asked every `poll`).
+/// (asked every `poll`). The test fails, the run killed, if the run ends
+/// before (there is nothing left to kill part way) or if `until()` does
+/// not hold within [`WAIT`].
 pub fn kill_run_when(cfg: &Path, out: &Path, poll: Duration, until: impl Fn() -> bool) {
     let mut child = silo()
         .args(run_args(cfg, out, &[]))
@@ -93,7 +179,26 @@ pub fn kill_run_when(cfg: &Path, out: &Path, poll: Duration, until: impl Fn() ->
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
+    let started = Instant::now();
     while !until() {
+        if let Some(status) = child.try_wait().unwrap() {
+            // It may have held just before the end.
+            assert!(
+                until(),
+                "silo run of {} ended ({status}) before it could be killed part way",
+                cfg.display()
+            );
+            return;
+        }
+        if started.elapsed() > WAIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "silo run of {} into {}: what it was to be killed at did not happen within {WAIT:?}, killed",
+                cfg.display(),
+                out.display()
+            );
+        }
         std::thread::sleep(poll);
     }
     child.kill().unwrap();

@@ -154,12 +154,14 @@ fn mp4_with_ffmpeg_when_installed() {
     assert_eq!(w.finish().unwrap(), 4);
     assert!(std::fs::metadata(&mp4).unwrap().len() > 100);
     // With ffprobe: 4 frames, odd size padded to even for yuv420p.
-    let probe = std::process::Command::new("ffprobe")
-        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
-        .args(["-show_entries", "stream=width,height,nb_read_frames"])
-        .args(["-of", "csv=p=0"])
-        .arg(&mp4)
-        .output();
+    let probe = output_within(
+        std::process::Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+            .args(["-show_entries", "stream=width,height,nb_read_frames"])
+            .args(["-of", "csv=p=0"])
+            .arg(&mp4),
+        std::time::Duration::from_secs(120),
+    );
     if let Ok(out) = probe {
         let text = String::from_utf8_lossy(&out.stdout).trim().to_string();
         assert_eq!(text, "202,152,4");
