@@ -505,3 +505,130 @@ fn dt_scale_shortens_the_scheduled_step_at_every_gravity_and_is_written_out_reso
     // read back equal.
     assert!(!Config::default().to_toml().contains("dt_scale"));
 }
+
+/// The contact law a configuration's `[contact]` table gives.
+fn contact_of(table: &str) -> ContactLaw {
+    Config::from_toml(&format!("[contact]\n{table}\n"))
+        .unwrap()
+        .contact
+}
+
+/// Two grains colliding head on at relative speed 1, no gravity, with the
+/// engine's step of `dt`: the restitution, and the least normal force
+/// (positive: repulsion) over the contact.
+fn head_on_collision(law: &ContactLaw, dt: f64) -> (f64, f64) {
+    let p = Params::new(law, dt, 0.0, 0.2);
+    let mut w = World::new(
+        vec![],
+        Walls {
+            left: -1e3,
+            right: 1e3,
+        },
+    );
+    w.add_grain([-0.505, 0.0], [0.5, 0.0]);
+    w.add_grain([0.505, 0.0], [-0.5, 0.0]);
+    let mut s = Scratch::default();
+    let (mut touched, mut least) = (false, f64::INFINITY);
+    for _ in 0..1_000_000 {
+        engine::step(&p, &mut w, &mut s, &mut ());
+        if w.pos[1][0] - w.pos[0][0] < 1.0 {
+            touched = true;
+            // Grain 0 comes from the left: repulsion pushes it to -x.
+            least = least.min(-w.force[0][0]);
+        } else if touched {
+            break;
+        }
+    }
+    assert!(touched);
+    (w.vel[1][0] - w.vel[0][0], least)
+}
+
+/// The restitution of a head-on collision whose normal force is clamped at
+/// zero: with `beta = gamma_n / 2 m`, `omega_0^2 = k_n / m` and `omega^2 =
+/// omega_0^2 - beta^2`, the overlap is `xi = v0/omega e^(-beta t) sin(omega
+/// t)`; the force `k_n xi + gamma_n xi'` first vanishes (the clamp then
+/// lets the grains go at the speed they have) where `tan(omega t) = -2 beta
+/// omega / (omega_0^2 - 2 beta^2)`, with `omega t` in `(pi/2, pi)`.
+fn clamped_restitution(law: &ContactLaw, reduced_mass: f64) -> f64 {
+    let (k, g) = (law.kn, law.gamma_n);
+    let (beta, w0sq) = (g / (2.0 * reduced_mass), k / reduced_mass);
+    let w = (w0sq - beta * beta).sqrt();
+    let phase = (2.0 * beta * w).atan2(-(w0sq - 2.0 * beta * beta));
+    let t = phase / w;
+    -(-beta * t).exp() * (phase.cos() - beta / w * phase.sin())
+}
+
+#[test]
+fn the_clamped_normal_force_never_attracts_and_lets_grains_rebound_faster() {
+    // docs/model.md §9: the dashpot pulls the grains together at the end of
+    // a collision, `F_n = k_n xi - gamma_n v_n < 0` as `xi` goes to 0; the
+    // clamp cuts the force at 0, so the grains leave as soon as the spring
+    // no longer pushes harder than the dashpot pulls.
+    let free = contact_of("clamp_normal = false");
+    let clamped = contact_of("clamp_normal = true");
+    assert!(clamped.clamp_normal && !free.clamp_normal);
+    let (e_free, least_free) = head_on_collision(&free, 1e-6);
+    let (e_clamped, least_clamped) = head_on_collision(&clamped, 1e-6);
+    // Unclamped: the analytic restitution of the linear spring-dashpot
+    // (0.058), and an attraction of about gamma_n times the parting speed.
+    let (e0, _) = free.head_on(0.5).unwrap();
+    assert!(
+        (e_free - e0).abs() < 0.01 * e0,
+        "e = {e_free}, analytic {e0}"
+    );
+    assert!(
+        least_free < -0.5 * free.gamma_n * e0,
+        "least F_n = {least_free}: no attraction at the end of contact"
+    );
+    // Clamped: never an attraction, and the restitution the clamp's
+    // analytic solution gives (0.221, nearly four times more).
+    assert!(least_clamped >= 0.0, "least F_n = {least_clamped}");
+    let e1 = clamped_restitution(&clamped, 0.5);
+    assert!((e1 - 0.2207).abs() < 1e-3, "analytic {e1}");
+    assert!(
+        (e_clamped - e1).abs() < 0.01 * e1,
+        "e = {e_clamped}, analytic {e1}"
+    );
+}
+
+#[test]
+fn spring_plus_dashpot_puts_spring_and_dashpot_together_on_the_coulomb_limit() {
+    // docs/model.md §9: one contact at a fixed overlap, its tangential
+    // displacement driven at a steady rate large enough that the dashpot
+    // carries 40 % of the Coulomb limit (the engine's own pair law of the
+    // configuration). Once it slides, the capped rule leaves the spring
+    // alone on the limit, k_t |zeta| = mu F_n; spring_plus_dashpot (LAMMPS)
+    // puts spring and dashpot together on it, k_t |zeta| = mu F_n -
+    // gamma_t |v_t|: 30 instead of 50 here.
+    let (xi, vt, dt) = (1e-3, 0.1, 1e-4);
+    let slide = |table: &str| {
+        let law = Params::new(&contact_of(table), dt, 1.0, 0.2).grain_fixed;
+        let limit = law.mu * law.kn * xi;
+        assert!((law.gt * vt - 0.4 * limit).abs() < 1e-9 * limit);
+        let mut zeta = 0.0;
+        let mut sliding = 0;
+        for _ in 0..4000 {
+            let f = law.force(xi, 0.0, vt, &mut zeta, dt);
+            assert!(f.tangential.abs() <= limit * (1.0 + 1e-12));
+            if (f.tangential.abs() - limit).abs() < 1e-9 * limit {
+                sliding += 1;
+            }
+        }
+        assert!(sliding > 1000, "{table}: slid {sliding} steps");
+        (law.kt * zeta.abs(), law.gt * vt, limit)
+    };
+    let (spring, dashpot, limit) = slide("sliding_spring = \"spring_plus_dashpot\"");
+    assert!(
+        (spring + dashpot - limit).abs() < 1e-9 * limit,
+        "spring {spring} + dashpot {dashpot} vs limit {limit}"
+    );
+    let (capped, _, limit) = slide("sliding_spring = \"capped\"");
+    assert!(
+        (capped - limit).abs() < 1e-9 * limit,
+        "capped: spring {capped}"
+    );
+    assert!(
+        (capped - spring - dashpot).abs() < 1e-9 * limit,
+        "the two rules differ by the dashpot's share: {capped} vs {spring}"
+    );
+}
