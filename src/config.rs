@@ -792,6 +792,48 @@ impl Config {
                 t / 50.0,
             ));
         }
+        self.validate_limits(dt)
+    }
+
+    /// The settling and avalanche limits must outlast the quiet window that
+    /// ends a settling or an avalanche, or no run could open or clog. The
+    /// key named is the limit the user set, else the window.
+    fn validate_limits(&self, dt: f64) -> Result<(), ConfigError> {
+        let p = &self.protocol;
+        let window = self.window_steps() as f64 * dt;
+        let window_key = if p.clog_window_time.is_some() {
+            "protocol.clog_window_time"
+        } else {
+            "protocol.clog_window"
+        };
+        for (key, set, limit, what) in [
+            (
+                "protocol.settle_max_tau",
+                p.settle_max_tau,
+                self.settle_max_tau(),
+                "the settling",
+            ),
+            (
+                "protocol.avalanche_max_tau",
+                p.avalanche_max_tau,
+                self.avalanche_max_tau(),
+                "an avalanche",
+            ),
+        ] {
+            if limit >= window {
+                continue;
+            }
+            let why = format!(
+                "{key} = {} tau is shorter than the quiet window of {} steps ({} tau) that ends {what}: no run could get past it",
+                show_number(limit),
+                self.window_steps(),
+                show_number(window)
+            );
+            return Err(match set {
+                Some(v) => invalid(key, show_number(v), why),
+                None => invalid(window_key, self.window_steps(), why),
+            });
+        }
         Ok(())
     }
 
