@@ -338,3 +338,31 @@ pub fn summary_sans_timing(path: &Path) -> serde_json::Value {
     m.remove("grain_steps_per_second");
     v
 }
+
+/// Every value of an enumeration of the configuration, with the name serde
+/// gives it: read from its refusal of a name it does not know ("unknown
+/// variant `?`, expected one of `a`, `b`" or "expected `a` or `b`"), so a
+/// value added later is listed without a list kept by hand.
+pub fn every_variant<T: serde::de::DeserializeOwned>() -> Vec<(String, T)> {
+    let err = serde_json::from_str::<T>("\"?\"")
+        .err()
+        .expect("`?` is not a value")
+        .to_string();
+    let (_, expected) = err
+        .split_once("unknown variant `?`, expected ")
+        .unwrap_or_else(|| panic!("not an enumeration's refusal: {err}"));
+    let names: Vec<String> = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(String::from)
+        .collect();
+    assert!(names.len() >= 2, "{err}");
+    names
+        .into_iter()
+        .map(|n| {
+            let v = serde_json::from_str::<T>(&format!("\"{n}\"")).unwrap();
+            (n, v)
+        })
+        .collect()
+}
