@@ -26,9 +26,10 @@ WALL_TIME_FIELDS = ("wall_seconds", "grain_steps_per_second")
 
 
 def cli_path():
-    """The binary to compare with: $SILO_CLI, else target/release/silo."""
+    """The binary to compare with: $SILO_CLI, else target/release/silo,
+    else target/debug/silo (as `cargo test` builds it, optimised)."""
     env = os.environ.get("SILO_CLI")
-    candidates = [Path(env)] if env else [ROOT / "target" / "release" / "silo"]
+    candidates = [Path(env)] if env else [ROOT / "target" / p / "silo" for p in ("release", "debug")]
     for c in candidates:
         if c.is_file() and os.access(c, os.X_OK):
             return c
@@ -42,7 +43,7 @@ def cli():
     if path is None:
         msg = (
             "no silo binary to compare with: build it with `cargo build --release` "
-            "at the repository root, or set SILO_CLI"
+            "at the repository root (or `cargo test`), or set SILO_CLI"
         )
         if os.environ.get("SILO_REQUIRE_CLI") == "1":
             pytest.fail(msg)
@@ -72,8 +73,14 @@ def reference(tmp_path_factory):
 
 
 #: Whether the binary compared with is built from this checkout, as the
-#: extension is (CI builds both): then summary.json's `git_commit` agrees.
+#: extension is (CI builds both): then summary.json's `git_commit` names
+#: the same commit (one build may have seen local changes: `-dirty`).
 SAME_BUILD = os.environ.get("SILO_REQUIRE_CLI") == "1"
+
+
+def commit(summary):
+    """The commit a summary names, without `-dirty`."""
+    return summary["git_commit"].removesuffix("-dirty")
 
 
 def same_results(a: Path, b: Path, other_build: bool = False):
@@ -84,8 +91,9 @@ def same_results(a: Path, b: Path, other_build: bool = False):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     sa = json.loads((a / "summary.json").read_text())
     sb = json.loads((b / "summary.json").read_text())
-    skip = WALL_TIME_FIELDS + (("git_commit",) if other_build and not SAME_BUILD else ())
+    if other_build and SAME_BUILD:
+        assert commit(sa) == commit(sb)
     for s in (sa, sb):
-        for f in skip:
+        for f in WALL_TIME_FIELDS + (("git_commit",) if other_build else ()):
             s.pop(f)
     assert sa == sb

@@ -1,13 +1,14 @@
 """silo.run against the binary, and what a Series gives back."""
 
 import inspect
+import sys
 import json
 import math
 
 import pytest
 
 import silo
-from conftest import REFERENCE, SAME_BUILD, TINY_KEYS, WALL_TIME_FIELDS, run_cli, same_results
+from conftest import REFERENCE, SAME_BUILD, TINY_KEYS, WALL_TIME_FIELDS, commit, run_cli, same_results
 
 
 def test_run_writes_the_same_bytes_as_the_binary(cli, reference, tiny_toml, tmp_path):
@@ -23,8 +24,10 @@ def test_run_writes_the_same_bytes_as_the_binary(cli, reference, tiny_toml, tmp_
     a = json.loads((out / "summary.json").read_text())
     b = reference.summary
     differ = {k for k in a if a[k] != b[k]}
-    assert differ <= set(WALL_TIME_FIELDS) | ({"git_commit"} if not SAME_BUILD else set()), differ
+    assert differ <= set(WALL_TIME_FIELDS) | {"git_commit"}, differ
     assert b["git_commit"] == silo.git_commit
+    if SAME_BUILD:
+        assert commit(a) == commit(b)
 
 
 def test_a_config_dict_or_file_repeats_the_run(reference, tmp_path):
@@ -91,8 +94,8 @@ def test_configuration_resolves_keys_without_writing(tmp_path):
 
 
 def test_warnings_are_python_warnings():
-    with pytest.warns(silo.SiloWarning, match="more than half the silo"):
-        silo.configuration(outlet=5, width=8)
+    with pytest.warns(silo.SiloWarning, match="rest_energy_per_grain = 1e-13 is below 1e-12"):
+        silo.configuration(**{"protocol.rest_energy_per_grain": 1e-13})
 
 
 def test_progress_is_reported_on_the_calling_thread(tmp_path):
@@ -111,3 +114,16 @@ def test_every_argument_is_documented():
             assert name in doc, f"{f.__name__}: {name} undocumented"
     stub = inspect.getfile(silo).replace("__init__.py", "_native.pyi")
     assert open(stub).read().count("def ") >= 7
+
+
+def test_without_tqdm_the_progress_is_one_line_on_stderr(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)  # import fails
+    bar = silo._Bar(True, "avalanche", "silo run")
+    for done in range(4):
+        bar(done, 3)
+    bar.close()
+    assert capsys.readouterr().err == "".join(f"\rsilo run: {d}/3 avalanches" for d in range(4)) + "\n"
+    quiet = silo._Bar(False, "avalanche", "silo run")
+    quiet(1, 3)
+    quiet.close()
+    assert capsys.readouterr().err == ""
