@@ -1,7 +1,7 @@
 //! Where the kinetic energy E_k of the flowing silo lives: how much is the
 //! mean flow (the pile's descent, the jet at the outlet) and how much the
 //! grains' fluctuations about it, and how much sits near the outlet. E_k of
-//! MODEL.md §5 counts every grain inside the silo, so it carries all of
+//! docs/model.md §5 counts every grain inside the silo, so it carries all of
 //! these; a series' `kinetic_energy` cannot tell them apart.
 //!
 //! ```text
@@ -205,7 +205,7 @@ fn run() -> Result<()> {
     let mut samples: Vec<(u64, Split, Vec<Band>)> = vec![];
     let (mut series, mut weight, mut recorded) = (Split::default(), 0.0, 0);
     let mut profile: Vec<Band> = vec![];
-    // The flow rate Q of MODEL.md §5 over the probe's avalanches.
+    // The flow rate Q of docs/model.md §5 over the probe's avalanches.
     let (mut grains, mut duration) = (0.0, 0.0);
     while recorded < avalanches {
         match replica.advance()? {

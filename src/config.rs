@@ -1,6 +1,6 @@
 //! Every parameter of a series, as read from and written to `config.toml`.
 //!
-//! Defaults are the constants of MODEL.md. Unknown keys are errors. Values
+//! Defaults are the constants of docs/model.md. Unknown keys are errors. Values
 //! that have a schedule (the time step, the settling limit) are optional in
 //! the input and always written out resolved, so `config.toml` in a result
 //! folder repeats the run exactly.
@@ -90,7 +90,7 @@ pub struct ProtocolConfig {
     /// Count each replica's first avalanche (a transient) in the statistics.
     pub include_transient: bool,
     /// Sample the energies of an avalanche (E_k and its parts) every this
-    /// many steps (MODEL.md §5: "every step (or every few)"). The clog
+    /// many steps (docs/model.md §5: "every step (or every few)"). The clog
     /// criterion and passages see every step.
     pub energy_every: u64,
     /// The clog threshold: `"per_grain"` (`E_rest = epsilon N Gamma`) or
@@ -101,7 +101,7 @@ pub struct ProtocolConfig {
     pub removal: Removal,
 }
 
-/// The clog threshold (MODEL.md §4.5, §9).
+/// The clog threshold (docs/model.md §4.5, §9).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RestEnergy {
@@ -119,7 +119,7 @@ pub enum RestEnergy {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Numerics {
-    /// Time step (tau); default from the schedule of MODEL.md §4.
+    /// Time step (tau); default from the schedule of docs/model.md §4.
     pub dt: Option<f64>,
     /// Factor on the scheduled time step, when `dt` is not set (default 1,
     /// at most 1): the one key that shortens the step at every gravity, to
@@ -208,7 +208,7 @@ fn is_one(v: &f64) -> bool {
     *v == 1.0
 }
 
-/// The study's time-step schedule (MODEL.md §4).
+/// The study's time-step schedule (docs/model.md §4).
 pub fn scheduled_dt(gravity: f64) -> f64 {
     if gravity <= 0.002 {
         10.0 * DELTA

@@ -1,4 +1,4 @@
-//! The contact law of MODEL.md §2: a linear spring–dashpot along the normal and
+//! The contact law of docs/model.md §2: a linear spring–dashpot along the normal and
 //! a Cundall–Strack spring with a Coulomb cap along the tangent.
 //!
 //! Conventions (one pair `i`, `j`; `j` may be a fixed grain):
@@ -27,7 +27,7 @@ pub const RADIUS: f64 = 0.5;
 /// Moment of inertia of a uniform disk of unit mass and diameter: `m d^2 / 8`.
 pub const INERTIA: f64 = 0.125;
 
-/// How the dashpot coefficients are read (MODEL.md §2).
+/// How the dashpot coefficients are read (docs/model.md §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Damping {
@@ -44,11 +44,11 @@ pub enum Damping {
 #[serde(rename_all = "snake_case")]
 pub enum SlidingSpring {
     /// Default. The spring is truncated to the limit when it alone exceeds it
-    /// (`k_t |zeta| = mu |F_n|`, MODEL.md's rule), and otherwise keeps its
+    /// (`k_t |zeta| = mu |F_n|`, docs/model.md's rule), and otherwise keeps its
     /// elongation: when the dashpot is what exceeds the limit, the spring is
     /// not stretched up to it. Energy never grows (docs/physics.md).
     Capped,
-    /// MODEL.md read literally: on every sliding step the spring alone is set
+    /// docs/model.md read literally: on every sliding step the spring alone is set
     /// to the limit. When the dashpot alone exceeds the limit (the onset of a
     /// fast grazing contact) this stretches the spring by fiat and stores
     /// energy no force paid for.
@@ -57,7 +57,7 @@ pub enum SlidingSpring {
     SpringPlusDashpot,
 }
 
-/// In which units the contact constants are fixed (MODEL.md §9): each of
+/// In which units the contact constants are fixed (docs/model.md §9): each of
 /// `k` (m g/d) and `gamma` (m sqrt(g/d)) may be read in the reference `g` or
 /// in the actual gravity `Gamma g`. In units of `d`, `m` and `Gamma g` the
 /// model depends on `Gamma` only through the softness `k_n d / (m Gamma g)`
@@ -66,7 +66,7 @@ pub enum SlidingSpring {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Scaling {
-    /// Default (MODEL.md §1): `k` and `gamma` are fixed in units of the
+    /// Default (docs/model.md §1): `k` and `gamma` are fixed in units of the
     /// reference `g`, so a contact gets softer relative to a grain's weight as
     /// `Gamma` grows (softness `1e5 / Gamma`); the restitution is constant.
     Reference,
@@ -121,7 +121,7 @@ impl Scaling {
 pub struct ContactLaw {
     /// Normal stiffness `k_n` (m g / d).
     pub kn: f64,
-    /// Tangential stiffness `k_t` (m g / d); MODEL.md: `2/7 k_n`.
+    /// Tangential stiffness `k_t` (m g / d); docs/model.md: `2/7 k_n`.
     pub kt: f64,
     /// Normal damping `gamma_n` (m sqrt(g/d)).
     pub gamma_n: f64,
@@ -223,7 +223,7 @@ impl ContactLaw {
     }
 
     /// Grain–grain contact time `t_c`, the shortest of the model: it bounds
-    /// the time step (MODEL.md §4). `None` when the contact is over-damped.
+    /// the time step (docs/model.md §4). `None` when the contact is over-damped.
     pub fn contact_time(&self) -> Option<f64> {
         self.head_on(GRAIN_GRAIN_REDUCED_MASS).map(|(_, tc)| tc)
     }

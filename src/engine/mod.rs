@@ -641,7 +641,7 @@ fn wall_friction(
     }
 }
 
-/// Normal force of the walls: spring–dashpot, no history (MODEL.md §3).
+/// Normal force of the walls: spring–dashpot, no history (docs/model.md §3).
 #[inline(always)]
 fn wall_forces(
     law: &PairLaw,

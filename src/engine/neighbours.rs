@@ -203,7 +203,7 @@ impl NeighbourList {
     }
 
     /// Forget every contact history of mobile grain `g` (it was relocated or
-    /// removed, MODEL.md §4.8).
+    /// removed, docs/model.md §4.8).
     pub fn forget(&mut self, g: usize) {
         let g = g as u32;
         for p in self.pairs.iter_mut().filter(|p| p.i == g || p.j == g) {

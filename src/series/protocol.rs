@@ -1,4 +1,4 @@
-//! The clogging protocol of one silo (MODEL.md §4) as an explicit state
+//! The clogging protocol of one silo (docs/model.md §4) as an explicit state
 //! machine:
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! The arch that blocks the outlet (MODEL.md §4.6).
+//! The arch that blocks the outlet (docs/model.md §4.6).
 //!
 //! The pile's contact network is one connected cluster, so "a chain that
 //! spans the outlet" does not single out the arch. The blocking arch is the
@@ -109,7 +109,7 @@ fn walk(
 }
 
 /// Which three grains of the blocking arch are removed to restart the flow
-/// (MODEL.md §4.6, §9). An arch of three or fewer is removed whole.
+/// (docs/model.md §4.6, §9). An arch of three or fewer is removed whole.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Removal {

@@ -1,4 +1,4 @@
-//! The silo of MODEL.md §3 on top of the engine: the walls, the rough base of
+//! The silo of docs/model.md §3 on top of the engine: the walls, the rough base of
 //! fixed grains with its outlet and plug, the random fill, passages through
 //! the outlet, relocation of passed grains onto the pile, and the blocking
 //! arch.
@@ -11,11 +11,11 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-/// What the outlet width `D` measures (MODEL.md §9).
+/// What the outlet width `D` measures (docs/model.md §9).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OutletConvention {
-    /// Default (MODEL.md §3): `D` is the free span between the rim grains'
+    /// Default (docs/model.md §3): `D` is the free span between the rim grains'
     /// surfaces; their centres sit at `W/2 +- (D + 1)/2`.
     #[default]
     Gap,
@@ -24,7 +24,7 @@ pub enum OutletConvention {
     Centres,
 }
 
-/// Where a passed or removed grain is put back (MODEL.md §4.4, §9).
+/// Where a passed or removed grain is put back (docs/model.md §4.4, §9).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Reinjection {
@@ -352,7 +352,7 @@ impl Silo {
     }
 
     /// Place `n` grains at random, without overlap, at rest, in a region above
-    /// the base whose area fraction is `packing` (MODEL.md §4.1).
+    /// the base whose area fraction is `packing` (docs/model.md §4.1).
     pub fn fill(
         &self,
         st: &mut SiloState,
@@ -527,7 +527,7 @@ impl Silo {
     }
 
     /// Relocate grain `g` at rest at a random `x` where it overlaps nothing:
-    /// about one gap above the pile's surface (MODEL.md §4.4), or at the
+    /// about one gap above the pile's surface (docs/model.md §4.4), or at the
     /// release height of [`Reinjection::Top`].
     pub fn relocate_on_top(
         &self,

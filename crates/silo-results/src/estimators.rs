@@ -1,4 +1,4 @@
-//! The estimators of a series (MODEL.md §5), one set for the simulator's
+//! The estimators of a series (docs/model.md §5), one set for the simulator's
 //! `summary.json` and for `silo analyze`: the mean size and its standard
 //! error, ratio estimators (the flow rate `Q`, duration-weighted energies)
 //! with their errors, the size histogram and the test of the exponential law.
@@ -55,7 +55,7 @@ pub fn ratio_estimate(x: &[f64], y: &[f64]) -> Option<Ratio> {
 }
 
 /// Flow rate `Q = sum(s - 1) / sum(T)` over the avalanches with `s >= 2`
-/// (MODEL.md §5): the first grain of an avalanche starts the clock, so an
+/// (docs/model.md §5): the first grain of an avalanche starts the clock, so an
 /// avalanche of `s` grains has `s - 1` passages in its duration.
 pub fn flow_rate(sizes: &[u64], durations: &[Option<f64>]) -> Option<Ratio> {
     let (x, y): (Vec<f64>, Vec<f64>) = sizes

@@ -87,7 +87,7 @@ pub struct ContactAtGravity {
     pub step_time: f64,
 }
 
-/// The statistics of a series, as `summary.json` gives them (MODEL.md §5).
+/// The statistics of a series, as `summary.json` gives them (docs/model.md §5).
 /// `NaN` (written `null`) where a quantity is not defined.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SeriesStats {

@@ -1,4 +1,4 @@
-//! Laboratory units: `d = 1 mm`, `g = 9.81 m/s^2` (MODEL.md §1). Simulations
+//! Laboratory units: `d = 1 mm`, `g = 9.81 m/s^2` (docs/model.md §1). Simulations
 //! work in `d`, `m`, `tau = sqrt(d/g)`; these convert for the files and
 //! figures that speak seconds and mm^2/s^2.
 
