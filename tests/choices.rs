@@ -160,15 +160,34 @@ fn top_reinjection_releases_grains_at_a_fixed_height_above_the_settled_pile() {
         );
         assert_eq!(r.state.silo.world.vel[g], [0.0, 0.0]);
     }
-    // The surface rule puts a grain about one gap above the local surface.
+    // The surface rule puts a grain one gap above the local surface (the
+    // highest top of the pile's other grains within a diameter of its x,
+    // the base's top where there is none), or a diameter higher per lift:
+    // never lower, and below the settled top plus a gap.
     let mut s = opened(&small_config(60));
-    s.silo
-        .relocate_on_top(&mut s.state.silo, 17, s.state.settled_top, &mut rng);
-    let y = s.state.silo.world.pos[17][1];
-    assert!(
-        y < top + c.silo.reinjection_gap + 1.0 + 1e-9,
-        "y = {y}, top = {top}"
-    );
+    let gap = c.silo.reinjection_gap;
+    for g in [17, 3, 51] {
+        s.silo
+            .relocate_on_top(&mut s.state.silo, g, s.state.settled_top, &mut rng);
+        let st = &s.state.silo;
+        let [x, y] = st.world.pos[g];
+        let surface = st
+            .world
+            .pos
+            .iter()
+            .enumerate()
+            .filter(|&(k, p)| {
+                k != g && !st.in_flight[k] && p[1] > 0.0 && (p[0] - x).abs() < 2.0 * RADIUS
+            })
+            .map(|(_, p)| p[1] + RADIUS)
+            .fold(RADIUS, f64::max);
+        let lifts = (y - (surface + gap + RADIUS)) / (2.0 * RADIUS);
+        assert!(
+            lifts > -1e-9 && (lifts - lifts.round()).abs() < 1e-9,
+            "grain {g}: y = {y}, the surface at x = {x} is {surface}"
+        );
+        assert!(y < top + gap + 1.0 + 1e-9, "y = {y}, top = {top}");
+    }
 }
 
 /// A tiny series' avalanches.csv under `cfg`.
@@ -469,14 +488,32 @@ fn wall_shares_at_clogs(wall_friction: f64, clogs: usize) -> Vec<f64> {
 
 /// After a flow, a clogged pile between smooth walls rests wholly on the
 /// fixed grains (the arch's feet included); frictional walls, slid along,
-/// hold a part of it, of either sign (pushed up by the flow, pulled down
-/// by the rebound as it stops).
+/// hold a part of it. In this short pile (about 7 d high, 8 wide) that
+/// part changes sign from clog to clog (pushed up by the flow, pulled down
+/// by the rebound as it stops: a spring displacement of `mu F_n / k_t`
+/// reverses it, docs/sensitivity.md "The walls at the clog"), so what
+/// friction gives is its size: measured, an rms share of 5.6 % over the
+/// first 8 clogs (0.4 % to 9.5 %, 5 of them beyond the smooth walls'
+/// largest), against under 1.5 % at every clog between smooth walls.
 #[test]
 fn a_clogged_pile_rests_on_the_bottom_between_smooth_walls_and_partly_on_frictional_ones() {
+    let rms = |s: &[f64]| (s.iter().map(|x| x * x).sum::<f64>() / s.len() as f64).sqrt();
     let smooth = wall_shares_at_clogs(0.0, 8);
     assert!(smooth.iter().all(|s| s.abs() < 0.015), "{smooth:?}");
     let rough = wall_shares_at_clogs(0.5, 8);
-    assert!(rough.iter().any(|s| s.abs() > 0.02), "{rough:?}");
+    assert!(rms(&rough) > 0.03, "rms {}: {rough:?}", rms(&rough));
+    assert!(
+        rms(&rough) > 4.0 * rms(&smooth),
+        "{rough:?} against {smooth:?}"
+    );
+    assert!(
+        rough.iter().filter(|s| s.abs() > 0.015).count() >= 4,
+        "{rough:?}"
+    );
+    // Never more than Janssen's walls fully mobilised in either direction
+    // carry: 1 - (lambda / H)(1 - exp(-H / lambda)) with lambda = W / (2 K
+    // mu_w) = 16 d (K = 0.5), H = 7 d: 19 %.
+    assert!(rough.iter().all(|s| s.abs() < 0.19), "{rough:?}");
 }
 
 #[test]

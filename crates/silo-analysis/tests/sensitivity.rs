@@ -180,24 +180,27 @@ fn a_variant_with_larger_sizes_moves_ln_s_and_its_slope() {
     .unwrap();
     assert_eq!(c.value, own.limits[0].fit_gamma.map(|f| f.b));
 
-    // The variant that changes nothing: within noise, with a count of
-    // avalanches that would resolve what it shows.
-    for q in ["<s>", "Q", "E_k", "slope"] {
-        for c in rows(&r, NULL, q) {
+    // The variant that changes nothing (its series drawn from the
+    // baseline's own distributions): every quantity within noise, with a
+    // count of avalanches that would resolve what it shows.
+    for q in ["<s>", "Q", "E_k", "slope", "<s0>"] {
+        let compared = rows(&r, NULL, q);
+        assert!(!compared.is_empty(), "{q}: not compared");
+        for c in compared {
             let z = c.z.unwrap();
-            if z.abs() <= MOVES_SE {
-                assert_eq!(c.verdict, Verdict::WithinNoise, "{q}");
-                let need = c.avalanches_to_resolve.unwrap();
-                assert!(need > c.n.unwrap(), "{q}: {need} > n");
-                // Errors shrink as 1/sqrt(n): z grows as sqrt(n'/n).
-                let z_then = z.abs() * (need / c.n.unwrap()).sqrt();
-                assert!(
-                    (MOVES_SE - 1e-9..MOVES_SE * 1.01).contains(&z_then),
-                    "{q}: {z_then}"
-                );
-            } else {
-                assert_eq!(c.verdict, Verdict::Moves);
-            }
+            assert!(
+                z.abs() <= MOVES_SE,
+                "{q}: z = {z} for a variant that changes nothing"
+            );
+            assert_eq!(c.verdict, Verdict::WithinNoise, "{q}");
+            let need = c.avalanches_to_resolve.unwrap();
+            assert!(need > c.n.unwrap(), "{q}: {need} > n");
+            // Errors shrink as 1/sqrt(n): z grows as sqrt(n'/n).
+            let z_then = z.abs() * (need / c.n.unwrap()).sqrt();
+            assert!(
+                (MOVES_SE - 1e-9..MOVES_SE * 1.01).contains(&z_then),
+                "{q}: {z_then}"
+            );
         }
     }
     // Q and E_k follow the same law in every variant.
