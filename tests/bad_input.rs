@@ -125,3 +125,39 @@ fn a_large_time_step_is_accepted_with_a_warning_that_gives_t_c() {
     );
     assert!(ok, "{err}");
 }
+
+/// A `summary.json` is an object with named fields: an array (which serde
+/// would read field by field, `[1, 2, 3]` as D = 1, Gamma = 2), or any
+/// other JSON value, is refused naming the file, and no analysis is claimed.
+#[test]
+fn a_summary_that_is_not_an_object_is_refused_naming_the_file() {
+    for (text, kind) in [
+        ("[1, 2, 3]", "an array"),
+        ("[3.0, 1.0]", "an array"),
+        ("null", "null"),
+        ("3", "a number"),
+        ("\"D3_G1\"", "a string"),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let series = tmp.path().join("series/D3_G1");
+        std::fs::create_dir_all(&series).unwrap();
+        std::fs::write(series.join("summary.json"), text).unwrap();
+        std::fs::write(
+            series.join("avalanches.csv"),
+            "size,transient\n10,false\n12,false\n",
+        )
+        .unwrap();
+        let (ok, err) = silo(&["analyze", tmp.path().to_str().unwrap()]);
+        assert!(!ok, "{text}: analysed: {err}");
+        let file = series.join("summary.json");
+        assert!(
+            err.contains(&format!(
+                "{} is not a summary: it holds {kind}",
+                file.display()
+            )),
+            "{text}: {err}"
+        );
+        assert!(err.contains("no usable series"), "{text}: {err}");
+        assert!(!tmp.path().join("analysis/report.html").exists(), "{text}");
+    }
+}

@@ -173,11 +173,30 @@ pub struct Brief {
 }
 
 impl Brief {
-    /// Parse a `summary.json` file.
+    /// Parse a `summary.json` file: a JSON object with named fields.
+    /// Anything else is refused, naming the file (serde would otherwise read
+    /// the struct's fields from an array by position: `[1, 2, 3]` as outlet
+    /// 1, gravity 2).
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        serde_json::from_str(&text)
+        let value: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not valid JSON", path.display()))?;
+        let kind = match &value {
+            serde_json::Value::Object(_) => None,
+            serde_json::Value::Array(_) => Some("an array"),
+            serde_json::Value::String(_) => Some("a string"),
+            serde_json::Value::Number(_) => Some("a number"),
+            serde_json::Value::Bool(_) => Some("a boolean"),
+            serde_json::Value::Null => Some("null"),
+        };
+        if let Some(kind) = kind {
+            anyhow::bail!(
+                "{} is not a summary: it holds {kind}, not an object with named fields",
+                path.display()
+            );
+        }
+        serde_json::from_value(value)
             .with_context(|| format!("{} is not a valid summary object", path.display()))
     }
 }
