@@ -1,7 +1,8 @@
 //! The golden series: a fixed small series whose `avalanches.csv` is pinned
 //! byte for byte. Any change to the engine, the silo, the protocol or the
 //! records that moves one bit of a trajectory fails here; such a change must
-//! be deliberate, bump the version (checkpoints of the old one are refused)
+//! be deliberate, bump the version and empty `SAME_TRAJECTORIES` in
+//! `src/series/checkpoint.rs` (checkpoints of the old one are then refused)
 //! and re-pin the file with
 //! `silo run --config tests/golden/tiny.toml --out DIR && cp DIR/avalanches.csv tests/golden/`.
 

@@ -103,6 +103,16 @@ pub struct Loaded {
     pub unverified: Option<String>,
 }
 
+/// Earlier versions whose trajectories are this version's, bit for bit, and
+/// whose checkpoint layouts this version reads: their checkpoints resume.
+/// A version that changes one bit of a trajectory leaves this list empty.
+pub const SAME_TRAJECTORIES: &[&str] = &["0.2.0"];
+
+/// A checkpoint written by silo `v` can be resumed by this version.
+fn resumes(v: &str) -> bool {
+    v == PROVENANCE.version || SAME_TRAJECTORIES.contains(&v)
+}
+
 /// The last checkpoint of a replica, if any. Refuses a damaged checkpoint
 /// (checksum mismatch, undecodable), one of another version or layout, and
 /// one of another configuration (compared by value: the checkpoint's
@@ -159,7 +169,7 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
     };
     let (ck, unverified) = match head {
         Some((FORMAT, v)) if intact => {
-            if v != version {
+            if !resumes(&v) {
                 return Err(other_version(FORMAT, &v));
             }
             (decode(&bytes[..bytes.len() - CHECKSUM_BYTES])?, None)
@@ -172,10 +182,10 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
                 "its format number was changed from {FORMAT}; the rest is intact"
             )))
         }
-        Some((FORMAT_UNCHECKED, v)) if v == version => {
+        Some((FORMAT_UNCHECKED, v)) if resumes(&v) => {
             (decode(&bytes)?, Some(unverified(FORMAT_UNCHECKED)))
         }
-        Some((FORMAT_UNCHECKED_V2, v)) if v == version => {
+        Some((FORMAT_UNCHECKED_V2, v)) if resumes(&v) => {
             let old: Checkpoint<legacy::V2State> = bincode::deserialize(&bytes)
                 .map_err(|e| damaged(&format!("cannot decode it: {e}")))?;
             (
@@ -183,7 +193,7 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
                 Some(unverified(FORMAT_UNCHECKED_V2)),
             )
         }
-        Some((FORMAT_UNCHECKED_V1, v)) if v == version => {
+        Some((FORMAT_UNCHECKED_V1, v)) if resumes(&v) => {
             let old: Checkpoint<legacy::V1State> = bincode::deserialize(&bytes)
                 .map_err(|e| damaged(&format!("cannot decode it: {e}")))?;
             let settling = matches!(old.state.phase, legacy::V1Phase::Settling { .. });
@@ -212,7 +222,7 @@ pub fn load(dir: &Path, cfg: &Config, replica: u32) -> Result<Option<Loaded>> {
                     "its header names checkpoint format {format}, which no silo writes"
                 )));
             }
-            if v != version {
+            if !resumes(&v) {
                 return Err(other_version(format, &v));
             }
             bail!(
