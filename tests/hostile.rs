@@ -808,6 +808,50 @@ fn an_avalanche_that_never_clogs_stops_at_its_limit_in_simulated_time() {
     assert!(!out.join("summary.json").exists());
 }
 
+/// A run whose avalanche goes on and on says so early, on stderr, with or
+/// without a progress bar: once the avalanche has let ten times the silo's
+/// grains through, long before `protocol.avalanche_max_tau` stops it.
+#[test]
+fn an_avalanche_that_recycles_the_silo_ten_times_is_warned_of_before_its_limit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("wide.toml");
+    std::fs::write(
+        &cfg,
+        "avalanches = 2\n[silo]\nwidth = 12.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 100.0\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("r");
+    let o = run_ok(tmp.path(), &run_args(&cfg, &out, &[]));
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+    let warning = o
+        .stderr
+        .lines()
+        .position(|l| {
+            l.starts_with("warning: replica 0: the avalanche that started at")
+                && l.contains("without clogging, 10 times the silo's 60")
+                && l.contains("it may never clog")
+                && l.contains("protocol.avalanche_max_tau = 1.000e2 tau")
+        })
+        .unwrap_or_else(|| panic!("no warning of the long avalanche:\n{}", o.stderr));
+    let limit = o
+        .stderr
+        .lines()
+        .position(|l| l.contains("has not clogged after protocol.avalanche_max_tau"))
+        .unwrap_or_else(|| panic!("{}", o.stderr));
+    assert!(warning < limit, "{}", o.stderr);
+    assert_eq!(
+        o.stderr.matches("may never clog").count(),
+        1,
+        "once per replica: {}",
+        o.stderr
+    );
+    // A series that clogs as it should is not warned of.
+    let (cfg, full) = (tiny_config(tmp.path()), tmp.path().join("tiny"));
+    let o = run_ok(tmp.path(), &run_args(&cfg, &full, &[]));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(!o.stderr.contains("may never clog"), "{}", o.stderr);
+}
+
 #[test]
 fn the_analysis_of_an_absurd_but_exact_size_ends() {
     let tmp = tempfile::tempdir().unwrap();

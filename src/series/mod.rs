@@ -194,6 +194,7 @@ pub fn run_series_with(
                     totals: &totals,
                     on_avalanche,
                     last: (replica.state.silo.world.steps, replica.state.total_passages),
+                    warned: false,
                 })];
                 for make in extra {
                     more.push(make(out, &replica)?);

@@ -6,12 +6,13 @@
 
 use crate::config::Config;
 use crate::series::checkpoint;
-use crate::series::protocol::{Event, Replica};
+use crate::series::protocol::{Event, Phase, Replica};
 use crate::series::records::AvalancheLog;
 use anyhow::Result;
 use indicatif::ProgressBar;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// How often an output is called: at every `steps`-th step, at every
@@ -107,13 +108,20 @@ impl Output for Checkpoints<'_> {
 
 /// The series' progress: the bar (shared by the replicas) moves at each
 /// avalanche that counts, and its message gives the grains passed and the
-/// time simulated, summed over the replicas; `on_avalanche` is told too.
+/// time simulated, summed over the replicas, and the longest avalanche under
+/// way (its grains and simulated time); `on_avalanche` is told too. An
+/// avalanche that lets [`LONG_AVALANCHE`] times the silo's grains through
+/// without clogging is warned of on stderr, progress bar or not (once per
+/// replica): such a run may never clog, and would otherwise say nothing
+/// until `protocol.avalanche_max_tau`.
 pub struct Progress<'a> {
     pub bar: ProgressBar,
     pub totals: &'a ProgressTotals,
     pub on_avalanche: &'a (dyn Fn() + Sync),
     /// This replica's steps and passages at the last report.
     pub last: (u64, u64),
+    /// This replica has been warned of an avalanche that may never clog.
+    pub warned: bool,
 }
 
 /// Sums over the replicas for the progress message.
@@ -123,6 +131,41 @@ pub struct ProgressTotals {
     pub steps: AtomicU64,
     /// Simulated time per step, over the replicas: `dt / replicas`.
     pub tau_per_step: f64,
+    /// Each replica's avalanche under way, by index: grains passed and
+    /// simulated time (tau); `None` while it settles or once it is done.
+    pub under_way: Mutex<Vec<Option<(u64, f64)>>>,
+}
+
+/// An avalanche that has let this many times the silo's grains through
+/// without clogging is warned of: each grain has been recycled ten times,
+/// ten times more than an avalanche of the study's outlets needs.
+pub const LONG_AVALANCHE: u64 = 10;
+
+/// The progress message: `passed` grains and `tau` simulated over the
+/// replicas, and the longest avalanche under way (grains, tau), if any.
+pub fn progress_message(passed: u64, tau: f64, under_way: Option<(u64, f64)>) -> String {
+    let mut m = format!("{passed} grains passed, {tau:.0} tau simulated");
+    if let Some((size, t)) = under_way {
+        m += &format!("; avalanche under way: {size} grains in {t:.0} tau");
+    }
+    m
+}
+
+/// The warning of an avalanche of replica `replica` that started at
+/// `start` tau and has let `size` grains through in `tau` without
+/// clogging, in a silo of `grains` grains that gives up after `max_tau`.
+pub fn long_avalanche_warning(
+    replica: u32,
+    start: f64,
+    size: u64,
+    tau: f64,
+    grains: usize,
+    max_tau: f64,
+) -> String {
+    format!(
+        "replica {replica}: the avalanche that started at t = {start:.1} tau has let {size} grains through in {tau:.0} tau without clogging, {} times the silo's {grains}: it may never clog (the outlet may be too wide, or the silo never quiet: with silo.reinjection = \"top\", grains released above a shallow pile keep landing on it and breaking its arches); the run gives up on it at protocol.avalanche_max_tau = {max_tau:.3e} tau (warned once per replica)",
+        size / grains.max(1) as u64
+    )
 }
 
 /// Steps between two progress messages (and the run's periodic checks).
@@ -149,11 +192,59 @@ impl Output for Progress<'_> {
         t.steps.fetch_add(steps - self.last.0, Ordering::Relaxed);
         t.passed.fetch_add(passed - self.last.1, Ordering::Relaxed);
         self.last = (steps, passed);
-        self.bar.set_message(format!(
-            "{} grains passed, {:.0} tau simulated",
+        let dt = r.silo.params.dt;
+        let flow = match &r.state.phase {
+            Phase::Flowing(f) => Some(f),
+            _ => None,
+        };
+        let now = flow.map(|f| (f.passages, (steps - f.start_step) as f64 * dt));
+        let longest = {
+            let mut under_way = t.under_way.lock().unwrap_or_else(|e| e.into_inner());
+            let k = r.index() as usize;
+            if under_way.len() <= k {
+                under_way.resize(k + 1, None);
+            }
+            under_way[k] = now;
+            under_way.iter().flatten().copied().max_by_key(|a| a.0)
+        };
+        self.bar.set_message(progress_message(
             t.passed.load(Ordering::Relaxed),
-            t.steps.load(Ordering::Relaxed) as f64 * t.tau_per_step
+            t.steps.load(Ordering::Relaxed) as f64 * t.tau_per_step,
+            longest,
         ));
+        let grains = r.params.grains;
+        if let (Some(f), Some((size, tau))) = (flow, now) {
+            if !self.warned && size >= LONG_AVALANCHE * grains as u64 {
+                self.warned = true;
+                let warning = long_avalanche_warning(
+                    r.index(),
+                    f.start_step as f64 * dt,
+                    size,
+                    tau,
+                    grains,
+                    r.params.flow_max_steps as f64 * dt,
+                );
+                // Printed whether the bar is drawn or hidden.
+                self.bar.suspend(|| eprintln!("warning: {warning}"));
+            }
+        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_message_gives_the_avalanche_under_way() {
+        assert_eq!(
+            progress_message(1234, 56.4, None),
+            "1234 grains passed, 56 tau simulated"
+        );
+        assert_eq!(
+            progress_message(1234, 56.4, Some((800, 301.7))),
+            "1234 grains passed, 56 tau simulated; avalanche under way: 800 grains in 302 tau"
+        );
     }
 }
