@@ -127,3 +127,11 @@ def test_without_tqdm_the_progress_is_one_line_on_stderr(monkeypatch, capsys):
     quiet(1, 3)
     quiet.close()
     assert capsys.readouterr().err == ""
+
+
+def test_the_package_version_is_the_library_s():
+    """The wheel's version (python/Cargo.toml) follows the silo crate's,
+    which summary.json records as `silo_version`."""
+    from importlib.metadata import version
+
+    assert version("silo") == silo.__version__
