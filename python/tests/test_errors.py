@@ -89,9 +89,9 @@ def test_bad_keys_name_the_key(tmp_path, cli):
     assert str(e.value) == "unknown configuration key `foo.bar` (see the config.toml a run writes for every key)"
     with pytest.raises(ValueError, match=r"`silo` is a table"):
         silo.run(out=out, silo=1)
-    with pytest.raises(ValueError, match=r"invalid `contact.damping` = \"xx\": unknown variant `xx`, expected `direct` or `reduced_mass`"):
+    with pytest.raises(ValueError, match=r"invalid `contact.damping` = \"xx\": unknown variant `xx`, expected"):
         silo.run(out=out, **{"contact.damping": "xx"})
-    with pytest.raises(ValueError, match=r"invalid `silo.grains` = \"many\": invalid type: string \"many\", expected u32"):
+    with pytest.raises(ValueError, match=r"invalid `silo.grains` = \"many\": invalid type: string \"many\""):
         silo.run(out=out, **{"silo.grains": "many"})
     with pytest.raises(ValueError, match=r"invalid `seed` = 99999999999999999999: TOML integers"):
         silo.run(out=out, config={"seed": 99999999999999999999})

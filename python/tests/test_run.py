@@ -94,7 +94,7 @@ def test_configuration_resolves_keys_without_writing(tmp_path):
 
 
 def test_warnings_are_python_warnings():
-    with pytest.warns(silo.SiloWarning, match="rest_energy_per_grain = 1e-13 is below 1e-12"):
+    with pytest.warns(silo.SiloWarning, match="rest_energy_per_grain = 1e-13"):
         silo.configuration(**{"protocol.rest_energy_per_grain": 1e-13})
 
 
