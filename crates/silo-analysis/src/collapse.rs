@@ -1,4 +1,4 @@
-//! The collapse test of MODEL.md §6.3: how well the points `<s>/<s0>` fall
+//! The collapse test of docs/model.md §6.3: how well the points `<s>/<s0>` fall
 //! on one curve when plotted against a trial variable `Q* = Gamma^alpha D^beta`
 //! (or `E_k^gamma`).
 

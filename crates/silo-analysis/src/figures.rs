@@ -1,4 +1,4 @@
-//! The figures of MODEL.md §7 (numbers 2 to 13), built from the analysis
+//! The figures of docs/model.md §7 (numbers 2 to 13), built from the analysis
 //! results and drawn by [`crate::plot`] as SVG and PNG.
 //!
 //! One function per figure, named after what it shows; figures that differ
@@ -18,10 +18,10 @@
 mod parts;
 
 use crate::collapse::Scan;
+use crate::findings::AnalysisReport;
 use crate::fit::LinearFit;
 use crate::plot::{write_figure, Figure, Line, Panel, Pt, Series};
 use crate::study::{same, LimitSize};
-use crate::AnalysisReport;
 use anyhow::Result;
 use parts::{
     exp_line, grouped_panel, no_lines, power_line, pts, samples, x_span, Per, Study, D_MINUS_1,
@@ -51,7 +51,7 @@ struct Drawn {
 /// and extrapolated to 0 along.
 #[derive(Debug, Clone, Copy)]
 enum LimitAxis {
-    /// Fig. 2: `Γ^0.5`, the study's limit `<s0>` (MODEL.md §6.1).
+    /// Fig. 2: `Γ^0.5`, the study's limit `<s0>` (docs/model.md §6.1).
     SqrtGravity,
     /// Fig. 3: the flow rate `Q`, the `Q -> 0` extrapolation.
     FlowRate,
@@ -440,7 +440,7 @@ enum ScaledAgainst {
 }
 
 /// Figures 10 to 13: `Q` or `E_k` against `Γ` or `D - 1` (log-log), with
-/// the power law fitted to each group (MODEL.md §6.6).
+/// the power law fitted to each group (docs/model.md §6.6).
 fn power_law_scaling(study: &Study, y: Scaled, x: ScaledAgainst) -> Drawn {
     use Scaled::*;
     use ScaledAgainst::*;

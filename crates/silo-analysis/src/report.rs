@@ -2,12 +2,13 @@
 //! warnings) and the terminal summary.
 
 use crate::figures;
+use crate::findings::AnalysisReport;
 use crate::fit::{ExpLaw, LinearFit};
 use crate::plot::Figure;
 use crate::sensitivity;
 use crate::study;
-use crate::tables::{self, Cell, Table};
-use crate::AnalysisReport;
+use crate::table::{Cell, Table};
+use crate::tables;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::fs;
@@ -342,6 +343,13 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
 }
 
 /// The terminal summary: one line per series, the limits, the exponents.
+impl AnalysisReport {
+    /// A plain-text summary for the terminal.
+    pub fn summary_table(&self) -> String {
+        summary_table(self)
+    }
+}
+
 pub fn summary_table(r: &AnalysisReport) -> String {
     let mut s = String::new();
     if let Some(v) = &r.variant {

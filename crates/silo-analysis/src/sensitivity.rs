@@ -1,5 +1,6 @@
-//! Sensitivity of variants (issue 11 §3): each variant of a sweep compared
-//! with its baseline, point by point and fit by fit, with honest errors.
+//! Sensitivity of variants (the open choices of docs/model.md §9): each
+//! variant of a sweep compared with its baseline, point by point and fit by
+//! fit, with honest errors.
 //!
 //! A sweep with variants keeps each variant's series in
 //! `DIR/series/<variant>/D3_G0.1/`, where `<variant>` is `baseline` or the
@@ -8,7 +9,7 @@
 //! this module then takes, per variant,
 //! - each series' `<s>` ± sem, `Q` and `E_k` with their errors;
 //! - per `D` with at least two `Gamma`, the slope `b` of `ln <s> = a + b
-//!   Gamma^0.5` and `<s0> = exp(a)` (the weighted fit of MODEL.md §6.1);
+//!   Gamma^0.5` and `<s0> = exp(a)` (the weighted fit of docs/model.md §6.1);
 //! - per `Gamma` with at least two `D`, the exponents of `Q` and `E_k`
 //!   against `D - 1` (§6.6);
 //!
@@ -43,9 +44,8 @@ pub use output::{
     baseline_lines, figure, moves_line, pooled_line, summary, table, CHANCE_BEYOND_3SE,
 };
 
-use crate::stats::SettledPile;
-use crate::study::{distinct, same};
-use crate::AnalysisReport;
+use crate::stats::{SeriesResult, SettledPile};
+use crate::study::{distinct, same, LimitSize, ScalingFit};
 use serde::{Deserialize, Serialize};
 
 /// A difference "moves" a quantity beyond this many standard errors.
@@ -287,11 +287,19 @@ pub struct BaselineCheck {
     pub suspect: bool,
 }
 
-/// The numbers of one variant that are compared, taken from its own analysis `r`.
-pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> VariantResult {
+/// The numbers of one variant that are compared, taken from its own
+/// analysis: its series, their limit sizes and their scaling fits (the
+/// report's `series`, `limits` and `scalings`).
+pub fn variant_result(
+    name: &str,
+    report_dir: &str,
+    series: &[SeriesResult],
+    limits: &[LimitSize],
+    scalings: &[ScalingFit],
+) -> VariantResult {
     let (factor, level) = factor_level(name);
-    let series: Vec<PointStats> = r
-        .series
+    let all = series;
+    let series: Vec<PointStats> = all
         .iter()
         .map(|s| PointStats {
             outlet: s.outlet,
@@ -323,8 +331,7 @@ pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> Varia
     };
     let positive =
         |v: Option<f64>, e: Option<f64>| v.is_some_and(|v| v > 0.0) && e.is_some_and(|e| e > 0.0);
-    let slopes = r
-        .limits
+    let slopes = limits
         .iter()
         .filter_map(|l| {
             let f = l.fit_gamma?;
@@ -346,10 +353,9 @@ pub fn variant_result(name: &str, report_dir: &str, r: &AnalysisReport) -> Varia
         .collect();
     let mut exponents = Vec::new();
     for (quantity, relation) in [("Q", "Q vs D-1"), ("E_k", "E_k vs D-1")] {
-        for g in distinct(r.series.iter().map(|s| s.gravity)) {
+        for g in distinct(all.iter().map(|s| s.gravity)) {
             let group = format!("Γ={g}");
-            let Some(law) = r
-                .scalings
+            let Some(law) = scalings
                 .iter()
                 .find(|s| s.relation == relation && s.group == group)
                 .and_then(|s| s.law.map(|l| (s.points, l)))

@@ -1,4 +1,4 @@
-//! Statistics of one series (MODEL.md §5), recomputed from its avalanches.
+//! Statistics of one series (docs/model.md §5), recomputed from its avalanches.
 
 //!
 //! The estimators themselves are those of `silo_results::estimators`, the

@@ -1,10 +1,10 @@
-//! The cross-series analysis of MODEL.md §6: limit sizes, arch-breaking
+//! The cross-series analysis of docs/model.md §6: limit sizes, arch-breaking
 //! probability, the `<s>(D)` fits, flow and energy scalings, collapse scans.
 
 use crate::collapse::{self, Binning, Scan};
 use crate::fit::{self, ExpLaw, LinearFit, PowerLaw};
+use crate::options::{AnalysisOptions, LimitMethod};
 use crate::stats::SeriesResult;
-use crate::{AnalysisOptions, LimitMethod};
 use serde::{Deserialize, Serialize};
 
 /// Two parameter values are the same grid point (they come from JSON, so

@@ -2,11 +2,11 @@
 //! gravity, the columns they plot (with errors), panels of one point
 //! series per group, and the fitted lines drawn over them.
 
+use crate::findings::AnalysisReport;
 use crate::fit::ExpLaw;
 use crate::plot::{Line, Panel, Pt, Series};
 use crate::stats::SeriesResult;
 use crate::study::{distinct, same};
-use crate::AnalysisReport;
 
 /// `n` points evenly spaced over `[a, b]`.
 pub fn samples(a: f64, b: f64, n: usize) -> Vec<f64> {

@@ -17,7 +17,7 @@ use super::{settings, PointStats, SlopeFit, VariantResult};
 use crate::plot::{Figure, Panel, Pt, Series};
 use crate::stats::SettledPile;
 use crate::study::{fmt_point, same};
-use crate::tables::{num, Cell, Table};
+use crate::table::{num, Cell, Table};
 use serde::{Deserialize, Serialize};
 
 /// A curve needs this many values of its key (two are a difference, which

@@ -4,7 +4,7 @@
 use super::{Comparison, Scale, Sensitivity, VariantResult, Verdict, MOVES_SE, SUSPECT_P};
 use crate::plot::{Figure, Panel, Pt, Series};
 use crate::study::{distinct, fmt_point, same, same_at};
-use crate::tables::{num, Cell, Table};
+use crate::table::{num, Cell, Table};
 use std::fmt::Write as _;
 
 /// `sensitivity.csv` / `.json`'s rows.
