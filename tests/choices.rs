@@ -1,4 +1,4 @@
-//! The open modelling choices of MODEL.md §9, each tested against the
+//! The open modelling choices of docs/model.md §9, each tested against the
 //! physics it stands for, so that a choice ignored or wired wrong fails:
 //! stiffness relative to weight, the outlet convention, reinjection from a
 //! height, which arch grains are removed, the clog threshold read as "the

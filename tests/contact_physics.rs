@@ -1,4 +1,4 @@
-//! The contact law against analytic two-body physics (MODEL.md §2).
+//! The contact law against analytic two-body physics (docs/model.md §2).
 
 use silo::engine::contact::{spring_energy, ContactLaw, INERTIA};
 use silo::engine::{step, Params, Scratch, Walls, World};
@@ -72,7 +72,7 @@ fn head_on_grain_fixed_matches_analytic_restitution_and_contact_time() {
 
 #[test]
 fn restitution_at_1e5_dt_is_within_one_percent() {
-    // The bound: a step of 1e-5 already resolves the collision.
+    // A step of 1e-5 already resolves the collision to this bound.
     let (e0, tc0) = ContactLaw::default().head_on(0.5).unwrap();
     let (e, tc) = head_on(false, 1e-5);
     assert!((e - e0).abs() / e0 < 0.01, "e = {e}, analytic {e0}");

@@ -288,10 +288,10 @@ fn an_interrupted_series_continues_from_its_checkpoints() {
         std::fs::read(folder.join("avalanches.csv")).unwrap(),
         std::fs::read(shared().join(&spec.folder).join("avalanches.csv")).unwrap()
     );
-    // Two sessions wrote it: the interrupted one and the one that continued.
-    let sessions: Vec<serde_json::Value> =
+    // Two runs wrote it: the interrupted one and the one that continued.
+    let runs: Vec<serde_json::Value> =
         serde_json::from_slice(&std::fs::read(folder.join("provenance.json")).unwrap()).unwrap();
-    assert_eq!(sessions.len(), 2, "continued, not started over");
+    assert_eq!(runs.len(), 2, "continued, not started over");
 }
 
 /// Regression: a resumed sweep started new series first (slowest first)

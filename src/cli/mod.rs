@@ -32,7 +32,7 @@ pub struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run one clogging series (MODEL.md §4) and write its results.
+    /// Run one clogging series (docs/model.md §4) and write its results.
     Run(run::RunArgs),
     /// The standard benchmark: grain-steps per second while discharging at
     /// D = 5, Gamma = 1 (630 grains, dt = 1e-4), in the rest phase, and

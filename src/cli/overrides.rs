@@ -32,7 +32,7 @@ pub struct Overrides {
     /// Silo width W [default: 18].
     #[arg(long, allow_negative_numbers = true)]
     pub width: Option<f64>,
-    /// Time step (tau) [default: the schedule of MODEL.md §4].
+    /// Time step (tau) [default: the schedule of docs/model.md §4].
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
 }

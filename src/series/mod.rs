@@ -219,7 +219,7 @@ pub fn run_series_with(
         return Err(replicas.swap_remove(e).err().expect("an error"));
     }
     let replicas = replicas.into_iter().collect::<Result<Vec<_>, _>>()?;
-    // Wall time of the series: this session plus the longest earlier one.
+    // Wall time of the series: this run plus the longest earlier one.
     let before = replicas.iter().map(|r| r.1).fold(0.0, f64::max);
     let replicas: Vec<Replica> = replicas.into_iter().map(|r| r.0).collect();
     let wall = before + started.elapsed().as_secs_f64();

@@ -75,8 +75,8 @@ pub struct Checkpoints<'a> {
     pub dir: &'a Path,
     pub cfg: &'a Config,
     pub every_s: f64,
-    /// Wall time spent on the replica in earlier sessions, and this
-    /// session's start (checkpoints carry the total).
+    /// Wall time spent on the replica in earlier runs of it, and this
+    /// run's start (checkpoints carry the total).
     pub wall_before: f64,
     pub started: Instant,
 }

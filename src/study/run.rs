@@ -28,7 +28,7 @@ pub struct SweepOptions {
     /// Draw a progress bar when stderr is a terminal.
     pub progress: bool,
     /// Start the series in plan order (variant by variant) instead of the
-    /// slowest first: a campaign that spans sessions then finishes whole
+    /// slowest first: a campaign that spans several invocations then finishes whole
     /// variants early. Changes no result.
     pub in_plan_order: bool,
     /// Variants (`silo.grains=315`), series (`silo.grains=315/D3_G3`, as

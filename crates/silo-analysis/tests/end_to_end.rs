@@ -303,13 +303,14 @@ fn options_change_the_analysis() {
 }
 
 /// Not a check: writes a demo sweep (4 outlets x 6 gravities) and its
-/// analysis to `$SILO_ANALYSIS_DEMO` (default /tmp/silo_analysis_demo), to
+/// analysis to `$SILO_ANALYSIS_DEMO` (default `silo_analysis_demo` in the temporary directory), to
 /// look at the figures and the report. Run with `--ignored`.
 #[test]
 #[ignore]
 fn demo_sweep() {
-    let dir =
-        std::env::var("SILO_ANALYSIS_DEMO").unwrap_or_else(|_| "/tmp/silo_analysis_demo".into());
+    let dir = std::env::var_os("SILO_ANALYSIS_DEMO")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("silo_analysis_demo"));
     let dir = Path::new(&dir);
     let _ = fs::remove_dir_all(dir);
     common::write_sweep(

@@ -1,4 +1,4 @@
-//! Per-series estimators (MODEL.md §5) on data with a known answer.
+//! Per-series estimators (docs/model.md §5) on data with a known answer.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Cross-series estimators (MODEL.md §6) on synthetic data with a known answer.
+//! Cross-series estimators (docs/model.md §6) on synthetic data with a known answer.
 
 mod common;
 

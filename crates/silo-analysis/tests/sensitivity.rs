@@ -579,12 +579,13 @@ fn variant_names_parse_into_factor_and_level() {
 /// Not a check: writes a demo sweep with variants (baseline, a variant with
 /// larger sizes and a steeper slope, one that changes nothing; D = 3 and
 /// 3.5) and its analysis to `$SILO_SENSITIVITY_DEMO` (default
-/// /tmp/silo_sensitivity_demo). Run with `--ignored`.
+/// `silo_sensitivity_demo` in the temporary directory). Run with `--ignored`.
 #[test]
 #[ignore]
 fn demo_variants() {
-    let dir = std::env::var("SILO_SENSITIVITY_DEMO")
-        .unwrap_or_else(|_| "/tmp/silo_sensitivity_demo".into());
+    let dir = std::env::var_os("SILO_SENSITIVITY_DEMO")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("silo_sensitivity_demo"));
     let dir = Path::new(&dir);
     let _ = fs::remove_dir_all(dir);
     write_three_variants(dir, 300);

@@ -30,8 +30,8 @@ pub struct Provenance {
     pub commit: &'static str,
 }
 
-/// Append this session to `provenance.json` in `dir` (a list, one entry
-/// per session: version, commit, command line, start time).
+/// Append this run to `provenance.json` in `dir` (a list, one entry
+/// per run: version, commit, command line, start time).
 pub fn append_provenance(dir: &Path, who: Provenance) -> Result<()> {
     let path = dir.join(crate::layout::PROVENANCE_FILE);
     let mut runs: Vec<serde_json::Value> = std::fs::read(&path)

@@ -4,7 +4,7 @@
 //! config.toml        the complete configuration it ran with
 //! avalanches.csv     one row per avalanche (see `avalanche`)
 //! summary.json       the series statistics (see `summary`); written last
-//! provenance.json    version, commit and command line of every session
+//! provenance.json    version, commit and command line of every run
 //! checkpoint/        replica-KKK.bin while it runs (removed at the end)
 //! replicas/          replica-KKK.csv, each replica's log of avalanches
 //! snapshots/         pictures of clogs (on request)
