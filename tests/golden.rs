@@ -6,6 +6,8 @@
 //! and re-pin the file with
 //! `silo run --config tests/golden/tiny.toml --out DIR && cp DIR/avalanches.csv tests/golden/`.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -23,13 +25,15 @@ fn run_golden(isa: &str) -> Vec<u8> {
     let text = std::fs::read_to_string(golden.join("tiny.toml")).unwrap();
     std::fs::write(&cfg, format!("{text}\n[numerics]\nisa = \"{isa}\"\n")).unwrap();
     let out = dir.path().join("run");
-    let status = Command::new(env!("CARGO_BIN_EXE_silo"))
-        .args(["run", "--quiet", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let status = common::output_within(
+        Command::new(env!("CARGO_BIN_EXE_silo"))
+            .args(["run", "--quiet", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&out),
+        common::WAIT,
+        "the golden series",
+    );
     assert!(
         status.status.success(),
         "{}",

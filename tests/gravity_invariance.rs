@@ -22,8 +22,10 @@ use silo::silo::Reinjection;
 /// A small silo under both constants in units of the actual gravity, at
 /// `gravity` with the step `dt`.
 fn weight_config(gravity: f64, dt: f64) -> Config {
-    let mut c = Config::default();
-    c.seed = 5;
+    let mut c = Config {
+        seed: 5,
+        ..Config::default()
+    };
     c.silo.width = 8.0;
     c.silo.outlet = 3.0;
     c.silo.grains = 80;

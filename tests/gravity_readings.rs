@@ -2,6 +2,8 @@
 //! of gravity as keys (docs/gravity.md): each key moves what the physics
 //! says it moves, and a key that were ignored or miswired fails here.
 
+mod common;
+
 use silo::config::Config;
 use silo::engine::contact::{ContactLaw, Scaling, StepTime};
 use silo::engine::{step, Params, Scratch, Walls, World};
@@ -248,13 +250,15 @@ fn a_series_records_its_reading_and_resolved_constants() {
     )
     .unwrap();
     let out = dir.path().join("run");
-    let o = Command::new(env!("CARGO_BIN_EXE_silo"))
-        .args(["run", "--quiet", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = common::output_within(
+        Command::new(env!("CARGO_BIN_EXE_silo"))
+            .args(["run", "--quiet", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&out),
+        common::WAIT,
+        "a series under weight_damping",
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();

@@ -794,7 +794,7 @@ fn an_avalanche_that_never_clogs_stops_at_its_limit_in_simulated_time() {
     let cfg = tmp.path().join("wide.toml");
     std::fs::write(
         &cfg,
-        "avalanches = 2\n[silo]\nwidth = 8.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
+        "avalanches = 2\n[silo]\nwidth = 12.0\ngrains = 60\noutlet = 5.5\n[protocol]\nclog_window = 3000\navalanche_max_tau = 5.0\n",
     )
     .unwrap();
     let out = tmp.path().join("r");

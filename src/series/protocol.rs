@@ -54,8 +54,14 @@ pub struct Flow {
 pub enum ProtocolError {
     #[error(transparent)]
     Silo(#[from] SiloError),
-    #[error("the fill did not settle within settle_max_tau = {max_tau} tau (kinetic energy {ke:.3e} > E_rest = {e_rest:.3e} m g d); raise protocol.settle_max_tau")]
-    NotSettled { max_tau: f64, ke: f64, e_rest: f64 },
+    #[error("the fill did not settle within settle_max_tau = {max_tau} tau: the kinetic energy (now {ke:.3e} m g d) stayed at or below E_rest = {e_rest:.3e} m g d for only {quiet} of the {window} consecutive steps the quiet window needs; raise protocol.settle_max_tau")]
+    NotSettled {
+        max_tau: f64,
+        ke: f64,
+        e_rest: f64,
+        quiet: u64,
+        window: u64,
+    },
     #[error("replica {replica}: the avalanche that started at t = {start:.1} tau has not clogged after protocol.avalanche_max_tau = {max_tau:.3e} tau ({passages} grains passed): the outlet may be too wide to clog, or the grains never come to rest; raise protocol.avalanche_max_tau to wait longer")]
     NoClog {
         replica: u32,
@@ -355,6 +361,8 @@ impl Replica {
                         max_tau: p.settle_max_steps as f64 * self.silo.params.dt,
                         ke: step.kinetic_energy,
                         e_rest: p.e_rest,
+                        quiet: *quiet,
+                        window: p.window,
                     });
                 }
                 Ok(None)

@@ -198,8 +198,14 @@ pub fn run(o: &BenchOptions) -> Result<BenchReport> {
             // than stepping through the whole series.
             _ => anyhow::bail!(
                 "the outlet opened before the pile lay quiet for {quiet_enough} steps after step {REST_QUIET_STEPS} \
-                 (a window of {} steps): no settled pile to time the rest phase on",
-                cfg.window_steps()
+                 ({}): no settled pile to time the rest phase on",
+                match cfg.protocol.clog_window_time {
+                    Some(t) => format!(
+                        "protocol.clog_window_time = {t}: a window of {} steps",
+                        cfg.window_steps()
+                    ),
+                    None => format!("protocol.clog_window = {}", cfg.protocol.clog_window),
+                }
             ),
         }
     }
