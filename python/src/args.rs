@@ -3,15 +3,15 @@
 //! strings, so a bad value gets the CLI's own message. The configuration
 //! flags are the CLI's own type ([`Overrides`], [`PlanArgs`]); the others
 //! mirror `src/cli/*.rs` (names, types, defaults and value names, which
-//! appear in the messages), and the checks the CLI makes on them
-//! (`src/cli/checks.rs`, private to the binary) are repeated here with the
-//! same words; `python/tests/test_errors.py` compares both against the binary.
+//! appear in the messages); the checks the CLI makes on them are its own
+//! (`silo::cli::checks`); `python/tests/test_errors.py` compares the
+//! messages against the binary.
 
 use anyhow::Result;
 use clap::Parser;
 use silo::cli::Overrides;
 use silo::study::{number_list, PlanArgs};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// `silo run`'s flags (`src/cli/run.rs`), less `--quiet` (the Python
 /// layer draws the progress itself).
@@ -108,71 +108,16 @@ pub fn parse<T: Parser>(argv: &[String]) -> Result<T> {
     })
 }
 
-// The checks of `src/cli/checks.rs`, in its words.
+// The checks of `src/cli/checks.rs`, the CLI's own.
+pub use silo::cli::checks::{
+    check_panels, check_parent, check_px, check_stall_after, check_threads,
+};
 
-const MAX_THREADS: usize = 1024;
-const PX_RANGE: std::ops::RangeInclusive<u32> = 16..=16384;
-const MAX_PANELS: usize = 16;
-
-pub fn check_threads(flag: &str, n: usize) -> Result<()> {
-    anyhow::ensure!(
-        n <= MAX_THREADS,
-        "invalid {flag} {n}: must be between 0 (one per core) and {MAX_THREADS}"
-    );
-    Ok(())
-}
-
-pub fn check_stall_after(v: Option<f64>) -> Result<()> {
-    if let Some(v) = v {
-        anyhow::ensure!(
-            v.is_finite() && v > 0.0,
-            "invalid --stall-after {v}: must be a number of seconds > 0"
-        );
-    }
-    Ok(())
-}
-
+/// `silo run`'s check of `--checkpoint-every` (`src/cli/run.rs`), in its words.
 pub fn check_checkpoint_every(v: f64) -> Result<()> {
     anyhow::ensure!(
         v > 0.0 && v.is_finite(),
         "invalid --checkpoint-every {v}: must be a number of seconds > 0"
-    );
-    Ok(())
-}
-
-pub fn check_px(width: u32, height: u32) -> Result<()> {
-    for (flag, v) in [("--width-px", width), ("--height-px", height)] {
-        anyhow::ensure!(
-            PX_RANGE.contains(&v),
-            "invalid {flag} {v}: must be between {} and {} pixels",
-            PX_RANGE.start(),
-            PX_RANGE.end()
-        );
-    }
-    Ok(())
-}
-
-pub fn check_panels(flag: &str, n: usize) -> Result<()> {
-    anyhow::ensure!(
-        (1..=MAX_PANELS).contains(&n),
-        "invalid {flag}: between 1 and {MAX_PANELS} values"
-    );
-    Ok(())
-}
-
-pub fn check_parent(flag: &str, path: &Path) -> Result<()> {
-    let parent = silo::series::parent_folder(path);
-    anyhow::ensure!(
-        parent.is_dir(),
-        "invalid {flag} {}: folder {} {}",
-        path.display(),
-        parent.display(),
-        silo::series::why_not_a_directory(parent)
-    );
-    anyhow::ensure!(
-        !path.is_dir(),
-        "invalid {flag} {}: it is a folder, not a file name",
-        path.display()
     );
     Ok(())
 }

@@ -4,7 +4,9 @@
 
 mod analyze;
 mod bench;
-mod checks;
+/// The checks of flags shared by several subcommands (public: the Python
+/// package makes them with the same words).
+pub mod checks;
 mod movie;
 mod overrides;
 mod run;
