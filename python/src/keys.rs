@@ -35,8 +35,7 @@ pub fn from_py(key: &str, v: &Bound<'_, PyAny>) -> Result<Value> {
     if let Ok(s) = v.cast::<PyString>() {
         return Ok(Value::Text(s.to_string()));
     }
-    if v.is_instance_of::<PyInt>() || (!v.is_instance_of::<PyFloat>() && v.hasattr("__index__")?)
-    {
+    if v.is_instance_of::<PyInt>() || (!v.is_instance_of::<PyFloat>() && v.hasattr("__index__")?) {
         return match v.extract::<i64>() {
             Ok(i) => Ok(Value::Typed(toml::Value::Integer(i))),
             Err(_) => bail!(
@@ -47,7 +46,11 @@ pub fn from_py(key: &str, v: &Bound<'_, PyAny>) -> Result<Value> {
     if let Ok(f) = v.extract::<f64>() {
         return Ok(Value::Typed(toml::Value::Float(f)));
     }
-    let kind = v.get_type().name().map(|n| n.to_string()).unwrap_or_default();
+    let kind = v
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default();
     bail!("invalid `{key}`: a value is a number, a bool, a string or None, not {kind}")
 }
 

@@ -70,7 +70,14 @@ fn py_run(
     native_bar: bool,
 ) -> PyResult<String> {
     let keys = keys_of(keys)?;
-    run::run(py, &argv, &keys, progress.as_ref(), warn.as_ref(), native_bar)
+    run::run(
+        py,
+        &argv,
+        &keys,
+        progress.as_ref(),
+        warn.as_ref(),
+        native_bar,
+    )
 }
 
 /// The resolved configuration `silo run ARGV` (with `keys`) would use, as
@@ -98,7 +105,14 @@ fn py_sweep(
     native_bar: bool,
 ) -> PyResult<String> {
     let keys = keys_of(keys)?;
-    sweep::sweep(py, &argv, &keys, progress.as_ref(), warn.as_ref(), native_bar)
+    sweep::sweep(
+        py,
+        &argv,
+        &keys,
+        progress.as_ref(),
+        warn.as_ref(),
+        native_bar,
+    )
 }
 
 /// Analyse as `silo analyze ARGV` would; returns the report as JSON text

@@ -92,24 +92,29 @@ pub fn snapshot(
     let (cfgs, warnings) = panels(&a, keys).map_err(value_error)?;
     call_warn(warn, &warnings)?;
     let interrupt = AtomicBool::new(false);
-    let w = watched(py, &interrupt, || Ok(()), || -> Result<Option<_>> {
-        let mut frames = vec![];
-        for c in &cfgs {
-            match first_clog(c, &interrupt)? {
-                Some(f) => frames.push(f),
-                None => return Ok(None),
+    let w = watched(
+        py,
+        &interrupt,
+        || Ok(()),
+        || -> Result<Option<_>> {
+            let mut frames = vec![];
+            for c in &cfgs {
+                match first_clog(c, &interrupt)? {
+                    Some(f) => frames.push(f),
+                    None => return Ok(None),
+                }
             }
-        }
-        let mut opts = if a.linear {
-            RenderOptions::sized(a.width_px, a.height_px)
-        } else {
-            RenderOptions::clogged(a.width_px, a.height_px)
-        };
-        opts.title = Some("Clogged silos: the blocking arch in red".into());
-        let (png, svg) = silo::pictures::write_snapshot(&frames, &opts, &a.out)?;
-        silo::pictures::write_frames_json(&frames, &a.out.with_extension("json"))?;
-        Ok(Some((png, svg)))
-    });
+            let mut opts = if a.linear {
+                RenderOptions::sized(a.width_px, a.height_px)
+            } else {
+                RenderOptions::clogged(a.width_px, a.height_px)
+            };
+            opts.title = Some("Clogged silos: the blocking arch in red".into());
+            let (png, svg) = silo::pictures::write_snapshot(&frames, &opts, &a.out)?;
+            silo::pictures::write_frames_json(&frames, &a.out.with_extension("json"))?;
+            Ok(Some((png, svg)))
+        },
+    );
     let result = w.result.map_err(|panic| {
         runtime_error(anyhow::anyhow!(
             "internal error, a bug in silo (please report it): {panic}"

@@ -143,9 +143,11 @@ pub fn run(
         )
     });
     let shown_out = out.display().to_string();
-    let result = w
-        .result
-        .map_err(|panic| runtime_error(anyhow::anyhow!("internal error, a bug in silo (please report it): {panic}")))?;
+    let result = w.result.map_err(|panic| {
+        runtime_error(anyhow::anyhow!(
+            "internal error, a bug in silo (please report it): {panic}"
+        ))
+    })?;
     if let Some(e) = w.raised {
         if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
             return Err(e);
@@ -159,9 +161,11 @@ pub fn run(
     }
     match result {
         Ok(_) => Ok(shown_out),
-        Err(e) if e.downcast_ref::<series::Stalled>().is_some() => Err(runtime_error(anyhow::anyhow!(
+        Err(e) if e.downcast_ref::<series::Stalled>().is_some() => {
+            Err(runtime_error(anyhow::anyhow!(
             "{e}\ncheckpoints are in {shown_out}; continue with: silo.run(resume='{shown_out}')"
-        ))),
+        )))
+        }
         Err(e) => Err(runtime_error(e)),
     }
 }

@@ -17,7 +17,10 @@ use std::sync::Arc;
 fn plan(args: &SweepArgs, keys: &[Key]) -> Result<(SweepPlan, Vec<String>)> {
     let mut grid = args.plan.grid()?;
     if !keys.is_empty() {
-        if let Some((k, _)) = keys.iter().find(|(k, _)| PER_SERIES_KEYS.contains(&k.as_str())) {
+        if let Some((k, _)) = keys
+            .iter()
+            .find(|(k, _)| PER_SERIES_KEYS.contains(&k.as_str()))
+        {
             bail!("`{k}` is set per series by the sweep (outlets, gravities, avalanches, seed): it cannot be set on its base");
         }
         grid.plan.base = keys::apply(&grid.plan.base, keys)?;
@@ -73,7 +76,9 @@ pub fn sweep(
         }
         Ok(())
     };
-    let w = watched(py, &interrupt, poll, || study::run_sweep(&plan, &out, &opts));
+    let w = watched(py, &interrupt, poll, || {
+        study::run_sweep(&plan, &out, &opts)
+    });
     let result = w.result.map_err(|panic| {
         runtime_error(anyhow::anyhow!(
             "internal error, a bug in silo (please report it): {panic}"
