@@ -359,8 +359,10 @@ impl Config {
     /// Every key of a configuration with its default value, as a TOML
     /// table: the resolved defaults plus the keys a `config.toml` leaves out
     /// while they hold their default (`protocol.avalanche_max_tau`,
-    /// `numerics.dt_scale`), so that tools naming keys (sweep variants) know
-    /// them all.
+    /// `protocol.clog_window_time`, `numerics.dt_scale`,
+    /// `numerics.steps_per_contact`; the unset ones with the value that
+    /// reads as the default at Gamma = 1), so that tools naming keys (sweep
+    /// variants, the fuzz) know them all.
     pub fn every_key() -> toml::Value {
         let mut c = Self::default().resolved();
         c.protocol.avalanche_max_tau = Some(c.avalanche_max_tau());
