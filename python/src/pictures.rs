@@ -115,17 +115,7 @@ pub fn snapshot(
             Ok(Some((png, svg)))
         },
     );
-    let result = w.result.map_err(|panic| {
-        runtime_error(anyhow::anyhow!(
-            "internal error, a bug in silo (please report it): {panic}"
-        ))
-    })?;
-    if let Some(e) = w.raised {
-        if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-            return Err(e);
-        }
-        return Err(interrupted("interrupted: no snapshot written".into()));
-    }
+    let result = w.outcome(py, |_| "interrupted: no snapshot written".into())?;
     match result.map_err(runtime_error)? {
         Some((png, svg)) => Ok((png.display().to_string(), svg.display().to_string())),
         None => Err(interrupted("interrupted: no snapshot written".into())),

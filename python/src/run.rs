@@ -6,7 +6,7 @@
 use crate::args::{check_checkpoint_every, check_stall_after, check_threads, parse, RunArgs};
 use crate::keys::{self, Key};
 use crate::watch::watched;
-use crate::{call_warn, interrupted, runtime_error, value_error};
+use crate::{call_warn, runtime_error, value_error};
 use anyhow::{Context, Result};
 use pyo3::prelude::*;
 use silo::config::Config;
@@ -143,22 +143,12 @@ pub fn run(
         )
     });
     let shown_out = out.display().to_string();
-    let result = w.result.map_err(|panic| {
-        runtime_error(anyhow::anyhow!(
-            "internal error, a bug in silo (please report it): {panic}"
-        ))
-    })?;
-    if let Some(e) = w.raised {
-        if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-            return Err(e);
-        }
-        return Err(interrupted(match result {
+    let result = w.outcome(py, |result| match result {
             Ok(_) => format!("interrupted, but the series had finished: results in {shown_out}"),
             Err(_) => format!(
                 "interrupted: checkpoint written in {shown_out}; continue with: silo.run(resume='{shown_out}')"
             ),
-        }));
-    }
+        })?;
     match result {
         Ok(_) => Ok(shown_out),
         Err(e) if e.downcast_ref::<series::Stalled>().is_some() => {

@@ -5,7 +5,7 @@
 use crate::args::{check_stall_after, check_threads, parse, SweepArgs};
 use crate::keys::{self, Key, PER_SERIES_KEYS};
 use crate::watch::watched;
-use crate::{call_warn, interrupted, runtime_error, value_error};
+use crate::{call_warn, runtime_error, value_error};
 use anyhow::{bail, Result};
 use pyo3::prelude::*;
 use silo::study::{self, Outcome, SweepOptions, SweepPlan};
@@ -79,23 +79,13 @@ pub fn sweep(
     let w = watched(py, &interrupt, poll, || {
         study::run_sweep(&plan, &out, &opts)
     });
-    let result = w.result.map_err(|panic| {
-        runtime_error(anyhow::anyhow!(
-            "internal error, a bug in silo (please report it): {panic}"
-        ))
+    let result = w.outcome(py, |result| match result {
+        Ok(_) => format!(
+            "interrupted, but the sweep had finished: results in {}",
+            out.display()
+        ),
+        Err(e) => format!("{e:#}"),
     })?;
-    if let Some(e) = w.raised {
-        if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-            return Err(e);
-        }
-        return Err(interrupted(match result {
-            Ok(_) => format!(
-                "interrupted, but the sweep had finished: results in {}",
-                out.display()
-            ),
-            Err(e) => format!("{e:#}"),
-        }));
-    }
     let report = result.map_err(runtime_error)?;
     let series: Vec<serde_json::Value> = report
         .series

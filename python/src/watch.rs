@@ -54,6 +54,25 @@ pub struct Watched<T> {
     pub raised: Option<PyErr>,
 }
 
+impl<T> Watched<T> {
+    /// The work's result once it has returned: its panic becomes a
+    /// `RuntimeError`; an exception other than Ctrl-C raised while it ran is
+    /// returned as it is; Ctrl-C becomes a `KeyboardInterrupt` whose message
+    /// `on_interrupt` makes from the result (what was kept).
+    pub fn outcome(self, py: Python<'_>, on_interrupt: impl FnOnce(&T) -> String) -> PyResult<T> {
+        let result = self.result.map_err(|panic| {
+            crate::runtime_error(anyhow::anyhow!(
+                "internal error, a bug in silo (please report it): {panic}"
+            ))
+        })?;
+        match self.raised {
+            Some(e) if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => Err(e),
+            Some(_) => Err(crate::interrupted(on_interrupt(&result))),
+            None => Ok(result),
+        }
+    }
+}
+
 /// Run `work` on a new thread; until it returns, release the GIL and wake
 /// every [`POLL`] to check Python's signals and call `poll`. The first
 /// exception raised by either sets `interrupt` and is kept; after it,
