@@ -31,7 +31,7 @@ fn summary_json_and_the_analysis_give_the_same_numbers_for_the_same_series() {
     let s = &written.stats;
     // What the analysis recomputes from avalanches.csv.
     let mut warnings = vec![];
-    let data = input::load_sweep(sweep.path(), &mut warnings).unwrap();
+    let data = input::load_sweep(sweep.path(), false, &mut warnings).unwrap();
     assert_eq!(data.len(), 1, "{warnings:?}");
     let a = stats::compute_series(&data[0], false, 1);
     assert_eq!(a.n as u64, s.avalanches);

@@ -790,3 +790,106 @@ fn an_excluded_point_is_left_out_and_lifting_the_exclusion_extends_the_sweep() {
     let (back, _) = SweepPlan::from_toml_file(&dir.join("sweep.toml")).unwrap();
     assert!(back.exclude.is_empty(), "sweep.toml is the full plan now");
 }
+
+/// `silo analyze --partial` reads a series still running as the sweep
+/// leaves it (its `config.toml`, its replicas' logs growing row by row),
+/// under its finished name, and marks it interim; without the flag the
+/// series is only counted.
+#[test]
+fn analyze_partial_reads_a_running_series_so_far_and_marks_it_interim() {
+    let (_tmp, dir) = copy_of(shared());
+    let folder = dir.join("series/D2.5_G1");
+    let partial = dir.join(format!("series/D2.5_G1{}", silo::study::PARTIAL_SUFFIX));
+    std::fs::rename(&folder, &partial).unwrap();
+    for f in ["summary.json", "avalanches.csv"] {
+        std::fs::remove_file(partial.join(f)).unwrap();
+    }
+    // The log as it stood while its last avalanche was being written.
+    let log = partial.join("replicas/replica-000.csv");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines.len(),
+        4,
+        "header, the transient, 2 avalanches: {text}"
+    );
+    std::fs::write(
+        &log,
+        format!(
+            "{}\n{}\n{}\n{}",
+            lines[0],
+            lines[1],
+            lines[2],
+            &lines[3][..9]
+        ),
+    )
+    .unwrap();
+    let first_size: f64 = lines[2].split(',').nth(2).unwrap().parse().unwrap();
+
+    let analyze = |partial: bool| {
+        let out = common::silo()
+            .args(["analyze", "--no-figures"])
+            .arg(&dir)
+            .args(partial.then_some("--partial"))
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(
+            out.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let analysis: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("analysis/analysis.json")).unwrap())
+                .unwrap();
+        let series = std::fs::read_to_string(dir.join("analysis/series.csv")).unwrap();
+        (stdout, analysis["warnings"].to_string(), series)
+    };
+
+    let (stdout, warnings, series) = analyze(false);
+    assert!(!series.contains("series/D2.5_G1,"), "{series}");
+    let at = |stdout: &str, d: &str, g: &str| -> Vec<String> {
+        stdout
+            .lines()
+            .filter(|l| l.split_whitespace().take(2).eq([d, g]))
+            .map(String::from)
+            .collect()
+    };
+    assert!(at(&stdout, "2.5", "1").is_empty(), "{stdout}");
+    assert_eq!(at(&stdout, "2.5", "0.5").len(), 1, "{stdout}");
+    assert!(
+        warnings.contains(
+            "1 unfinished series (*.partial folders) not analysed (--partial includes them)"
+        ),
+        "{warnings}"
+    );
+
+    let (stdout, warnings, series) = analyze(true);
+    let lines = at(&stdout, "2.5", "1");
+    let [line] = &lines[..] else {
+        panic!("no line for D = 2.5, Gamma = 1: {stdout}")
+    };
+    assert_eq!(line.split_whitespace().nth(2), Some("1/2"), "{line}");
+    assert!(
+        warnings.contains("included: their results are interim"),
+        "{warnings}"
+    );
+    assert!(
+        warnings.contains("unfinished: 1 of 2 avalanches recorded so far"),
+        "{warnings}"
+    );
+    let mut rows = csv::Reader::from_reader(series.as_bytes());
+    let header = rows.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let all: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+    let row = all
+        .iter()
+        .find(|r| &r[col("path")] == "series/D2.5_G1")
+        .unwrap_or_else(|| panic!("{series}"));
+    assert_eq!(&row[col("planned_avalanches")], "2");
+    assert_eq!(row[col("mean_size")].parse::<f64>().unwrap(), first_size);
+    let finished = all
+        .iter()
+        .filter(|r| r[col("planned_avalanches")].is_empty());
+    assert_eq!(finished.count(), 3, "the others are finished: {series}");
+}

@@ -700,6 +700,7 @@ def analyze(
     figures: bool = True,
     baseline: str = "baseline",
     pool_replicates: bool = True,
+    partial: bool = False,
 ) -> Analysis:
     """Analyse a sweep (or any folder of series), as ``silo analyze``
     does: writes ``path/analysis/`` (tables, figures, ``report.html``) and
@@ -713,6 +714,9 @@ def analyze(
         baseline: in a sweep with variants, the one the others are compared with.
         pool_replicates: compare the variants with the baseline pooled with
             its replicates (``False``: the baseline's folder alone).
+        partial: include the unfinished series (``*.partial`` folders) with
+            the avalanches recorded so far, marked interim: a look at a
+            sweep under way (safe while it runs).
 
     Raises:
         ValueError: no usable series there, or another refusal of the CLI.
@@ -723,6 +727,7 @@ def analyze(
     _flag(argv, "no-figures", not figures)
     _flag(argv, "baseline", baseline)
     _flag(argv, "no-pool-replicates", not pool_replicates)
+    _flag(argv, "partial", bool(partial))
     report, table = _native.analyze(argv)
     return Analysis(json.loads(report), table)
 

@@ -1,7 +1,8 @@
 //! The flags of each command, parsed by clap as the `silo` binary parses
 //! them: the Python layer turns its keyword arguments into `--flag=value`
 //! strings, so a bad value gets the CLI's own message. The configuration
-//! flags are the CLI's own type ([`Overrides`], [`PlanArgs`]); the others
+//! flags are the CLI's own type ([`Overrides`], [`PlanArgs`]), and so are
+//! `silo analyze`'s ([`AnalyzeArgs`] wraps them); the others
 //! mirror `src/cli/*.rs` (names, types, defaults and value names, which
 //! appear in the messages); the checks the CLI makes on them are its own
 //! (`silo::cli::checks`); `python/tests/test_errors.py` compares the
@@ -63,17 +64,8 @@ pub struct SweepArgs {
 #[derive(Parser, Debug)]
 #[command(name = "silo analyze", no_binary_name = true)]
 pub struct AnalyzeArgs {
-    pub dir: PathBuf,
-    #[arg(long)]
-    pub include_transients: bool,
-    #[arg(long, default_value_t = 20)]
-    pub min_avalanches: usize,
-    #[arg(long)]
-    pub no_figures: bool,
-    #[arg(long, default_value = "baseline")]
-    pub baseline: String,
-    #[arg(long)]
-    pub no_pool_replicates: bool,
+    #[command(flatten)]
+    pub cli: silo::cli::analyze::AnalyzeArgs,
 }
 
 /// `silo snapshot`'s flags (`src/cli/snapshot.rs`).

@@ -16,15 +16,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Analyse the folder as `silo analyze` does, with the GIL released.
 /// Returns `analysis.json`'s report as JSON text and the terminal table.
 pub fn analyze(py: Python<'_>, argv: &[String]) -> PyResult<(String, String)> {
-    let a: AnalyzeArgs = parse(argv).map_err(value_error)?;
-    let opts = silo_analysis::AnalysisOptions {
-        include_transients: a.include_transients,
-        min_avalanches: a.min_avalanches,
-        figures: !a.no_figures,
-        baseline: a.baseline.clone(),
-        pool_replicates: !a.no_pool_replicates,
-        ..Default::default()
-    };
+    let a = parse::<AnalyzeArgs>(argv).map_err(value_error)?.cli;
+    let opts = a.options();
     let report = py
         .detach(|| silo_analysis::analyze(&a.dir, &opts))
         .map_err(value_error)?;

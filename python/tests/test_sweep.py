@@ -76,6 +76,26 @@ def test_analyze_gives_the_tables_as_dataframes(swept, cli, tmp_path):
         assert theirs == (a.path / f"{t}.csv").read_text(), t
 
 
+def test_analyze_partial_reads_a_series_under_way(swept, tmp_path):
+    import shutil
+
+    w, _ = swept
+    copy = tmp_path / "copy"
+    shutil.copytree(w.path / "series", copy / "series")
+    # The second series as its sweep leaves it while it runs.
+    done = sorted((copy / "series").iterdir())[1]
+    running = done.with_name(done.name + ".partial")
+    done.rename(running)
+    (running / "summary.json").unlink()
+    (running / "avalanches.csv").unlink()
+    finished = silo.analyze(copy, min_avalanches=2, figures=False).tables["series"]
+    assert len(finished) == 1
+    interim = silo.analyze(copy, min_avalanches=2, figures=False, partial=True).tables["series"]
+    assert len(interim) == 2
+    assert list(interim["planned_avalanches"].isna()) == [True, False]
+    assert interim["path"].iloc[1] == f"series/{done.name}"
+
+
 def test_sweep_with_a_variant(tmp_path):
     w = silo.sweep(
         outlets=[2.5], gravities=[3], avalanches=3, seed=2, out=tmp_path / "v",

@@ -4,38 +4,51 @@ use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
 
-#[derive(Args)]
+/// The flags of `silo analyze` (the Python package parses the same).
+#[derive(Args, Debug)]
 pub struct AnalyzeArgs {
     /// The sweep directory (series folders are found below it).
-    dir: PathBuf,
+    pub dir: PathBuf,
     /// Count each replica's first (transient) avalanche.
     #[arg(long)]
-    include_transients: bool,
+    pub include_transients: bool,
     /// Series with fewer avalanches are flagged as sparse.
     #[arg(long, default_value_t = 20)]
-    min_avalanches: usize,
+    pub min_avalanches: usize,
     /// Tables only, no figures.
     #[arg(long)]
-    no_figures: bool,
+    pub no_figures: bool,
     /// In a sweep with variants, the variant the others are compared with.
     #[arg(long, default_value = "baseline")]
-    baseline: String,
+    pub baseline: String,
     /// Compare the variants with the baseline's folder alone, not with the
     /// pool of the baseline and its replicates (`replicate=k` variants).
     #[arg(long)]
-    no_pool_replicates: bool,
+    pub no_pool_replicates: bool,
+    /// Include the unfinished series (`*.partial` folders) with the
+    /// avalanches recorded so far: an interim analysis of a sweep under way
+    /// (safe while it runs). Their results are marked unfinished.
+    #[arg(long)]
+    pub partial: bool,
+}
+
+impl AnalyzeArgs {
+    /// The analysis the flags ask for.
+    pub fn options(&self) -> silo_analysis::AnalysisOptions {
+        silo_analysis::AnalysisOptions {
+            include_transients: self.include_transients,
+            min_avalanches: self.min_avalanches,
+            figures: !self.no_figures,
+            baseline: self.baseline.clone(),
+            pool_replicates: !self.no_pool_replicates,
+            unfinished: self.partial,
+            ..Default::default()
+        }
+    }
 }
 
 pub fn main(a: AnalyzeArgs) -> Result<()> {
-    let opts = silo_analysis::AnalysisOptions {
-        include_transients: a.include_transients,
-        min_avalanches: a.min_avalanches,
-        figures: !a.no_figures,
-        baseline: a.baseline,
-        pool_replicates: !a.no_pool_replicates,
-        ..Default::default()
-    };
-    let report = silo_analysis::analyze(&a.dir, &opts)?;
+    let report = silo_analysis::analyze(&a.dir, &a.options())?;
     print!("{}", report.summary_table());
     println!("report: {}", a.dir.join("analysis/report.html").display());
     Ok(())

@@ -2,7 +2,7 @@
 //! flags, checking them and calling the library; nothing here computes a
 //! result. `src/main.rs` only calls [`main`].
 
-mod analyze;
+pub mod analyze;
 mod bench;
 /// The checks of flags shared by several subcommands (public: the Python
 /// package makes them with the same words).

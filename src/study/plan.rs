@@ -16,7 +16,7 @@ pub const PLAN_FILE: &str = "sweep.toml";
 /// Folder of the series inside the sweep folder.
 pub const SERIES_DIR: &str = "series";
 /// Suffix of the folder a series is written into until it is finished.
-pub const PARTIAL_SUFFIX: &str = ".partial";
+pub use silo_results::layout::PARTIAL_SUFFIX;
 
 /// The grid of a sweep and the configuration shared by its series.
 ///

@@ -46,7 +46,7 @@ fn count_partial(sweep_dir: &Path) -> usize {
             })
             .unwrap_or_default()
     };
-    let partial = |p: &Path| p.to_str().is_some_and(|s| s.ends_with(".partial"));
+    let partial = |p: &Path| silo_results::layout::finished_name(p).is_some();
     let series = sweep_dir.join("series");
     let mut n = 0;
     for e in list(&series) {
@@ -65,7 +65,7 @@ fn count_partial(sweep_dir: &Path) -> usize {
 /// report returned is the baseline's, with [`AnalysisReport::sensitivity`].
 pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisReport> {
     let mut warnings = Vec::new();
-    let data = input::load_sweep(sweep_dir, &mut warnings)?;
+    let data = input::load_sweep(sweep_dir, opts.unfinished, &mut warnings)?;
     if data.is_empty() {
         bail!(
             "no usable series below {} (a series folder holds summary.json and avalanches.csv, at most {} levels down){}",
@@ -73,6 +73,13 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             input::MAX_DEPTH,
             if warnings.is_empty() { String::new() } else { format!(": {}", warnings.join("; ")) }
         );
+    }
+    let partial = count_partial(sweep_dir);
+    if partial > 0 {
+        warnings.push(match opts.unfinished {
+            true => format!("{partial} unfinished series (*.partial folders) included: their results are interim"),
+            false => format!("{partial} unfinished series (*.partial folders) not analysed (--partial includes them)"),
+        });
     }
     let output_dir = sweep_dir.join("analysis");
     if !data
@@ -100,12 +107,6 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         }
     }
     groups.sort_by(|a, b| a.0.cmp(&b.0));
-    let partial = count_partial(sweep_dir);
-    if partial > 0 {
-        warnings.push(format!(
-            "{partial} unfinished series (*.partial folders) not analysed"
-        ));
-    }
     let baseline = opts.baseline.clone();
     let base_data = groups
         .iter()

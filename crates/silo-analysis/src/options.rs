@@ -53,6 +53,11 @@ pub struct AnalysisOptions {
     /// (`sensitivity::replicates`); otherwise with the baseline's folder
     /// alone.
     pub pool_replicates: bool,
+    /// Include the unfinished series (`*.partial` folders) with the
+    /// avalanches their replicas have recorded so far: an interim analysis
+    /// of a campaign under way. Their results are marked unfinished.
+    #[serde(default)]
+    pub unfinished: bool,
 }
 
 fn is_default_baseline(b: &str) -> bool {
@@ -75,6 +80,7 @@ impl Default for AnalysisOptions {
             figures: true,
             baseline: BASELINE.into(),
             pool_replicates: true,
+            unfinished: false,
         }
     }
 }
@@ -89,6 +95,13 @@ pub fn methods(opts: &AnalysisOptions) -> Vec<String> {
             opts.min_avalanches,
             if opts.exclude_sparse_from_fits { " and left out of the fits" } else { " but used in the fits" }
         ),
+        if opts.unfinished {
+            "Unfinished series (*.partial folders) are included with the avalanches recorded so far: \
+             their results are interim, and marked so."
+                .into()
+        } else {
+            "Only finished series are used (a series folder with summary.json).".into()
+        },
         "<s> error: standard error of the mean (sample standard deviation / sqrt(n)).".into(),
         "Q = sum(s-1)/sum(T) over avalanches with s >= 2; E_k = sum(E T)/sum(T) over avalanches with T > 0. \
          Their errors: delta-method (linearised) standard error of a ratio of sums over independent avalanches, \

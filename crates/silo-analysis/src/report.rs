@@ -364,18 +364,29 @@ pub fn summary_table(r: &AnalysisReport) -> String {
             r.series.len()
         );
     }
+    // An unfinished series shows its plan: `87/200` (the column widens
+    // only then).
+    let counts: Vec<String> = r
+        .series
+        .iter()
+        .map(|x| match x.unfinished {
+            Some(planned) => format!("{}/{planned}", x.n),
+            None => x.n.to_string(),
+        })
+        .collect();
+    let w = counts.iter().map(String::len).max().unwrap_or(0).max(6);
     let _ = writeln!(
         s,
-        "{:>5} {:>8} {:>6} {:>22} {:>22} {:>22} {:>18}  warn",
+        "{:>5} {:>8} {:>w$} {:>22} {:>22} {:>22} {:>18}  warn",
         "D", "Γ", "n", "<s>", "Q (1/s)", "E_k (mm²/s²)", "p_b"
     );
-    for x in &r.series {
+    for (x, n) in r.series.iter().zip(&counts) {
         let _ = writeln!(
             s,
-            "{:>5} {:>8} {:>6} {:>22} {:>22} {:>22} {:>18}  {}",
+            "{:>5} {:>8} {:>w$} {:>22} {:>22} {:>22} {:>18}  {}",
             x.outlet,
             x.gravity,
-            x.n,
+            n,
             opt_pm(x.mean_size, x.mean_size_sem),
             opt_pm(x.flow_rate_per_s, x.flow_rate_per_s_err),
             opt_pm(x.kinetic_energy_mm2_s2, x.kinetic_energy_mm2_s2_err),

@@ -119,6 +119,9 @@ pub struct PointStats {
     /// The settled pile before its outlet opened.
     #[serde(flatten)]
     pub pile: SettledPile,
+    /// Not finished yet (read with `--partial`): interim numbers.
+    #[serde(default)]
+    pub unfinished: bool,
 }
 
 /// `ln <s> = a + b Gamma^0.5` at one outlet (§6.1).
@@ -135,6 +138,9 @@ pub struct SlopeFit {
     pub s0: f64,
     pub s0_err: Option<f64>,
     pub chi2_red: Option<f64>,
+    /// A series of the fit is not finished yet: interim.
+    #[serde(default)]
+    pub unfinished: bool,
 }
 
 /// An exponent of `Q` or `E_k` against `D - 1` at one gravity (§6.6).
@@ -147,6 +153,9 @@ pub struct ExponentFit {
     pub n_mean: f64,
     pub exponent: f64,
     pub exponent_err: Option<f64>,
+    /// A series of the fit is not finished yet: interim.
+    #[serde(default)]
+    pub unfinished: bool,
 }
 
 /// Everything compared of one variant.
@@ -239,6 +248,10 @@ pub struct Comparison {
     /// Fewer avalanches per series than `min_avalanches` on either side:
     /// the errors themselves are uncertain.
     pub few_avalanches: bool,
+    /// A series on either side is not finished yet (`--partial`): the row
+    /// is interim.
+    #[serde(default)]
+    pub unfinished: bool,
     pub note: String,
 }
 
@@ -314,8 +327,11 @@ pub fn variant_result(
             kinetic_energy_mm2_s2_err: s.kinetic_energy_mm2_s2_err,
             wall_seconds: s.wall_seconds,
             pile: s.pile,
+            unfinished: s.unfinished.is_some(),
         })
         .collect();
+    let unfinished =
+        |keep: &dyn Fn(&PointStats) -> bool| series.iter().any(|p| keep(p) && p.unfinished);
     // Mean avalanches of the series a fit can use (positive value and error).
     let n_mean = |keep: &dyn Fn(&PointStats) -> bool| {
         let n: Vec<f64> = series
@@ -348,6 +364,7 @@ pub fn variant_result(
                 s0: f.a.exp(),
                 s0_err: f.sigma_a.map(|e| e * f.a.exp()),
                 chi2_red: f.chi2_red(),
+                unfinished: unfinished(&|p| same(p.outlet, l.outlet)),
             })
         })
         .collect();
@@ -378,6 +395,7 @@ pub fn variant_result(
                 n_mean: n_mean(&keep),
                 exponent: law.1.exponent,
                 exponent_err: law.1.exponent_err,
+                unfinished: unfinished(&keep),
             });
         }
     }

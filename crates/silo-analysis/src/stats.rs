@@ -56,6 +56,10 @@ pub struct SeriesResult {
     /// The settled pile before the outlet opened.
     #[serde(flatten)]
     pub pile: SettledPile,
+    /// `Some(planned avalanches)` for a series not finished yet (read with
+    /// `--partial`): its numbers are interim.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unfinished: Option<u64>,
     pub warnings: Vec<String>,
 }
 
@@ -149,6 +153,11 @@ pub fn compute_series(
             "{arch_not_found} avalanches ended with no arch found (fallback unclogging)"
         ));
     }
+    if let Some(planned) = data.unfinished {
+        warnings.push(format!(
+            "unfinished: {n} of {planned} avalanches recorded so far (interim)"
+        ));
+    }
     // Cross-check the simulator's own summary: a mismatch points at a bug
     // on one side, or a different treatment of transients.
     if let (Some(sm), Some((m, _))) = (data.summary.mean_size, ms) {
@@ -193,6 +202,7 @@ pub fn compute_series(
             bottom_pressure: replica_mean(data.summary.bottom_pressure.as_deref()),
             weight_per_width: data.summary.weight_per_width,
         },
+        unfinished: data.unfinished,
         warnings,
     }
 }

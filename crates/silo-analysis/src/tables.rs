@@ -70,6 +70,9 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             "outlet_pressure",
             "bottom_pressure",
             "weight_per_width",
+            // Empty for a finished series; the avalanches planned for one
+            // still running (`--partial`), whose numbers are interim.
+            "planned_avalanches",
             "warning",
         ],
     );
@@ -109,6 +112,7 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.pile.outlet_pressure),
             num(s.pile.bottom_pressure),
             num(s.pile.weight_per_width),
+            num(s.unfinished.map(|p| p as f64)),
             joined(&s.warnings),
         ]);
     }

@@ -196,6 +196,7 @@ fn series(rows: Vec<Avalanche>) -> SeriesData {
         gravity: 1.0,
         summary: Summary::default(),
         avalanches: rows,
+        unfinished: None,
     }
 }
 

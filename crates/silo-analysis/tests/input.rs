@@ -113,11 +113,76 @@ fn unusable_series_is_skipped_with_a_warning() {
     fs::write(bad.join("summary.json"), r#"{"outlet": 3}"#).unwrap();
     fs::write(bad.join("avalanches.csv"), "size,transient\n1,false\n").unwrap();
     let mut w = Vec::new();
-    let data = load_sweep(root, &mut w).unwrap();
+    let data = load_sweep(root, false, &mut w).unwrap();
     assert_eq!(data.len(), 1);
     assert_eq!(data[0].rel_path, Path::new("good"));
     assert!(
         w.len() == 1 && w[0].contains("bad") && w[0].contains("gravity"),
+        "{w:?}"
+    );
+}
+
+/// An unfinished series as a sweep leaves it: `config.toml` and the
+/// replicas' logs, the last row of one still being written.
+fn unfinished_at(dir: &Path, rows: [&str; 2]) {
+    fs::create_dir_all(dir.join("replicas")).unwrap();
+    fs::write(
+        dir.join("config.toml"),
+        "seed = 1\navalanches = 200\nreplicas = 2\n[silo]\noutlet = 3.0\n[protocol]\ngravity = 10.0\n",
+    )
+    .unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        fs::write(
+            dir.join(format!("replicas/replica-00{k}.csv")),
+            format!("size,transient\n{r}"),
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn unfinished_series_are_read_only_when_asked_with_their_plan_and_finished_name() {
+    let t = tempfile::tempdir().unwrap();
+    let root = t.path();
+    series_at(&root.join("series/baseline/D3_G0.1"));
+    let partial = root.join("series/baseline/D3_G10.partial");
+    // Replica 0: one whole row, then a torn one (no newline yet).
+    unfinished_at(&partial, ["7,false\n12,fal", "3,true\n5,false\n"]);
+    let mut w = vec![];
+    let finished = load_sweep(root, false, &mut w).unwrap();
+    assert_eq!(finished.len(), 1, "{w:?}");
+    assert!(finished[0].unfinished.is_none());
+
+    let all = load_sweep(root, true, &mut w).unwrap();
+    assert_eq!(all.len(), 2, "{w:?}");
+    let u = &all[1];
+    assert_eq!(u.rel_path, Path::new("series/baseline/D3_G10"));
+    assert_eq!((u.outlet, u.gravity, u.unfinished), (3.0, 10.0, Some(200)));
+    let sizes: Vec<(u64, bool)> = u.avalanches.iter().map(|a| (a.size, a.transient)).collect();
+    assert_eq!(
+        sizes,
+        [(7, false), (3, true), (5, false)],
+        "replica order, the torn row left out"
+    );
+
+    // Finished meanwhile: the finished folder is read, its .partial twin not.
+    series_at(&root.join("series/baseline/D3_G10"));
+    let both = load_sweep(root, true, &mut w).unwrap();
+    assert_eq!(both.len(), 2);
+    assert!(both.iter().all(|s| s.unfinished.is_none()));
+
+    // A config.toml without the series' gravity: skipped, named.
+    fs::remove_dir_all(root.join("series/baseline/D3_G10")).unwrap();
+    fs::write(
+        partial.join("config.toml"),
+        "avalanches = 200\n[silo]\noutlet = 3.0\n",
+    )
+    .unwrap();
+    let mut w = vec![];
+    assert_eq!(load_sweep(root, true, &mut w).unwrap().len(), 1);
+    assert!(
+        w.iter()
+            .any(|w| w.contains("D3_G10.partial") && w.contains("protocol.gravity")),
         "{w:?}"
     );
 }

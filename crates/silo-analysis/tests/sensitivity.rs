@@ -233,7 +233,52 @@ fn point(d: f64, g: f64, n: usize, m: f64, sem: f64) -> PointStats {
         kinetic_energy_mm2_s2_err: Some(30.0),
         wall_seconds: None,
         pile: Default::default(),
+        unfinished: false,
     }
+}
+
+#[test]
+fn a_comparison_with_an_unfinished_series_on_either_side_is_marked_interim() {
+    let running = PointStats {
+        unfinished: true,
+        ..point(3.0, 10.0, 95, 52.0, 6.0)
+    };
+    let s = compare_variants(
+        "baseline",
+        vec![
+            variant(
+                "baseline",
+                vec![point(3.0, 0.1, 200, 26.0, 1.8), running],
+                vec![],
+            ),
+            variant(
+                "b=1",
+                vec![
+                    point(3.0, 0.1, 200, 27.0, 2.0),
+                    point(3.0, 10.0, 200, 50.0, 5.0),
+                ],
+                vec![],
+            ),
+        ],
+        20,
+    );
+    let rows: Vec<(f64, bool)> = s
+        .rows
+        .iter()
+        .filter(|r| r.variant == "b=1" && r.quantity == "<s>")
+        .map(|r| (r.gravity.unwrap(), r.unfinished))
+        .collect();
+    assert_eq!(
+        rows,
+        [(0.1, false), (10.0, true)],
+        "the baseline's side at Gamma = 10 runs"
+    );
+    let text = sensitivity::summary(&s);
+    assert!(text.contains("interim: a change marked so"), "{text}");
+    let line = text.lines().find(|l| l.contains("Γ=10")).unwrap();
+    assert!(line.contains("interim"), "{line}");
+    let line = text.lines().find(|l| l.contains("Γ=0.1")).unwrap();
+    assert!(!line.contains("interim"), "{line}");
 }
 
 fn variant(name: &str, series: Vec<PointStats>, slopes: Vec<SlopeFit>) -> VariantResult {
@@ -311,6 +356,7 @@ fn moves_only_beyond_three_standard_errors_and_the_resolving_count() {
         s0: 1f64.exp(),
         s0_err: Some(0.05 * 1f64.exp()),
         chi2_red: None,
+        unfinished: false,
     };
     let s = compare_variants(
         "baseline",

@@ -123,12 +123,29 @@ fn parse_bool(s: &str) -> Option<bool> {
 /// empty (and `NaN`/`inf` cells count as empty). A missing `duration_s` is
 /// computed from `duration_tau` in lab units.
 pub fn read_csv(path: &Path) -> Result<Vec<Row>> {
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    parse_csv(file, path)
+}
+
+/// Read a replica's log of avalanches (`replicas/replica-KKK.csv`) while
+/// its series may still be running: as [`read_csv`], less a last line with
+/// no newline yet (the row being written).
+pub fn read_replica_log(path: &Path) -> Result<Vec<Row>> {
+    let mut bytes =
+        std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let whole = bytes.iter().rposition(|&c| c == b'\n').map_or(0, |i| i + 1);
+    bytes.truncate(whole);
+    parse_csv(bytes.as_slice(), path)
+}
+
+/// Parse avalanche rows from `input`; `path` names it in errors.
+fn parse_csv(input: impl std::io::Read, path: &Path) -> Result<Vec<Row>> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
         .flexible(true)
-        .from_path(path)
-        .with_context(|| format!("cannot open {}", path.display()))?;
+        .from_reader(input);
     let headers = rdr.headers()?.clone();
     let col: HashMap<&str, usize> = headers.iter().enumerate().map(|(i, h)| (h, i)).collect();
     let need = |name: &str| -> Result<usize> {

@@ -61,6 +61,30 @@ pub fn replica_log_path(series: &Path, replica: u32) -> PathBuf {
         .join(format!("replica-{replica:03}.csv"))
 }
 
+/// Suffix of the folder a sweep writes a series into until it is finished
+/// (`D3_G10.partial`, renamed `D3_G10` at the end).
+pub const PARTIAL_SUFFIX: &str = ".partial";
+
+/// The series a `*.partial` folder will become (`D3_G10` for
+/// `D3_G10.partial`), if `dir` is an unfinished series: named so, with its
+/// `config.toml` and the replicas' logs.
+pub fn unfinished_series(dir: &Path) -> Option<PathBuf> {
+    let usable = dir.join(CONFIG_FILE).is_file()
+        && dir.join(REPLICAS_DIR).is_dir()
+        && !is_finished_series(dir);
+    usable.then(|| finished_name(dir)).flatten()
+}
+
+/// The path a `*.partial` folder will have once its series is finished
+/// (the suffix dropped); `None` for any other path. Names only, no disk.
+pub fn finished_name(partial: &Path) -> Option<PathBuf> {
+    let name = partial
+        .file_name()?
+        .to_str()?
+        .strip_suffix(PARTIAL_SUFFIX)?;
+    (!name.is_empty()).then(|| partial.with_file_name(name))
+}
+
 /// Whether `dir` holds a finished series: `summary.json` is written last,
 /// so with it the folder is complete.
 pub fn is_finished_series(dir: &Path) -> bool {
@@ -70,6 +94,21 @@ pub fn is_finished_series(dir: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unfinished_series_is_a_partial_folder_with_its_config_and_logs() {
+        let tmp = tempfile::tempdir().unwrap();
+        let tmp = tmp.path();
+        let dir = tmp.join("D3_G10.partial");
+        std::fs::create_dir_all(dir.join(REPLICAS_DIR)).unwrap();
+        assert_eq!(unfinished_series(&dir), None, "no config.toml yet");
+        std::fs::write(dir.join(CONFIG_FILE), "").unwrap();
+        assert_eq!(unfinished_series(&dir), Some(tmp.join("D3_G10")));
+        let plain = tmp.join("D3_G1");
+        std::fs::create_dir_all(plain.join(REPLICAS_DIR)).unwrap();
+        std::fs::write(plain.join(CONFIG_FILE), "").unwrap();
+        assert_eq!(unfinished_series(&plain), None, "not a .partial folder");
+    }
 
     #[test]
     fn only_replicates_from_two_up_are_replicates() {

@@ -26,6 +26,8 @@ struct Side {
     value: Option<f64>,
     err: Option<f64>,
     n: Option<f64>,
+    /// From a series not finished yet (or a fit over one).
+    unfinished: bool,
 }
 
 /// `9 (e1² n1 + e2² n2) / Δ²`: with errors `e ∝ 1/sqrt(n)`, the avalanches
@@ -73,6 +75,7 @@ fn compare(
     if !is_baseline {
         row.reference = reference.to_string();
     }
+    row.unfinished = mine.unfinished || (!is_baseline && base.is_some_and(|b| b.unfinished));
     let few = |s: Option<Side>| {
         s.and_then(|s| s.n)
             .is_some_and(|n| n < min_avalanches as f64)
@@ -120,6 +123,7 @@ fn compare_values(
         verdict: Verdict::NoError,
         avalanches_to_resolve: None,
         few_avalanches: false,
+        unfinished: false,
         note: String::new(),
     };
     if is_baseline {
@@ -197,6 +201,7 @@ fn point_sides(p: &PointStats) -> Vec<(At, Side)> {
         value,
         err,
         n: Some(p.n as f64),
+        unfinished: p.unfinished,
     };
     vec![
         (
@@ -221,6 +226,7 @@ fn slope_sides(f: &SlopeFit) -> Vec<(At, Side)> {
         value: Some(value),
         err,
         n: Some(f.n_mean),
+        unfinished: f.unfinished,
     };
     vec![
         (
@@ -243,6 +249,7 @@ fn exponent_sides(f: &ExponentFit) -> Vec<(At, Side)> {
         value: Some(f.exponent),
         err: f.exponent_err,
         n: Some(f.n_mean),
+        unfinished: f.unfinished,
     };
     vec![(at, side)]
 }

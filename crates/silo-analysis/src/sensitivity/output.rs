@@ -33,6 +33,7 @@ pub fn table(s: &Sensitivity) -> Table {
             "verdict",
             "avalanches_to_resolve",
             "few_avalanches",
+            "unfinished",
             "note",
         ],
     );
@@ -65,6 +66,7 @@ pub fn table(s: &Sensitivity) -> Table {
             Cell::Text(r.verdict.as_str().into()),
             num(r.avalanches_to_resolve),
             Cell::Bool(Some(r.few_avalanches)),
+            Cell::Bool(Some(r.unfinished)),
             Cell::Text(r.note.clone()),
         ]);
     }
@@ -252,7 +254,8 @@ fn cell(r: Option<&Comparison>, label: &str) -> String {
         (Verdict::NoBaseline, _) => " (no baseline)".into(),
         _ => " (no error)".into(),
     };
-    format!("{label} {change}{tail}")
+    let interim = if r.unfinished { " interim" } else { "" };
+    format!("{label} {change}{tail}{interim}")
 }
 
 /// The terminal's sensitivity table: per variant one line per `(D, Gamma)`
@@ -268,6 +271,12 @@ pub fn summary(s: &Sensitivity) -> String {
     );
     if let Some(line) = pooled_line(s) {
         let _ = writeln!(out, "  {line}");
+    }
+    if s.rows.iter().any(|r| r.unfinished) {
+        let _ = writeln!(
+            out,
+            "  interim: a change marked so uses a series not finished yet (--partial)"
+        );
     }
     if !s.baseline_found {
         let _ = writeln!(out, "  no baseline series: nothing to compare");

@@ -96,6 +96,15 @@ pub fn pool(members: &[(String, Vec<SeriesData>)], warnings: &mut Vec<String>) -
                 .iter()
                 .flat_map(|h| h.1.avalanches.iter().cloned())
                 .collect(),
+            // Unfinished if any run is: its plan, the runs' plans summed.
+            unfinished: here.iter().any(|h| h.1.unfinished.is_some()).then(|| {
+                here.iter()
+                    .map(|h| {
+                        let rows = h.1.avalanches.len() as u64;
+                        h.1.unfinished.or(h.1.summary.avalanches).unwrap_or(rows)
+                    })
+                    .sum()
+            }),
         });
     }
     pooled
