@@ -6,9 +6,10 @@
 #   scripts/sensitivity-campaign.sh screening      start or resume the screening
 #   scripts/sensitivity-campaign.sh confirmation   start or resume the confirmation
 #   scripts/sensitivity-campaign.sh gravity        start or resume the gravity channels
+#   scripts/sensitivity-campaign.sh gravity-d35    start or resume the gravity baseline at D = 3.5
 #   scripts/sensitivity-campaign.sh stop           SIGINT every sweep (each running
 #                                                  series checkpoints and stops)
-#   scripts/sensitivity-campaign.sh status         progress of both campaigns
+#   scripts/sensitivity-campaign.sh status         progress of every campaign
 #
 # The sweeps run a copy of the release binary, runs/bin/silo, so that a
 # rebuild never changes the program under a running campaign; it is made
@@ -80,12 +81,15 @@ gravity)
     # constants, the numerical channels and the hints, in plan order.
     start gravity --in-plan-order
     ;;
+gravity-d35)
+    start gravity-d35 --in-plan-order
+    ;;
 stop)
     pkill -INT -f "silo sweep --grid studies/sensitivity-" || echo "no campaign is running"
     ;;
 status)
     binary
-    for c in screening confirmation gravity; do
+    for c in screening confirmation gravity gravity-d35; do
         if [[ -d "runs/sensitivity-$c" ]]; then
             # The counts, then the series under way (running or interrupted).
             "$BIN" sweep status "runs/sensitivity-$c" | awk 'NR == 1 || / running / || /\.partial:/'
@@ -95,7 +99,7 @@ status)
     done
     ;;
 *)
-    sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
     ;;
 esac

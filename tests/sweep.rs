@@ -893,3 +893,39 @@ fn analyze_partial_reads_a_running_series_so_far_and_marks_it_interim() {
         .filter(|r| r[col("planned_avalanches")].is_empty());
     assert_eq!(finished.count(), 3, "the others are finished: {series}");
 }
+
+/// Every campaign grid in `studies/` is a valid plan: a bad key there
+/// would otherwise surface only when its campaign starts.
+#[test]
+fn every_study_grid_is_a_valid_plan() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let mut grids: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    grids.sort();
+    assert!(grids.len() >= 5, "{grids:?}");
+    let mut plans = BTreeMap::new();
+    for g in &grids {
+        let (plan, _) = SweepPlan::from_toml_file(g).unwrap();
+        plan.validate()
+            .unwrap_or_else(|e| panic!("{}: {e:#}", g.display()));
+        assert!(!plan.series().unwrap().is_empty(), "{}", g.display());
+        plans.insert(g.file_stem().unwrap().to_string_lossy().to_string(), plan);
+    }
+    // The gravity baseline at D = 3.5 is the D = 3 campaign's baseline,
+    // at the other outlet only.
+    let (d3, d35) = (
+        &plans["sensitivity-gravity"],
+        &plans["sensitivity-gravity-d35"],
+    );
+    assert_eq!(
+        (&d3.outlets[..], &d35.outlets[..]),
+        (&[3.0][..], &[3.5][..])
+    );
+    assert_eq!(d3.gravities, d35.gravities);
+    assert_eq!((d3.avalanches, d3.seed), (d35.avalanches, d35.seed));
+    assert_eq!(d3.base, d35.base);
+    assert!(d35.variants.is_empty() && d35.vary.is_empty());
+}
