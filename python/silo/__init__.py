@@ -110,6 +110,7 @@ _SWITCHES = {
     "include-transients",
     "no-figures",
     "no-pool-replicates",
+    "partial",
     "linear",
 }
 
