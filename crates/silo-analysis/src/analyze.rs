@@ -75,9 +75,15 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         );
     }
     let partial = count_partial(sweep_dir);
-    if partial > 0 {
+    let read = data.iter().filter(|d| d.unfinished.is_some()).count();
+    if read > 0 {
+        warnings.push(format!(
+            "{read} unfinished series (*.partial folders) included: their results are interim"
+        ));
+    }
+    if partial > read {
         warnings.push(match opts.unfinished {
-            true => format!("{partial} unfinished series (*.partial folders) included: their results are interim"),
+            true => format!("{} unfinished series (*.partial folders) not read: not begun (no replica log yet) or skipped as said above", partial - read),
             false => format!("{partial} unfinished series (*.partial folders) not analysed (--partial includes them)"),
         });
     }
