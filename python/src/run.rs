@@ -36,20 +36,10 @@ pub fn fresh(args: &RunArgs, keys: &[Key]) -> Result<(Config, PathBuf)> {
 /// The configuration and folder of a resumed run: its own `config.toml`;
 /// any parameter given with `resume` is refused.
 fn resumed(args: &RunArgs, keys: &[Key], dir: &Path) -> Result<(Config, PathBuf)> {
-    let conflicting =
+    let with_parameters =
         args.overrides.any() || args.config.is_some() || args.out.is_some() || !keys.is_empty();
-    anyhow::ensure!(
-        !conflicting,
-        "--resume continues the run in {} with its own config.toml: it takes no parameters",
-        dir.display()
-    );
-    let path = dir.join(series::CONFIG_FILE);
-    anyhow::ensure!(
-        path.is_file(),
-        "cannot resume: {} not found",
-        path.display()
-    );
-    Ok((Config::from_file(&path)?, dir.to_path_buf()))
+    let cfg = silo::cli::checks::resume_config(dir, with_parameters)?;
+    Ok((cfg, dir.to_path_buf()))
 }
 
 /// The configuration a run would use and its warnings, writing nothing.

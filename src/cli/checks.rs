@@ -13,6 +13,24 @@ const PX_RANGE: std::ops::RangeInclusive<u32> = 16..=16384;
 /// Most silos side by side in one picture or movie.
 pub const MAX_PANELS: usize = 16;
 
+/// The configuration `--resume DIR` continues with: the folder's own
+/// `config.toml`. `with_parameters`: parameters were given too, which a
+/// resumed run refuses (it cannot change what it continues).
+pub fn resume_config(dir: &Path, with_parameters: bool) -> Result<crate::config::Config> {
+    anyhow::ensure!(
+        !with_parameters,
+        "--resume continues the run in {} with its own config.toml: it takes no parameters",
+        dir.display()
+    );
+    let path = dir.join(series::CONFIG_FILE);
+    anyhow::ensure!(
+        path.is_file(),
+        "cannot resume: {} not found",
+        path.display()
+    );
+    Ok(crate::config::Config::from_file(&path)?)
+}
+
 pub fn check_threads(flag: &str, n: usize) -> Result<()> {
     anyhow::ensure!(
         n <= MAX_THREADS,

@@ -1,6 +1,6 @@
 //! `silo run`: one clogging series, fresh or resumed from its checkpoints.
 
-use super::checks::{check_stall_after, check_threads};
+use super::checks::{check_stall_after, check_threads, resume_config};
 use super::overrides::{base_config, Overrides};
 use crate::config::Config;
 use crate::series::{self, RunOptions};
@@ -97,19 +97,8 @@ pub fn main(args: RunArgs) -> Result<()> {
 /// The configuration and folder of a resumed run: its own `config.toml`;
 /// any parameter given with `--resume` is refused.
 fn resumed(args: &RunArgs, dir: &Path) -> Result<(Config, PathBuf)> {
-    let conflicting = args.overrides.any() || args.config.is_some() || args.out.is_some();
-    anyhow::ensure!(
-        !conflicting,
-        "--resume continues the run in {} with its own config.toml: it takes no parameters",
-        dir.display()
-    );
-    let path = dir.join(series::CONFIG_FILE);
-    anyhow::ensure!(
-        path.is_file(),
-        "cannot resume: {} not found",
-        path.display()
-    );
-    Ok((Config::from_file(&path)?, dir.to_path_buf()))
+    let with_parameters = args.overrides.any() || args.config.is_some() || args.out.is_some();
+    Ok((resume_config(dir, with_parameters)?, dir.to_path_buf()))
 }
 
 /// The configuration and folder of a new run: the file's (or the defaults)
