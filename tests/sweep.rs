@@ -914,8 +914,8 @@ fn every_study_grid_is_a_valid_plan() {
         assert!(!plan.series().unwrap().is_empty(), "{}", g.display());
         plans.insert(g.file_stem().unwrap().to_string_lossy().to_string(), plan);
     }
-    // The gravity baseline at D = 3.5 is the D = 3 campaign's baseline,
-    // at the other outlet only.
+    // The gravity campaign at D = 3.5 is the D = 3 campaign's, at the
+    // other outlet, for some of its variants.
     let (d3, d35) = (
         &plans["sensitivity-gravity"],
         &plans["sensitivity-gravity-d35"],
@@ -927,5 +927,10 @@ fn every_study_grid_is_a_valid_plan() {
     assert_eq!(d3.gravities, d35.gravities);
     assert_eq!((d3.avalanches, d3.seed), (d35.avalanches, d35.seed));
     assert_eq!(d3.base, d35.base);
-    assert!(d35.variants.is_empty() && d35.vary.is_empty());
+    assert!(d35.vary.is_empty());
+    assert!(
+        !d35.variants.is_empty() && d35.variants.iter().all(|v| d3.variants.contains(v)),
+        "{:?}",
+        d35.variants
+    );
 }
