@@ -106,3 +106,27 @@ def test_sweep_with_a_variant(tmp_path):
     assert "sensitivity" in a.tables
     assert "silo.wall_friction=0.3" in a.variants
     assert "series" in a.variants["silo.wall_friction=0.3"]
+
+
+def test_the_docs_table_script_reads_a_sensitivity_table(tmp_path):
+    """scripts/sensitivity-table.py (the tables of docs/gravity.md): one row
+    per variant, each value with its error, the variant's z."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    w = silo.sweep(
+        outlets=[2.5], gravities=[1, 3], avalanches=4, seed=3, out=tmp_path / "t",
+        vary={"silo.wall_friction": [0.3]}, progress=False, **TINY_KEYS,
+    )
+    a = silo.analyze(w.path, min_avalanches=2, figures=False)
+    script = Path(__file__).resolve().parents[2] / "scripts" / "sensitivity-table.py"
+    out = subprocess.run(
+        [sys.executable, script, a.path / "sensitivity.csv"], capture_output=True, text=True, check=True
+    ).stdout
+    rows = [l for l in out.splitlines() if l.startswith("| `")]
+    assert [r.split("`")[1] for r in rows] == ["baseline", "silo.wall_friction=0.3"] * 2, out
+    s = a.tables["sensitivity"]
+    mine = s[(s["variant"] == "silo.wall_friction=0.3") & (s["quantity"] == "<s>") & (s["gravity"] == 3.0)].iloc[0]
+    assert f"z = {mine['z']:+.1f}" in rows[1], (rows[1], mine["z"])
+    assert "±" in rows[0] and "Γ = 3" in out
