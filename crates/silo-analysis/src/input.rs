@@ -49,15 +49,15 @@ pub fn find_series_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     find_dirs(dir, false)
 }
 
-/// As [`find_series_dirs`], with the unfinished series (`*.partial`
-/// folders, see `silo_results::layout::unfinished_series`) too when
-/// `unfinished`.
+/// As [`find_series_dirs`], with the unfinished series (a sweep's
+/// `*.partial` folders, a run in progress: see
+/// `silo_results::layout::unfinished_series`) too when `unfinished`.
 fn find_dirs(dir: &Path, unfinished: bool) -> Result<Vec<PathBuf>> {
     let is_series = |p: &Path| {
         silo_results::layout::is_finished_series(p)
             || (unfinished
                 && silo_results::layout::unfinished_series(p)
-                    .is_some_and(|f| !silo_results::layout::is_finished_series(&f)))
+                    .is_some_and(|f| f == p || !silo_results::layout::is_finished_series(&f)))
     };
     fn walk(
         p: &Path,
@@ -121,9 +121,9 @@ pub fn load_sweep(
     let mut out = Vec::new();
     for folder in find_dirs(dir, unfinished)? {
         let rel = folder.strip_prefix(dir).unwrap_or(&folder).to_path_buf();
-        let loaded = match silo_results::layout::unfinished_series(&folder) {
-            Some(_) => load_unfinished(&folder, &rel),
-            None => load_finished(&folder, &rel),
+        let loaded = match silo_results::layout::is_finished_series(&folder) {
+            true => load_finished(&folder, &rel),
+            false => load_unfinished(&folder, &rel),
         };
         match loaded {
             Ok(s) => out.push(s),

@@ -171,6 +171,13 @@ fn unfinished_series_are_read_only_when_asked_with_their_plan_and_finished_name(
     assert_eq!(both.len(), 2);
     assert!(both.iter().all(|s| s.unfinished.is_none()));
 
+    // A `silo run` folder in progress: read under its own name.
+    unfinished_at(&root.join("run-7"), ["4,false\n", "6,false\n"]);
+    let with_run = load_sweep(root, true, &mut w).unwrap();
+    let run = with_run.iter().find(|s| s.rel_path == Path::new("run-7"));
+    assert_eq!(run.map(|r| r.avalanches.len()), Some(2), "{w:?}");
+    fs::remove_dir_all(root.join("run-7")).unwrap();
+
     // A config.toml without the series' gravity: skipped, named.
     fs::remove_dir_all(root.join("series/baseline/D3_G10")).unwrap();
     fs::write(

@@ -65,14 +65,15 @@ pub fn replica_log_path(series: &Path, replica: u32) -> PathBuf {
 /// (`D3_G10.partial`, renamed `D3_G10` at the end).
 pub const PARTIAL_SUFFIX: &str = ".partial";
 
-/// The series a `*.partial` folder will become (`D3_G10` for
-/// `D3_G10.partial`), if `dir` is an unfinished series: named so, with its
-/// `config.toml` and the replicas' logs.
+/// The folder `dir` will be once finished, if it holds an unfinished series
+/// (its `config.toml` and the replicas' logs, no `summary.json` yet): a
+/// sweep's `D3_G10.partial` becomes `D3_G10`, and a `silo run` folder in
+/// progress keeps its name.
 pub fn unfinished_series(dir: &Path) -> Option<PathBuf> {
     let usable = dir.join(CONFIG_FILE).is_file()
         && dir.join(REPLICAS_DIR).is_dir()
         && !is_finished_series(dir);
-    usable.then(|| finished_name(dir)).flatten()
+    usable.then(|| finished_name(dir).unwrap_or_else(|| dir.to_path_buf()))
 }
 
 /// The path a `*.partial` folder will have once its series is finished
@@ -96,7 +97,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn an_unfinished_series_is_a_partial_folder_with_its_config_and_logs() {
+    fn an_unfinished_series_is_a_folder_with_its_config_and_logs_and_no_summary() {
         let tmp = tempfile::tempdir().unwrap();
         let tmp = tmp.path();
         let dir = tmp.join("D3_G10.partial");
@@ -104,10 +105,14 @@ mod tests {
         assert_eq!(unfinished_series(&dir), None, "no config.toml yet");
         std::fs::write(dir.join(CONFIG_FILE), "").unwrap();
         assert_eq!(unfinished_series(&dir), Some(tmp.join("D3_G10")));
-        let plain = tmp.join("D3_G1");
-        std::fs::create_dir_all(plain.join(REPLICAS_DIR)).unwrap();
-        std::fs::write(plain.join(CONFIG_FILE), "").unwrap();
-        assert_eq!(unfinished_series(&plain), None, "not a .partial folder");
+        // A `silo run` folder in progress keeps its name.
+        let run = tmp.join("run-1");
+        std::fs::create_dir_all(run.join(REPLICAS_DIR)).unwrap();
+        std::fs::write(run.join(CONFIG_FILE), "").unwrap();
+        assert_eq!(unfinished_series(&run), Some(run.clone()));
+        std::fs::write(run.join(SUMMARY_FILE), "{}").unwrap();
+        std::fs::write(run.join(AVALANCHES_FILE), "").unwrap();
+        assert_eq!(unfinished_series(&run), None, "finished");
     }
 
     #[test]
