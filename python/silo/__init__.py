@@ -715,9 +715,9 @@ def analyze(
         baseline: in a sweep with variants, the one the others are compared with.
         pool_replicates: compare the variants with the baseline pooled with
             its replicates (``False``: the baseline's folder alone).
-        partial: include the unfinished series (``*.partial`` folders) with
-            the avalanches recorded so far, marked interim: a look at a
-            sweep under way (safe while it runs).
+        partial: include the unfinished series (a sweep's ``*.partial``
+            folders, a run in progress) with the avalanches recorded so
+            far, marked interim (safe while they run).
 
     Raises:
         ValueError: no usable series there, or another refusal of the CLI.

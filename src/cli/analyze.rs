@@ -25,9 +25,9 @@ pub struct AnalyzeArgs {
     /// pool of the baseline and its replicates (`replicate=k` variants).
     #[arg(long)]
     pub no_pool_replicates: bool,
-    /// Include the unfinished series (`*.partial` folders) with the
-    /// avalanches recorded so far: an interim analysis of a sweep under way
-    /// (safe while it runs). Their results are marked unfinished.
+    /// Include the unfinished series (a sweep's `*.partial` folders, a run
+    /// in progress) with the avalanches recorded so far: an interim
+    /// analysis, safe while they run. Their results are marked unfinished.
     #[arg(long)]
     pub partial: bool,
 }

@@ -53,9 +53,9 @@ pub struct AnalysisOptions {
     /// (`sensitivity::replicates`); otherwise with the baseline's folder
     /// alone.
     pub pool_replicates: bool,
-    /// Include the unfinished series (`*.partial` folders) with the
-    /// avalanches their replicas have recorded so far: an interim analysis
-    /// of a campaign under way. Their results are marked unfinished.
+    /// Include the unfinished series (a sweep's `*.partial` folders, a run
+    /// in progress) with the avalanches their replicas have recorded so
+    /// far: an interim analysis. Their results are marked unfinished.
     #[serde(default)]
     pub unfinished: bool,
 }
