@@ -36,8 +36,8 @@ pub struct SeriesData {
     pub summary: Summary,
     pub avalanches: Vec<Avalanche>,
     /// `Some(planned avalanches)` for a series still running or stopped
-    /// (a `*.partial` folder read with `--partial`): its statistics are
-    /// interim.
+    /// (a sweep's `*.partial` folder or a run in progress, read with
+    /// `--partial`): its statistics are interim.
     pub unfinished: Option<u64>,
 }
 
@@ -109,8 +109,7 @@ pub fn read_avalanches(path: &Path) -> Result<Vec<Avalanche>> {
 }
 
 /// Loads every series below `dir`, and with `unfinished` the series still
-/// running or stopped too (their `*.partial` folders: see
-/// [`load_unfinished`]). A folder that cannot be used (bad file, no
+/// running or stopped too (see [`load_unfinished`]). A folder that cannot be used (bad file, no
 /// `outlet`/`gravity`) is skipped with a warning rather than aborting the
 /// whole analysis.
 pub fn load_sweep(
