@@ -77,9 +77,15 @@ confirmation)
         --start-first silo.grains=315 --start-first silo.outlet_convention=centres
     ;;
 gravity)
-    # The baseline first (its replicate later), then the readings of the
-    # constants, the numerical channels and the hints, in plan order.
-    start gravity --in-plan-order
+    # The baseline first, then the readings of the constants, then the
+    # contact-time step at Gamma = 10, the gravity-free control (its slope
+    # must be zero), the clog window and the replicate (the baseline's own
+    # scatter), then the hints, in plan order.
+    start gravity --in-plan-order \
+        --start-first numerics.steps_per_contact=100.0 \
+        --start-first contact.scaling=weight,numerics.steps_per_contact=100.0 \
+        --start-first protocol.clog_window_time=2.0 \
+        --start-first replicate=2
     ;;
 gravity-d35)
     start gravity-d35 --in-plan-order
