@@ -7,7 +7,7 @@
 
 use crate::engine::contact::{ContactLaw, StepTime};
 use crate::silo::arch::Removal;
-use crate::silo::{OutletConvention, Reinjection};
+use crate::silo::{OutletConvention, Reinjection, MAX_OVERLAP};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -777,6 +777,15 @@ impl Config {
                 show_number(law.gamma_n),
             ));
         }
+        let impact = self.fill_impact();
+        if impact.overlap > FILL_OVERLAP_WARNING {
+            warnings.push(format!(
+                "the fill drops its top grains about {:.0} d onto the pile: at the softness k_n d / (m Gamma g) = {:.0}{note} they would overlap by about {:.3} d, close to or beyond the {MAX_OVERLAP} d at which the state check stops the run (docs/gravity.md#how-deep-the-grains-overlap). A stiffer contact (contact.kn), a lower gravity or a denser fill (silo.fill_packing) keeps them shallower",
+                impact.drop,
+                law.kn / p.gravity,
+                impact.overlap,
+            ));
+        }
         if dt > t / 9.0 {
             return Err(invalid(
                 "numerics.dt",
@@ -863,6 +872,25 @@ impl Config {
         ))
     }
 
+    /// How deep the fill's falling grains overlap the pile they land on,
+    /// estimated before the run. The fill region is `silo.fill_packing`
+    /// dense; the settled pile about [`PILE_PACKING`]: its top grains fall
+    /// the difference of the two heights. One grain falling that far onto
+    /// another overlaps by [`ContactLaw::impact_overlap`] (`sqrt(drop /
+    /// kappa)` d undamped); the column behind it presses deeper, by the
+    /// factor [`FILL_IMPACT_FACTOR`] measured with `examples/overlaps.rs`
+    /// (docs/gravity.md#how-deep-the-grains-overlap).
+    pub fn fill_impact(&self) -> FillImpact {
+        let s = &self.silo;
+        let area = f64::from(s.grains) * std::f64::consts::FRAC_PI_4;
+        let region = area / (s.fill_packing * (s.width - 1.0).max(1.0));
+        let pile = area / (PILE_PACKING * s.width);
+        let drop = (region - pile).max(0.0);
+        let speed = (2.0 * self.protocol.gravity * drop).sqrt();
+        let overlap = FILL_IMPACT_FACTOR * self.contact_at_gravity().impact_overlap(0.5, speed);
+        FillImpact { drop, overlap }
+    }
+
     /// A generous estimate of the memory a run of this configuration holds
     /// at once (every replica, its grains, its base, the fill's grid, its
     /// records, and the copies a checkpoint makes). Valid values only.
@@ -894,6 +922,26 @@ impl Config {
         }
     }
 }
+
+/// See [`Config::fill_impact`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FillImpact {
+    /// How far the fill's top grains fall onto the pile (diameters).
+    pub drop: f64,
+    /// The deepest overlap they make, estimated (diameters).
+    pub overlap: f64,
+}
+
+/// Area fraction of a settled pile of disks (random close packing in 2D).
+pub const PILE_PACKING: f64 = 0.82;
+/// The fill's deepest overlap over one grain's impact from the same drop:
+/// 1.2 to 1.6 measured from `kappa` = 3.4e3 to 1e5, with 150 to 1260
+/// grains (docs/gravity.md#how-deep-the-grains-overlap); 1.7 keeps the
+/// estimate above every one.
+pub const FILL_IMPACT_FACTOR: f64 = 1.7;
+/// An estimated fill overlap above this is warned of: 80 % of the
+/// state check's limit.
+pub const FILL_OVERLAP_WARNING: f64 = 0.8 * MAX_OVERLAP;
 
 /// What [`Config::memory_estimate`] counts, in bytes.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -12,8 +12,14 @@ fn open_space() -> Walls {
 
 /// Head-on collision at speed `v` (relative), returns (restitution, contact time).
 fn head_on(fixed_target: bool, dt: f64) -> (f64, f64) {
-    let law = ContactLaw::default();
-    let p = Params::new(&law, dt, 0.0, 0.2);
+    let (e, tc, _) = head_on_with(&ContactLaw::default(), fixed_target, dt);
+    (e, tc)
+}
+
+/// Head-on collision of `law` at relative speed 1: (restitution, contact
+/// time, deepest overlap).
+fn head_on_with(law: &ContactLaw, fixed_target: bool, dt: f64) -> (f64, f64, f64) {
+    let p = Params::new(law, dt, 0.0, 0.2);
     let v = 1.0;
     let mut w = if fixed_target {
         let mut w = World::new(vec![[0.0, 0.0]], open_space());
@@ -39,8 +45,10 @@ fn head_on(fixed_target: bool, dt: f64) -> (f64, f64) {
     };
     let mut in_contact_steps = 0u64;
     let mut touched = false;
+    let mut deepest = 0.0f64;
     for _ in 0..1_000_000 {
         step(&p, &mut w, &mut s, &mut ());
+        deepest = deepest.max(-gap(&w));
         if gap(&w) < 0.0 {
             touched = true;
             in_contact_steps += 1;
@@ -49,7 +57,33 @@ fn head_on(fixed_target: bool, dt: f64) -> (f64, f64) {
         }
     }
     assert!(touched);
-    (-rel(&w) / v, in_contact_steps as f64 * dt)
+    (-rel(&w) / v, in_contact_steps as f64 * dt, deepest)
+}
+
+#[test]
+fn impacts_overlap_as_deep_as_the_damped_oscillator_says() {
+    // Undamped, under-damped (the default and a light damping), critically
+    // damped for two grains (m_r = 1/2) and over-damped, against a grain
+    // and against a fixed one.
+    let critical = (2.0f64 * 1e5).sqrt();
+    for gamma_n in [0.0, 300.0, 30.0, critical, 3000.0] {
+        let law = ContactLaw {
+            gamma_n,
+            ..ContactLaw::default()
+        };
+        for (fixed, m_r) in [(false, 0.5), (true, 1.0)] {
+            let (_, _, deepest) = head_on_with(&law, fixed, 1e-6);
+            let analytic = law.impact_overlap(m_r, 1.0);
+            assert!(
+                (deepest - analytic).abs() / analytic < 2e-3,
+                "gamma_n = {gamma_n}, fixed target {fixed}: {deepest} against {analytic}"
+            );
+        }
+    }
+    // Undamped, v sqrt(m_r / k): the damping only ever makes it shallower.
+    let law = ContactLaw::default();
+    let undamped = (0.5f64 / law.kn).sqrt();
+    assert!(law.impact_overlap(0.5, 1.0) / undamped < 0.5);
 }
 
 #[test]

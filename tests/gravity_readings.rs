@@ -274,3 +274,65 @@ fn a_series_records_its_reading_and_resolved_constants() {
         "{text}"
     );
 }
+
+/// The constants of the softer grain (docs/gravity.md, the fifth reading):
+/// `k / 9.81`, `gamma / sqrt(9.81)`, the same restitution.
+fn softer(cfg: &mut Config, by: f64) {
+    let c = &mut cfg.contact;
+    (c.kn, c.kt) = (c.kn / by, c.kt / by);
+    (c.gamma_n, c.gamma_t) = (c.gamma_n / by.sqrt(), c.gamma_t / by.sqrt());
+}
+
+#[test]
+fn the_fill_overlap_estimate_bounds_the_deepest_overlap_of_a_real_fill() {
+    // A small silo of grains three times softer than the default, at Gamma
+    // = 10 (kappa = 3333): the estimate must hold from above, and not by far.
+    let mut cfg = Config::default();
+    cfg.silo.width = 10.0;
+    cfg.silo.grains = 150;
+    cfg.protocol.gravity = 10.0;
+    softer(&mut cfg, 3.0);
+    cfg.validate().unwrap();
+    let estimate = cfg.fill_impact();
+    let mut r = Replica::new(&cfg, 0, 1).unwrap();
+    let mut deepest = 0.0f64;
+    loop {
+        let event = r.advance().unwrap();
+        if let Some(o) = r.silo.deepest_overlap(&r.state.silo) {
+            deepest = deepest.max(o.depth);
+        }
+        if let Some(Event::Opened { .. }) = event {
+            break;
+        }
+    }
+    assert!(
+        deepest <= estimate.overlap && deepest >= 0.6 * estimate.overlap,
+        "deepest {deepest} d, estimated {estimate:?}"
+    );
+}
+
+#[test]
+fn a_fill_too_soft_for_its_weight_is_warned_of_before_the_run() {
+    let fill_warning = |cfg: &Config| {
+        cfg.validate()
+            .unwrap()
+            .into_iter()
+            .find(|w| w.contains("the fill drops"))
+    };
+    let mut cfg = Config::default();
+    cfg.protocol.gravity = 10.0;
+    // The source's softest grains (kappa = 1e4) overlap by 0.05 d: no warning.
+    assert_eq!(fill_warning(&cfg), None, "{:?}", cfg.fill_impact());
+    // The softer grain at Gamma = 10 (kappa = 1019) fails the state check in
+    // the fill; at Gamma = 3 (kappa = 3398) it overlaps by 0.087 d.
+    softer(&mut cfg, 9.81);
+    for (gravity, kappa) in [(10.0, "1019"), (3.0, "3398")] {
+        cfg.protocol.gravity = gravity;
+        let w = fill_warning(&cfg).expect("warned");
+        assert!(w.contains(kappa) && w.contains("silo.fill_packing"), "{w}");
+    }
+    // A denser start drops the grains less far: at 0.5 the estimate at
+    // Gamma = 3 falls by a third, below the warning.
+    cfg.silo.fill_packing = 0.5;
+    assert_eq!(fill_warning(&cfg), None, "{:?}", cfg.fill_impact());
+}

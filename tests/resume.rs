@@ -294,8 +294,22 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
         .silo
         .world
         .refresh_neighbours(&bad.silo.params, &mut bad.silo.scratch);
+    let deepest = bad.silo.deepest_overlap(&bad.state.silo).unwrap();
+    assert!((deepest.depth - 0.5).abs() < 1e-12, "{deepest:?}");
     let e = bad.check_sanity().unwrap_err().to_string();
-    assert!(e.contains("overlap") && e.contains("0.1 d"), "{e}");
+    // The depth, the limit, the softness at this gravity and the remedy.
+    assert!(
+        e.contains("step 10")
+            && e.contains("by 0.500 d, beyond 0.1 d")
+            && e.contains("softness k_n d / (m Gamma g) = 100000")
+            && e.contains("contact.kn"),
+        "{e}"
+    );
+    let mut soft = cfg.clone();
+    soft.protocol.gravity = 4.0;
+    let bad = Replica::restore(&soft, bad.state.clone());
+    let e = bad.check_sanity().unwrap_err().to_string();
+    assert!(e.contains("= 25000"), "{e}");
     // The protocol stops on it: a NaN met at the next check is an error, not a record.
     let mut bad = Replica::restore(&cfg, r.state.clone());
     bad.state.silo.world.pos[5][0] = f64::INFINITY;

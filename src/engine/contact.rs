@@ -222,6 +222,31 @@ impl ContactLaw {
         Some(((-beta * tc).exp(), tc))
     }
 
+    /// Analytic deepest overlap (diameters) of a head-on impact at relative
+    /// speed `speed` (no clamp, no gravity): `speed / omega_0` for an
+    /// undamped spring, less by the damping. Under-damped, the overlap
+    /// peaks when `tan(omega t) = omega / beta`; critically damped, at `t =
+    /// 1 / beta`; over-damped, where its two relaxations balance.
+    pub fn impact_overlap(&self, reduced_mass: f64, speed: f64) -> f64 {
+        let pl = self.pair(reduced_mass);
+        let w0 = (pl.kn / reduced_mass).sqrt();
+        let beta = pl.gn / (2.0 * reduced_mass);
+        let wsq = w0 * w0 - beta * beta;
+        let peak = if wsq > 0.0 {
+            let w = wsq.sqrt();
+            let t = (w / beta).atan() / w;
+            (-beta * t).exp() * (w * t).sin() / w
+        } else if wsq == 0.0 {
+            (-1.0f64).exp() / beta
+        } else {
+            let s = (-wsq).sqrt();
+            let (fast, slow) = (beta + s, beta - s);
+            let t = (fast / slow).ln() / (fast - slow);
+            ((-slow * t).exp() - (-fast * t).exp()) / (fast - slow)
+        };
+        speed * peak
+    }
+
     /// Grain–grain contact time `t_c`, the shortest of the model: it bounds
     /// the time step (docs/model.md §4). `None` when the contact is over-damped.
     pub fn contact_time(&self) -> Option<f64> {

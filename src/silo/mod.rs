@@ -277,6 +277,14 @@ pub enum SiloError {
         x: f64,
         y: f64,
     },
+    #[error("numerical failure at step {step}: grain {grain} overlaps {partner} by {depth:.3} d, beyond {MAX_OVERLAP} d: the grains are too soft for their weight (softness k_n d / (m Gamma g) = {softness:.0}). Stiffen the contact (contact.kn with contact.kt, and the damping to keep the restitution) or lower the gravity (docs/gravity.md); the last checkpoint is the last good state")]
+    TooDeep {
+        step: u64,
+        grain: usize,
+        depth: f64,
+        partner: Partner,
+        softness: f64,
+    },
     #[error("numerical failure at step {step}: grain {grain} has {quantity} = {value:e} ({why}); the last checkpoint is the last good state")]
     Numerical {
         step: u64,
@@ -290,6 +298,33 @@ pub enum SiloError {
 /// Overlap beyond which a contact is numerically broken (a fraction of the
 /// diameter; piles at Gamma = 10 overlap by ~0.005).
 pub const MAX_OVERLAP: f64 = 0.1;
+
+/// What a grain overlaps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Partner {
+    /// Another mobile grain.
+    Grain(usize),
+    /// A fixed grain of the base or the plug.
+    Base(usize),
+}
+
+impl std::fmt::Display for Partner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Grain(k) => write!(f, "grain {k}"),
+            Self::Base(k) => write!(f, "base grain {k}"),
+        }
+    }
+}
+
+/// The deepest contact of a silo, see [`Silo::deepest_overlap`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Overlap {
+    pub grain: usize,
+    pub partner: Partner,
+    /// In diameters.
+    pub depth: f64,
+}
 
 /// A silo: its parameters (the geometry, the engine's parameters, the
 /// reinjection) and the scratch of its steps. The grains are in a
@@ -624,30 +659,42 @@ impl Silo {
                 return Err(fail(k, "y", y, "far below the outlet, never relocated"));
             }
         }
-        // The deepest contacts: with another grain, and with a base grain.
-        let overlap = |a: [f64; 2], b: [f64; 2]| {
+        match self.deepest_overlap(st) {
+            Some(o) if o.depth > MAX_OVERLAP => Err(SiloError::TooDeep {
+                step: w.steps,
+                grain: o.grain,
+                depth: o.depth,
+                partner: o.partner,
+                softness: self.params.grain_grain.kn / self.params.gravity,
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// The deepest contact between a mobile grain and another grain or a
+    /// base grain, among the neighbour pairs (`None`: no pair overlaps).
+    /// One pass over the pairs: for the guard and for probes, not the step.
+    pub fn deepest_overlap(&self, st: &SiloState) -> Option<Overlap> {
+        let w = &st.world;
+        let depth = |a: [f64; 2], b: [f64; 2]| {
             2.0 * RADIUS - ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
         };
-        for (pairs, other, what) in [
-            (
-                &w.neighbours.pairs,
-                &w.pos,
-                "deeper than 0.1 d with another grain",
-            ),
-            (
-                &w.neighbours.anchored,
-                &w.fixed,
-                "deeper than 0.1 d with a base grain",
-            ),
-        ] {
-            for p in pairs {
-                let xi = overlap(w.pos[p.i as usize], other[p.j as usize]);
-                if xi > MAX_OVERLAP {
-                    return Err(fail(p.i as usize, "overlap", xi, what));
-                }
-            }
-        }
-        Ok(())
+        let grains = w.neighbours.pairs.iter().map(|p| Overlap {
+            grain: p.i as usize,
+            partner: Partner::Grain(p.j as usize),
+            depth: depth(w.pos[p.i as usize], w.pos[p.j as usize]),
+        });
+        let base = w.neighbours.anchored.iter().map(|p| Overlap {
+            grain: p.i as usize,
+            partner: Partner::Base(p.j as usize),
+            depth: depth(w.pos[p.i as usize], w.fixed[p.j as usize]),
+        });
+        // The first of equal depths, in pair order: the guard's report is
+        // the same on every run.
+        grains
+            .chain(base)
+            .filter(|o| o.depth > 0.0)
+            .reduce(|a, b| if b.depth > a.depth { b } else { a })
     }
 }
 
