@@ -7,7 +7,9 @@
 Per variant and outlet: <s> +- sem at each gravity (with its avalanches),
 the slope of ln<s> against Gamma^0.5 and <s0>, then Q and E_k; each change
 against the baseline in standard errors (z). A value from a series not
-finished yet (`silo analyze --partial`) carries a `*`. Standard library only.
+finished yet (`silo analyze --partial`) carries a `*`. Long numbers in a
+variant's name are shown to 4 significant digits (the grid file has them
+in full). Standard library only.
 """
 
 import csv
@@ -28,6 +30,25 @@ def fmt(value, err):
         return f"{value:.4g}"
     digits = max(0, 1 - math.floor(math.log10(err)))
     return f"{value:.{digits}f} ± {err:.{digits}f}"
+
+
+def short(variant):
+    """A variant's name with each long number (over 8 characters) to 4
+    significant digits: `contact.kn=10193.67991845056` reads
+    `contact.kn=1.019e4`; `numerics.steps_per_contact=100.0` stays."""
+    parts = []
+    for part in variant.split(","):
+        key, eq, value = part.partition("=")
+        try:
+            x = float(value)
+            if len(value) <= 8:
+                raise ValueError
+        except ValueError:
+            parts.append(part)
+            continue
+        text = f"{x:.4g}".replace("e+0", "e").replace("e-0", "e-").replace("e+", "e")
+        parts.append(key + eq + text)
+    return ",".join(parts)
 
 
 def number(text):
@@ -75,7 +96,7 @@ def main(path):
         for v in variants:
             cells = [cell(find(v, "<s>", d, g), show_n=True) for g in gravities]
             cells += [cell(find(v, "slope", d)), cell(find(v, "<s0>", d))]
-            print(f"| `{v}` | " + " | ".join(cells) + " |")
+            print(f"| `{short(v)}` | " + " | ".join(cells) + " |")
         print(f"\n**D = {d:g}: flow rate Q (grains/s) and kinetic energy E_k (mm²/s²)**\n")
         heads = [f"Q at Γ = {g:g}" for g in gravities] + [f"E_k at Γ = {g:g}" for g in gravities]
         print("| variant | " + " | ".join(heads) + " |")
@@ -83,7 +104,7 @@ def main(path):
         for v in variants:
             cells = [cell(find(v, "Q", d, g)) for g in gravities]
             cells += [cell(find(v, "E_k", d, g)) for g in gravities]
-            print(f"| `{v}` | " + " | ".join(cells) + " |")
+            print(f"| `{short(v)}` | " + " | ".join(cells) + " |")
     if interim:
         print("\n`*`: from a series not finished yet (interim).")
 

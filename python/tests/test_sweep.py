@@ -130,3 +130,17 @@ def test_the_docs_table_script_reads_a_sensitivity_table(tmp_path):
     mine = s[(s["variant"] == "silo.wall_friction=0.3") & (s["quantity"] == "<s>") & (s["gravity"] == 3.0)].iloc[0]
     assert f"z = {mine['z']:+.1f}" in rows[1], (rows[1], mine["z"])
     assert "±" in rows[0] and "Γ = 3" in out
+
+
+def test_the_docs_table_script_shortens_only_long_numbers_in_a_variant_name():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "scripts" / "sensitivity-table.py"
+    spec = importlib.util.spec_from_file_location("sensitivity_table", path)
+    table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(table)
+    long = "contact.gamma_n=95.78262852211513,contact.kn=10193.67991845056,contact.scaling=weight"
+    assert table.short(long) == "contact.gamma_n=95.78,contact.kn=1.019e4,contact.scaling=weight"
+    for kept in ["baseline", "numerics.steps_per_contact=100.0", "protocol.rest_energy_per_grain=0.000001"]:
+        assert table.short(kept) == kept
