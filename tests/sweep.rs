@@ -888,10 +888,29 @@ fn analyze_partial_reads_a_running_series_so_far_and_marks_it_interim() {
         .unwrap_or_else(|| panic!("{series}"));
     assert_eq!(&row[col("planned_avalanches")], "2");
     assert_eq!(row[col("mean_size")].parse::<f64>().unwrap(), first_size);
-    let finished = all
+    let finished: Vec<_> = all
         .iter()
-        .filter(|r| r[col("planned_avalanches")].is_empty());
-    assert_eq!(finished.count(), 3, "the others are finished: {series}");
+        .filter(|r| r[col("planned_avalanches")].is_empty())
+        .collect();
+    assert_eq!(finished.len(), 3, "the others are finished: {series}");
+    // The contact at each series' gravity, from its summary.json; none yet
+    // for the series still running.
+    for r in finished {
+        let summary: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(dir.join(&r[col("path")]).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let gravity: f64 = r[col("gravity")].parse().unwrap();
+        let softness: f64 = r[col("softness")].parse().unwrap();
+        assert_eq!(softness, summary["contact"]["softness"].as_f64().unwrap());
+        assert!(
+            (softness * gravity - 1e5).abs() < 1e-6,
+            "{softness} at {gravity}"
+        );
+        let e: f64 = r[col("restitution")].parse().unwrap();
+        assert!((e - 0.0583).abs() < 1e-4, "{e}");
+    }
+    assert!(row[col("softness")].is_empty() && row[col("restitution")].is_empty());
 }
 
 /// Every campaign grid in `studies/` is a valid plan: a bad key there

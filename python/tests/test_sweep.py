@@ -59,7 +59,7 @@ def test_analyze_gives_the_tables_as_dataframes(swept, cli, tmp_path):
     assert a.path == w.path / "analysis"
     series = a.tables["series"]
     assert list(series["gravity"]) == [1.0, 3.0]
-    assert {"outlet", "mean_size", "mean_size_sem", "flow_rate_per_s"} <= set(series.columns)
+    assert {"outlet", "softness", "restitution", "mean_size", "mean_size_sem", "flow_rate_per_s"} <= set(series.columns)
     assert series["mean_size"].dtype == "float64"
     assert a["limit_sizes"] is a.tables["limit_sizes"]
     assert (a.path / "report.html").is_file()

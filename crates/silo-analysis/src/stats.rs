@@ -19,6 +19,15 @@ pub struct SeriesResult {
     pub path: String,
     pub outlet: f64,
     pub gravity: f64,
+    /// The softness `k_n d / (m Gamma g)` and the two-grain restitution at
+    /// this gravity, from `summary.json` (`None` for a series written
+    /// before they were recorded, one still running, or an over-damped
+    /// contact's restitution). Series of equal softness and restitution
+    /// are the same physics, whatever their gravity (docs/gravity.md).
+    #[serde(default)]
+    pub softness: Option<f64>,
+    #[serde(default)]
+    pub restitution: Option<f64>,
     /// Avalanches in the statistics.
     pub n: usize,
     /// Rows of avalanches.csv, and transients among them left out.
@@ -172,6 +181,8 @@ pub fn compute_series(
         path: data.rel_path.display().to_string(),
         outlet: data.outlet,
         gravity: data.gravity,
+        softness: data.summary.contact.and_then(|c| c.softness),
+        restitution: data.summary.contact.and_then(|c| c.restitution_grain_grain),
         n,
         n_rows: data.avalanches.len(),
         n_transient_excluded: if include_transients { 0 } else { n_transient },

@@ -36,6 +36,10 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             "path",
             "outlet",
             "gravity",
+            // The contact at this gravity: series alike in both are the
+            // same physics (docs/gravity.md).
+            "softness",
+            "restitution",
             "n",
             "n_rows",
             "n_transient_excluded",
@@ -82,6 +86,8 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             text(s.path.clone()),
             num(Some(s.outlet)),
             num(Some(s.gravity)),
+            num(s.softness),
+            num(s.restitution),
             Cell::Int(s.n),
             Cell::Int(s.n_rows),
             Cell::Int(s.n_transient_excluded),

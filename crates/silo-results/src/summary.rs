@@ -170,6 +170,19 @@ pub struct Brief {
     /// The pile's weight per width (m g / d): the bottom pressure walls
     /// that carry nothing leave.
     pub weight_per_width: Option<f64>,
+    /// The contact law at the series' gravity (the part readers use).
+    pub contact: Option<BriefContact>,
+}
+
+/// The fields of `summary.json`'s `contact` object that readers use (see
+/// [`ContactAtGravity`]), each `None` where absent or `null`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct BriefContact {
+    /// `kappa = k_n d / (m Gamma g)`.
+    pub softness: Option<f64>,
+    /// Head-on, two grains; `None` where over-damped.
+    pub restitution_grain_grain: Option<f64>,
 }
 
 impl Brief {

@@ -81,6 +81,8 @@ pub fn pool(members: &[(String, Vec<SeriesData>)], warnings: &mut Vec<String>) -
             outlet_pressure: replicas(&|s| s.outlet_pressure.as_ref()),
             bottom_pressure: replicas(&|s| s.bottom_pressure.as_ref()),
             weight_per_width: here.first().and_then(|h| h.1.summary.weight_per_width),
+            // The runs differ in their seeds only: the same contact.
+            contact: here.first().and_then(|h| h.1.summary.contact),
             ..Summary::default()
         };
         let folders: Vec<String> = here
