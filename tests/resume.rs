@@ -300,7 +300,7 @@ fn numerical_guards_name_the_step_the_grain_and_the_quantity() {
     // The depth, the limit, the softness at this gravity and the remedy.
     assert!(
         e.contains("step 10")
-            && e.contains("by 0.500 d, beyond 0.1 d")
+            && e.contains("by 0.5000 d, beyond 0.1 d")
             && e.contains("softness k_n d / (m Gamma g) = 100000")
             && e.contains("contact.kn"),
         "{e}"

@@ -277,7 +277,7 @@ pub enum SiloError {
         x: f64,
         y: f64,
     },
-    #[error("numerical failure at step {step}: grain {grain} overlaps {partner} by {depth:.3} d, beyond {MAX_OVERLAP} d: the grains are too soft for their weight (softness k_n d / (m Gamma g) = {softness:.0}). Stiffen the contact (contact.kn with contact.kt, and the damping to keep the restitution) or lower the gravity (docs/gravity.md); the last checkpoint is the last good state")]
+    #[error("numerical failure at step {step}: grain {grain} overlaps {partner} by {depth:.4} d, beyond {MAX_OVERLAP} d: the grains are too soft for their weight (softness k_n d / (m Gamma g) = {softness:.0}). Stiffen the contact (contact.kn with contact.kt, and the damping to keep the restitution) or lower the gravity (docs/gravity.md); the last checkpoint is the last good state")]
     TooDeep {
         step: u64,
         grain: usize,
@@ -296,7 +296,8 @@ pub enum SiloError {
 }
 
 /// Overlap beyond which a contact is numerically broken (a fraction of the
-/// diameter; piles at Gamma = 10 overlap by ~0.005).
+/// diameter). The deepest of the source's range come in the fill at Gamma =
+/// 10, about 0.05 (docs/gravity.md#how-deep-the-grains-overlap).
 pub const MAX_OVERLAP: f64 = 0.1;
 
 /// What a grain overlaps.
