@@ -243,7 +243,20 @@ mod tests {
             weight_per_width: 1.0,
             clog_window_steps: 1,
             clog_window_tau: 1.0,
-            contact: None,
+            contact: Some(ContactAtGravity {
+                scaling: "reference".into(),
+                kn: 1e5,
+                kt: 1e4,
+                gamma_n: 300.0,
+                gamma_t: 200.0,
+                softness: 1e5,
+                restitution_grain_grain: Some(0.058),
+                contact_time_grain_grain: Some(0.01),
+                restitution_grain_wall: Some(0.18),
+                contact_time_grain_wall: Some(0.01),
+                over_damped: false,
+                step_time: 0.01,
+            }),
             transients_excluded: true,
             stats: SeriesStats::of(&[], false),
             avalanches_recorded: 0,
@@ -253,10 +266,20 @@ mod tests {
             wall_seconds: 0.0,
             grain_steps_per_second: 0.0,
         };
-        let written = keys(&serde_json::to_value(&s).unwrap());
+        let json = serde_json::to_value(&s).unwrap();
+        let written = keys(&json);
         for k in keys(&serde_json::to_value(Brief::default()).unwrap()) {
             assert!(written.contains(&k), "summary.json has no field {k}");
         }
+        let contact = keys(&json["contact"]);
+        for k in keys(&serde_json::to_value(BriefContact::default()).unwrap()) {
+            assert!(
+                contact.contains(&k),
+                "summary.json's contact has no field {k}"
+            );
+        }
+        let back: Brief = serde_json::from_value(json).unwrap();
+        assert_eq!(back.contact.and_then(|c| c.softness), Some(1e5));
     }
 
     #[test]
