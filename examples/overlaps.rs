@@ -58,7 +58,7 @@ fn run() -> Result<()> {
     let avalanches = probe::positive("AVALANCHES", avalanches)?;
     let cfg = probe::config(config)?;
     let mut replica = Replica::new(&cfg, 0, avalanches)?;
-    let softness = replica.silo.params.grain_grain.kn / replica.silo.params.gravity;
+    let softness = replica.silo.params.softness();
     let mut out = std::io::stdout().lock();
     writeln!(
         out,

@@ -5,7 +5,7 @@
 //! the input and always written out resolved, so `config.toml` in a result
 //! folder repeats the run exactly.
 
-use crate::engine::contact::{ContactLaw, StepTime};
+use crate::engine::contact::{ContactLaw, StepTime, GRAIN_GRAIN_REDUCED_MASS};
 use crate::silo::arch::Removal;
 use crate::silo::{OutletConvention, Reinjection, MAX_OVERLAP};
 use serde::{Deserialize, Serialize};
@@ -782,7 +782,7 @@ impl Config {
             warnings.push(format!(
                 "the fill drops its top grains about {:.0} d onto the pile: at the softness k_n d / (m Gamma g) = {:.0}{note} they would overlap by about {:.3} d, close to or beyond the {MAX_OVERLAP} d at which the state check stops the run (docs/gravity.md#how-deep-the-grains-overlap). A stiffer contact (contact.kn), a lower gravity or a denser fill (silo.fill_packing) keeps them shallower",
                 impact.drop,
-                law.kn / p.gravity,
+                self.softness(),
                 impact.overlap,
             ));
         }
@@ -882,13 +882,26 @@ impl Config {
     /// (docs/gravity.md#how-deep-the-grains-overlap).
     pub fn fill_impact(&self) -> FillImpact {
         let s = &self.silo;
-        let area = f64::from(s.grains) * std::f64::consts::FRAC_PI_4;
-        let region = area / (s.fill_packing * (s.width - 1.0).max(1.0));
-        let pile = area / (PILE_PACKING * s.width);
-        let drop = (region - pile).max(0.0);
+        let pile = f64::from(s.grains) * std::f64::consts::FRAC_PI_4 / (PILE_PACKING * s.width);
+        let drop = (self.fill_height() - pile).max(0.0);
         let speed = (2.0 * self.protocol.gravity * drop).sqrt();
-        let overlap = FILL_IMPACT_FACTOR * self.contact_at_gravity().impact_overlap(0.5, speed);
+        let law = self.contact_at_gravity();
+        let overlap = FILL_IMPACT_FACTOR * law.impact_overlap(GRAIN_GRAIN_REDUCED_MASS, speed);
         FillImpact { drop, overlap }
+    }
+
+    /// Height of the fill region (diameters): the grains' area at
+    /// `silo.fill_packing` across the width their centres may take.
+    pub fn fill_height(&self) -> f64 {
+        let s = &self.silo;
+        f64::from(s.grains) * std::f64::consts::FRAC_PI_4
+            / (s.fill_packing * (s.width - 1.0).max(1.0))
+    }
+
+    /// The softness `kappa = k_n d / (m Gamma g)` of the contact at this
+    /// configuration's gravity (docs/gravity.md).
+    pub fn softness(&self) -> f64 {
+        self.contact_at_gravity().kn / self.protocol.gravity
     }
 
     /// A generous estimate of the memory a run of this configuration holds
@@ -899,8 +912,7 @@ impl Config {
         let replicas = f64::from(self.replicas);
         let grains = f64::from(s.grains);
         let fixed = (s.width + s.outlet) / s.base_spacing + 4.0;
-        let fill_height =
-            grains * std::f64::consts::FRAC_PI_4 / (s.fill_packing * (s.width - 1.0).max(1.0));
+        let fill_height = self.fill_height();
         let fill_cells = (s.width + 1.0) * (fill_height + 2.0);
         let grid = (s.width / 1.2 + 2.0).min(4097.0) * (fill_height / 1.2 + 2.0).min(4097.0);
         let per_avalanche = 3.0 * std::mem::size_of::<silo_results::Avalanche>() as f64 + 400.0;

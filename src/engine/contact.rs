@@ -157,9 +157,9 @@ impl Default for ContactLaw {
 }
 
 /// Reduced mass of a pair of mobile unit-mass grains.
-const GRAIN_GRAIN_REDUCED_MASS: f64 = 0.5;
+pub const GRAIN_GRAIN_REDUCED_MASS: f64 = 0.5;
 /// Reduced mass of a mobile grain against a fixed grain or a wall (infinitely heavy).
-const GRAIN_FIXED_REDUCED_MASS: f64 = 1.0;
+pub const GRAIN_FIXED_REDUCED_MASS: f64 = 1.0;
 
 impl ContactLaw {
     /// The constants in force at gravity `Gamma`: unchanged under
@@ -207,13 +207,19 @@ impl ContactLaw {
         }
     }
 
+    /// The normal contact of `reduced_mass` as a damped oscillator:
+    /// `(omega_0^2, beta)`, with `omega_0^2 = k_n / m_r` and `beta = gamma_n
+    /// / 2 m_r` (the damping as the pair law applies it).
+    fn oscillator(&self, reduced_mass: f64) -> (f64, f64) {
+        let pl = self.pair(reduced_mass);
+        (pl.kn / reduced_mass, pl.gn / (2.0 * reduced_mass))
+    }
+
     /// Analytic head-on collision of a linear spring–dashpot (no clamp):
     /// `(restitution, contact time)` for the given reduced mass, or `None`
     /// when the contact is over-damped.
     pub fn head_on(&self, reduced_mass: f64) -> Option<(f64, f64)> {
-        let pl = self.pair(reduced_mass);
-        let w0sq = pl.kn / reduced_mass;
-        let beta = pl.gn / (2.0 * reduced_mass);
+        let (w0sq, beta) = self.oscillator(reduced_mass);
         let wsq = w0sq - beta * beta;
         if wsq <= 0.0 {
             return None;
@@ -228,10 +234,8 @@ impl ContactLaw {
     /// peaks when `tan(omega t) = omega / beta`; critically damped, at `t =
     /// 1 / beta`; over-damped, where its two relaxations balance.
     pub fn impact_overlap(&self, reduced_mass: f64, speed: f64) -> f64 {
-        let pl = self.pair(reduced_mass);
-        let w0 = (pl.kn / reduced_mass).sqrt();
-        let beta = pl.gn / (2.0 * reduced_mass);
-        let wsq = w0 * w0 - beta * beta;
+        let (w0sq, beta) = self.oscillator(reduced_mass);
+        let wsq = w0sq - beta * beta;
         let peak = if wsq > 0.0 {
             let w = wsq.sqrt();
             let t = (w / beta).atan() / w;
@@ -266,9 +270,7 @@ impl ContactLaw {
         match self.contact_time() {
             Some(tc) => StepTime::ContactTime(tc),
             None => {
-                let pl = self.pair(GRAIN_GRAIN_REDUCED_MASS);
-                let w0sq = pl.kn / pl.reduced_mass;
-                let beta = pl.gn / (2.0 * pl.reduced_mass);
+                let (w0sq, beta) = self.oscillator(GRAIN_GRAIN_REDUCED_MASS);
                 let lambda = beta + (beta * beta - w0sq).max(0.0).sqrt();
                 StepTime::Relaxation(std::f64::consts::PI / lambda)
             }

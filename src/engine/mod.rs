@@ -75,6 +75,12 @@ impl Params {
         }
     }
 
+    /// The softness `kappa = k_n d / (m Gamma g)` of the grain–grain
+    /// contact under this gravity.
+    pub fn softness(&self) -> f64 {
+        self.grain_grain.kn / self.gravity
+    }
+
     /// Side walls with friction coefficient `mu` (0 keeps them smooth).
     pub fn with_wall_friction(mut self, mu: f64) -> Self {
         self.rough_walls = (mu > 0.0).then_some(PairLaw {

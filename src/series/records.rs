@@ -83,7 +83,7 @@ pub fn contact_at_gravity(cfg: &Config) -> ContactAtGravity {
         kt: law.kt,
         gamma_n: law.gamma_n,
         gamma_t: law.gamma_t,
-        softness: law.kn / cfg.protocol.gravity,
+        softness: cfg.softness(),
         restitution_grain_grain: grain_grain.map(|(e, _)| e),
         contact_time_grain_grain: grain_grain.map(|(_, t)| t),
         restitution_grain_wall: grain_wall.map(|(e, _)| e),

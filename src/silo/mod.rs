@@ -666,7 +666,7 @@ impl Silo {
                 grain: o.grain,
                 depth: o.depth,
                 partner: o.partner,
-                softness: self.params.grain_grain.kn / self.params.gravity,
+                softness: self.params.softness(),
             }),
             _ => Ok(()),
         }

@@ -109,9 +109,9 @@ pub fn read_avalanches(path: &Path) -> Result<Vec<Avalanche>> {
 }
 
 /// Loads every series below `dir`, and with `unfinished` the series still
-/// running or stopped too (see [`load_unfinished`]). A folder that cannot be used (bad file, no
-/// `outlet`/`gravity`) is skipped with a warning rather than aborting the
-/// whole analysis.
+/// running or stopped too (see [`load_unfinished`]). A folder that cannot
+/// be used (bad file, no `outlet`/`gravity`) is skipped with a warning
+/// rather than aborting the whole analysis.
 pub fn load_sweep(
     dir: &Path,
     unfinished: bool,
@@ -120,9 +120,10 @@ pub fn load_sweep(
     let mut out = Vec::new();
     for folder in find_dirs(dir, unfinished)? {
         let rel = folder.strip_prefix(dir).unwrap_or(&folder).to_path_buf();
-        let loaded = match silo_results::layout::is_finished_series(&folder) {
-            true => load_finished(&folder, &rel),
-            false => load_unfinished(&folder, &rel),
+        let loaded = if silo_results::layout::is_finished_series(&folder) {
+            load_finished(&folder, &rel)
+        } else {
+            load_unfinished(&folder, &rel)
         };
         match loaded {
             Ok(s) => out.push(s),
