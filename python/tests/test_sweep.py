@@ -144,3 +144,38 @@ def test_the_docs_table_script_shortens_only_long_numbers_in_a_variant_name():
     assert table.short(long) == "contact.gamma_n=95.78,contact.kn=1.019e4,contact.scaling=weight"
     for kept in ["baseline", "numerics.steps_per_contact=100.0", "protocol.rest_energy_per_grain=0.000001"]:
         assert table.short(kept) == kept
+
+
+def test_the_softness_table_script_sorts_finished_series_by_kappa(tmp_path):
+    """scripts/softness-table.py (docs/gravity.md's table by kappa and e):
+    one row per finished series, stiffest first, with E_k per weight; a
+    series still running is listed below, not in the table."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    w = silo.sweep(
+        outlets=[2.5], gravities=[1, 3], avalanches=4, seed=3, out=tmp_path / "t",
+        vary={"contact.scaling": ["weight"]}, progress=False, **TINY_KEYS,
+    )
+    # One series as a sweep leaves it while it runs: no summary yet.
+    running = w.path / "series" / "contact.scaling=weight" / "D2.5_G3"
+    (running / "summary.json").unlink()
+    (running / "avalanches.csv").unlink()
+    shutil.move(running, running.with_name("D2.5_G3.partial"))
+    a = silo.analyze(w.path, min_avalanches=2, figures=False, partial=True)
+    script = Path(__file__).resolve().parents[2] / "scripts" / "softness-table.py"
+    out = subprocess.run([sys.executable, script, a.path], capture_output=True, text=True, check=True).stdout
+    rows = [[c.strip() for c in l.split("|")[1:-1]] for l in out.splitlines() if l.startswith("| ") and "`kappa`" not in l]
+    # kappa = 1e5 / Gamma under "reference", 1e5 at any Gamma under "weight".
+    assert [(r[0], r[2], r[4]) for r in rows] == [
+        ("1e5", "`baseline`", "1"),
+        ("1e5", "`contact.scaling=weight`", "1"),
+        ("3.33e4", "`baseline`", "3"),
+    ], out
+    assert "contact.scaling=weight/D2.5_G3" in out.split("Not finished yet")[1], out
+    s = a.tables["series"]
+    base3 = s[(s["path"] == "series/baseline/D2.5_G3")].iloc[0]
+    per_weight = float(rows[2][6].split(" ±")[0])
+    assert abs(per_weight / (base3["kinetic_energy_mm2_s2"] / (9810 * 3)) - 1) < 0.01, (rows[2], base3)

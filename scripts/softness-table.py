@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""A Markdown table of series grouped by their grains' softness and
+restitution, from `silo analyze`'s `series.csv` (docs/gravity.md's table
+of <s> by kappa and e is made so).
+
+    scripts/softness-table.py runs/sensitivity-gravity/analysis [MORE ...]
+
+Each argument is an analysis folder (its `variants/*/series.csv` are read,
+or its `series.csv` when it has no variants) or a `series.csv` file. One row
+per finished series, sorted by the softness kappa = k_n d / (m Gamma g)
+(stiffest first), then by the restitution (over-damped contacts first):
+kappa, e, the series, Gamma, <s> +- sem (avalanches), the kinetic energy
+per weight E_k / Gamma in m Gamma g d, and the flow rate per weight
+Q / Gamma^0.5 in grains per tau. Series still running (no softness in
+series.csv yet) are listed below the table, not in it. Standard library
+only.
+"""
+
+import csv
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+# 1 m g d (m = 1, g = 9.81 m/s^2, d = 1 mm) in mm^2/s^2, as in silo-results.
+ENERGY_MM2_S2 = 9810.0
+
+_spec = importlib.util.spec_from_file_location(
+    "sensitivity_table", Path(__file__).with_name("sensitivity-table.py")
+)
+_table = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_table)
+fmt, short = _table.fmt, _table.short
+
+
+def number(text):
+    return float(text) if text not in ("", None) else None
+
+
+def sig(x, digits=2):
+    """x rounded to `digits` significant digits, the key series group by."""
+    return float(f"{x:.{digits - 1}e}")
+
+
+def tables(arg):
+    """The series.csv files of one argument: an analysis folder's per-variant
+    tables first (a replicated baseline is there, one table a replicate),
+    then its own (the baseline of a sweep without replicates)."""
+    path = Path(arg)
+    if path.is_file():
+        return [path]
+    found = sorted((path / "variants").glob("*/series.csv"))
+    if (path / "series.csv").is_file():
+        found.append(path / "series.csv")
+    if not found:
+        sys.exit(f"{arg}: neither a series.csv nor an analysis folder with one")
+    return found
+
+
+def variant_of(series_path):
+    """`series/contact.scaling=weight/D3_G10` is of `contact.scaling=weight`;
+    `series/D3_G10` (a sweep without variants) and `series/replicate=1/...`
+    of the baseline."""
+    parts = series_path.split("/")
+    name = parts[1] if len(parts) == 3 else "baseline"
+    return "baseline" if name == "replicate=1" else name
+
+
+def compact(x):
+    """`1e6`, `1.02e5`, `3.33e4`: three significant digits, no `+0`."""
+    return f"{x:.3g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
+def rows_of(args):
+    finished, running, seen = [], [], set()
+    for arg in args:
+        for path in tables(arg):
+            with open(path, newline="") as f:
+                for r in csv.DictReader(f):
+                    if "softness" not in r:
+                        sys.exit(f"{path}: no softness column; analyze its sweep again with this silo")
+                    # A pooled row ("A + B") repeats series listed on their own.
+                    if " + " in r["path"] or r["path"] in seen:
+                        continue
+                    seen.add(r["path"])
+                    r["variant"] = variant_of(r["path"])
+                    (finished if number(r["softness"]) else running).append(r)
+    return finished, running
+
+
+def order(r):
+    e = number(r["restitution"])
+    return (-sig(number(r["softness"])), sig(e) if e is not None else -1.0, number(r["gravity"]), r["path"])
+
+
+def main(args):
+    finished, running = rows_of(args)
+    if not finished and not running:
+        sys.exit("no series in " + " ".join(args))
+    print("| `kappa` | `e` | series | D | `Gamma` | `<s>` (n) | `E_k / Gamma` (m Γg d) | `Q / Gamma^0.5` (per tau) |")
+    print("|---" * 8 + "|")
+    for r in sorted(finished, key=order):
+        g = number(r["gravity"])
+        e = number(r["restitution"])
+        ek, ek_err = number(r["kinetic_energy_mm2_s2"]), number(r["kinetic_energy_mm2_s2_err"])
+        q, q_err = number(r["flow_rate_per_tau"]), number(r["flow_rate_per_tau_err"])
+        per_weight = ENERGY_MM2_S2 * g
+        cells = [
+            compact(number(r["softness"])),
+            "over-damped" if e is None else f"{e:.2g}",
+            f"`{short(r['variant'])}`",
+            f"{number(r['outlet']):g}",
+            f"{g:g}",
+            fmt(number(r["mean_size"]), number(r["mean_size_sem"])) + f" ({number(r['n']):.0f})",
+            "–" if ek is None else fmt(ek / per_weight, (ek_err or 0.0) / per_weight),
+            "–" if q is None else fmt(q / math.sqrt(g), (q_err or 0.0) / math.sqrt(g)),
+        ]
+        print("| " + " | ".join(cells) + " |")
+    if running:
+        print("\nNot finished yet, so not in the table:")
+        for r in sorted(running, key=lambda r: r["path"]):
+            print(f"- `{r['path']}` ({number(r['n']):.0f} avalanches so far)")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
+        sys.exit(__doc__)
+    main(sys.argv[1:])
