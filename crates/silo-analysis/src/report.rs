@@ -81,6 +81,89 @@ fn chi(f: &LinearFit) -> String {
         .unwrap_or_default()
 }
 
+/// A softness or restitution to 3 significant digits: `1e6`, `1.02e5`,
+/// `0.058`.
+fn short_number(v: f64) -> String {
+    let s = format!("{v:.2e}");
+    let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+    match exp.parse::<i32>().unwrap_or(0) {
+        0 => mantissa.to_string(),
+        -3..=-1 => {
+            let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+            let t = format!("{v:.digits$}");
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        }
+        e => format!("{mantissa}e{e}"),
+    }
+}
+
+/// What the grains' softness `kappa = k_n d / (m Gamma g)` does across
+/// the series' gravities, in one sentence (docs/gravity.md): gravity acts
+/// on the model only through it and the numerics. `None` when no series
+/// records it (one written before the contact was recorded).
+pub fn softness_line(r: &AnalysisReport) -> Option<String> {
+    use crate::stats::SeriesResult;
+    let known: Vec<&SeriesResult> = r.series.iter().filter(|s| s.softness.is_some()).collect();
+    let first = *known.first()?;
+    // Over-damped contacts (no restitution) rank as e = 0.
+    let by = |f: fn(&SeriesResult) -> f64| {
+        let order = |a: &&SeriesResult, b: &&SeriesResult| f(a).total_cmp(&f(b));
+        let series = || known.iter().copied();
+        (
+            series().min_by(order).unwrap_or(first),
+            series().max_by(order).unwrap_or(first),
+        )
+    };
+    let (softest, stiffest) = by(|s| s.softness.unwrap_or(f64::NAN));
+    let (least, most) = by(|s| s.restitution.unwrap_or(0.0));
+    let kappa = |s: &SeriesResult| short_number(s.softness.unwrap_or(f64::NAN));
+    let e = |s: &SeriesResult| {
+        s.restitution
+            .map_or("over-damped".to_string(), short_number)
+    };
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    let one_kappa = close(softest.softness?, stiffest.softness?);
+    let one_e = match (least.restitution, most.restitution) {
+        (Some(a), Some(b)) => close(a, b),
+        (a, b) => a == b,
+    };
+    let restitution = if one_e {
+        format!("restitution {} in every series", e(first))
+    } else {
+        format!(
+            "restitution from {} (Γ = {}) to {} (Γ = {})",
+            e(least),
+            least.gravity,
+            e(most),
+            most.gravity
+        )
+    };
+    let many_gravities = known.iter().any(|s| !study::same(s.gravity, first.gravity));
+    Some(if !one_kappa {
+        format!(
+            "Softness κ = k_n d/(m Γ g) from {} (Γ = {}) to {} (Γ = {}), {restitution}: grains under a \
+             heavier load are softer, so a change of <s> with Γ is in part a softness effect; series of \
+             equal softness and restitution are the same physics at any Γ (docs/gravity.md).",
+            kappa(stiffest),
+            stiffest.gravity,
+            kappa(softest),
+            softest.gravity
+        )
+    } else if many_gravities && one_e {
+        format!(
+            "Softness κ = k_n d/(m Γ g) = {} in every series, {restitution}: the contacts scale with the \
+             weight, so these series differ only in their numerics (docs/gravity.md).",
+            kappa(first)
+        )
+    } else {
+        format!(
+            "Softness κ = k_n d/(m Γ g) = {} in every series, {restitution} (docs/gravity.md).",
+            kappa(first)
+        )
+    })
+}
+
 /// The fitted laws in words, one line each.
 pub fn laws(r: &AnalysisReport) -> Vec<String> {
     let mut out = Vec::new();
@@ -240,6 +323,9 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
                  <a href=\"../../report.html#sensitivity\">report</a>"
             }
         );
+    }
+    if let Some(line) = softness_line(r) {
+        let _ = writeln!(h, "<p>{}</p>", esc(&line));
     }
     h.push_str("<h2>Contents</h2><ul>");
     if r.sensitivity.is_some() {
@@ -408,6 +494,9 @@ pub fn summary_table(r: &AnalysisReport) -> String {
                 ""
             }
         );
+    }
+    if let Some(line) = softness_line(r) {
+        let _ = writeln!(s, "\n{line}");
     }
     let (a, b) = r.best_exponents();
     let f = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_else(|| "–".into());

@@ -348,3 +348,75 @@ fn duplicate_series_and_summary_mismatch_are_flagged() {
     assert_warns(&r.warnings, "same parameters");
     assert_warns(&r.warnings, "mean_size = 12345");
 }
+
+/// Gives every series' summary.json a contact object as `silo` writes it.
+fn with_contact(dir: &Path, contact: impl Fn(f64) -> String) {
+    for entry in fs::read_dir(dir.join("series")).unwrap() {
+        let path = entry.unwrap().path().join("summary.json");
+        let text = fs::read_to_string(&path).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let g = v["gravity"].as_f64().unwrap();
+        let text = text.trim_end().trim_end_matches('}').to_string();
+        fs::write(&path, format!("{text}, \"contact\": {}}}", contact(g))).unwrap();
+    }
+}
+
+#[test]
+fn the_report_says_how_the_grains_softness_runs_with_gravity() {
+    let options = AnalysisOptions {
+        figures: false,
+        ..AnalysisOptions::default()
+    };
+    // Without a recorded contact (an older series) there is nothing to say.
+    let t = tempfile::tempdir().unwrap();
+    common::write_sweep(t.path(), &[3.0], &[0.1, 1.0, 10.0], 30, 4);
+    let r = analyze(t.path(), &options).unwrap();
+    assert!(!r.summary_table().contains("Softness"));
+
+    // "reference": kappa = 1e5 / Gamma, one restitution.
+    with_contact(t.path(), |g| {
+        format!(
+            "{{\"softness\": {}, \"restitution_grain_grain\": 0.058327740509778556}}",
+            1e5 / g
+        )
+    });
+    let r = analyze(t.path(), &options).unwrap();
+    let line = "Softness κ = k_n d/(m Γ g) from 1e6 (Γ = 0.1) to 1e4 (Γ = 10), restitution 0.0583 in every series";
+    assert!(r.summary_table().contains(line), "{}", r.summary_table());
+    let html = fs::read_to_string(r.output_dir.join("report.html")).unwrap();
+    assert!(html.contains(line) && html.contains("in part a softness effect"));
+
+    // "weight_damping": kappa = 1e5 / Gamma, over-damped from Gamma = 2.2 on.
+    let t = tempfile::tempdir().unwrap();
+    common::write_sweep(t.path(), &[3.0], &[0.1, 10.0], 30, 4);
+    with_contact(t.path(), |g| {
+        let e = if g < 1.0 { "0.5056" } else { "null" };
+        format!(
+            "{{\"softness\": {}, \"restitution_grain_grain\": {e}}}",
+            1e5 / g
+        )
+    });
+    let r = analyze(t.path(), &options).unwrap();
+    assert!(
+        r.summary_table()
+            .contains("restitution from over-damped (Γ = 10) to 0.506 (Γ = 0.1)"),
+        "{}",
+        r.summary_table()
+    );
+
+    // "weight": one softness at every gravity, so only the numerics differ.
+    let t = tempfile::tempdir().unwrap();
+    common::write_sweep(t.path(), &[3.0], &[0.1, 10.0], 30, 4);
+    with_contact(t.path(), |_| {
+        "{\"softness\": 100000.00000000001, \"restitution_grain_grain\": 0.058}".into()
+    });
+    let r = analyze(t.path(), &options).unwrap();
+    assert!(
+        r.summary_table().contains(
+            "Softness κ = k_n d/(m Γ g) = 1e5 in every series, restitution 0.058 in every series: \
+             the contacts scale with the weight, so these series differ only in their numerics"
+        ),
+        "{}",
+        r.summary_table()
+    );
+}
