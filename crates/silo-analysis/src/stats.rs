@@ -4,7 +4,7 @@
 //! The estimators themselves are those of `silo_results::estimators`, the
 //! ones the simulator's `summary.json` uses, so both give the same numbers.
 
-use crate::input::SeriesData;
+use crate::input::{Avalanche, SeriesData};
 use serde::{Deserialize, Serialize};
 pub use silo_results::estimators::*;
 
@@ -35,6 +35,11 @@ pub struct SeriesResult {
     pub n_transient_excluded: usize,
     pub mean_size: Option<f64>,
     pub mean_size_sem: Option<f64>,
+    /// The lag-1 correlation of successive avalanches' sizes within a
+    /// replica. The standard error assumes independent avalanches: about 0
+    /// (within `1 / sqrt(pairs)`) says they are.
+    #[serde(default)]
+    pub size_lag1_correlation: Option<f64>,
     /// Avalanches with s >= 2 (those that define Q).
     pub n_flowing: usize,
     pub flow_rate_per_s: Option<f64>,
@@ -111,6 +116,7 @@ pub fn compute_series(
     let sizes: Vec<u64> = used.iter().map(|a| a.size).collect();
     let sizes_f: Vec<f64> = sizes.iter().map(|&s| s as f64).collect();
     let ms = mean_sem(&sizes_f);
+    let correlation = lag_one_correlation(&used);
     let durations: Vec<Option<f64>> = used.iter().map(|a| a.duration_s).collect();
     let durations_tau: Vec<Option<f64>> = used.iter().map(|a| a.duration_tau).collect();
     let q = flow_rate(&sizes, &durations);
@@ -157,6 +163,15 @@ pub fn compute_series(
         warnings
             .push("too few populated bins for the chi-square test of the exponential law".into());
     }
+    if let Some(c) = correlation.filter(|c| c.r > 3.0 / (c.pairs as f64).sqrt()) {
+        warnings.push(format!(
+            "successive avalanche sizes are correlated (lag-1 r = {:.3} over {} pairs, beyond 3/sqrt(pairs) \
+             = {:.3}): the standard errors, which assume independent avalanches, are too small",
+            c.r,
+            c.pairs,
+            3.0 / (c.pairs as f64).sqrt()
+        ));
+    }
     if arch_not_found > 0 {
         warnings.push(format!(
             "{arch_not_found} avalanches ended with no arch found (fallback unclogging)"
@@ -188,6 +203,7 @@ pub fn compute_series(
         n_transient_excluded: if include_transients { 0 } else { n_transient },
         mean_size: ms.map(|m| m.0),
         mean_size_sem: ms.and_then(|m| m.1),
+        size_lag1_correlation: correlation.map(|c| c.r),
         n_flowing,
         flow_rate_per_s: q.map(|r| r.value),
         flow_rate_per_s_err: q.and_then(|r| r.err),
@@ -216,6 +232,42 @@ pub fn compute_series(
         unfinished: data.unfinished,
         warnings,
     }
+}
+
+/// A lag-1 correlation and the number of pairs it is over.
+#[derive(Debug, Clone, Copy)]
+struct Correlation {
+    r: f64,
+    pairs: usize,
+}
+
+/// The lag-1 correlation of the sizes of successive avalanches: pairs are
+/// avalanches of one replica with consecutive indices (so a pooled series
+/// never pairs two runs), deviations from the mean of all `used`. With
+/// independent avalanches it is about `-1/n`, with a spread of
+/// `1/sqrt(pairs)`. `None` with fewer than 3 pairs or sizes all equal.
+fn lag_one_correlation(used: &[&Avalanche]) -> Option<Correlation> {
+    let n = used.len() as f64;
+    let mean = used.iter().map(|a| a.size as f64).sum::<f64>() / n;
+    let variance = used
+        .iter()
+        .map(|a| (a.size as f64 - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    let successive = |a: &Avalanche, b: &Avalanche| {
+        a.replica == b.replica && matches!((a.index, b.index), (Some(i), Some(j)) if j == i + 1)
+    };
+    let (sum, pairs) = used.windows(2).filter(|w| successive(w[0], w[1])).fold(
+        (0.0, 0usize),
+        |(sum, pairs), w| {
+            let product = (w[0].size as f64 - mean) * (w[1].size as f64 - mean);
+            (sum + product, pairs + 1)
+        },
+    );
+    (pairs >= 3 && variance > 0.0).then(|| Correlation {
+        r: sum / pairs as f64 / variance,
+        pairs,
+    })
 }
 
 /// The mean of one value per replica; `None` for none, or for any that is

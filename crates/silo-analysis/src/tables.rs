@@ -45,6 +45,9 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             "n_transient_excluded",
             "mean_size",
             "mean_size_sem",
+            // About 0 when successive avalanches are independent, as the
+            // standard errors assume.
+            "size_lag1_correlation",
             "n_flowing",
             "flow_rate_per_s",
             "flow_rate_per_s_err",
@@ -93,6 +96,7 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             Cell::Int(s.n_transient_excluded),
             num(s.mean_size),
             num(s.mean_size_sem),
+            num(s.size_lag1_correlation),
             Cell::Int(s.n_flowing),
             num(s.flow_rate_per_s),
             num(s.flow_rate_per_s_err),

@@ -251,3 +251,71 @@ fn energy_falls_back_on_the_mgd_column() {
     let s = compute_series(&series(vec![r]), false, 1);
     assert!(close(s.kinetic_energy_mm2_s2.unwrap(), 2.0 * 9810.0, 1e-9));
 }
+
+/// Rows of replica `replica` with indices from 1 (after the transient).
+fn replica_rows(replica: i64, sizes: &[u64]) -> Vec<Avalanche> {
+    sizes
+        .iter()
+        .zip(1..)
+        .map(|(&s, i)| Avalanche {
+            replica: Some(replica),
+            index: Some(i),
+            ..row(s, false, 1.0, Some(1.0))
+        })
+        .collect()
+}
+
+#[test]
+fn successive_sizes_are_correlated_only_within_a_replica_and_warned_of_when_they_are() {
+    // Independent geometric sizes: r about -1/n, within 1/sqrt(n).
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let sizes: Vec<u64> = (0..400)
+        .map(|_| common::geometric(&mut rng, 30.0))
+        .collect();
+    let s = compute_series(&series(replica_rows(0, &sizes)), false, 2);
+    let r = s.size_lag1_correlation.unwrap();
+    assert!(r.abs() < 3.0 / 399f64.sqrt(), "{r}");
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("correlated")),
+        "{:?}",
+        s.warnings
+    );
+
+    // Runs of equal sizes (5 small, 5 large, ...): strongly correlated.
+    let runs: Vec<u64> = (0..100)
+        .map(|i| if (i / 5) % 2 == 0 { 2 } else { 60 })
+        .collect();
+    let s = compute_series(&series(replica_rows(0, &runs)), false, 2);
+    // 80 of the 99 pairs share a size, 19 cross: r = (80 - 19) / 99.
+    assert!(close(s.size_lag1_correlation.unwrap(), 61.0 / 99.0, 1e-12));
+    assert!(s
+        .warnings
+        .iter()
+        .any(|w| w.contains("successive avalanche sizes are correlated")));
+
+    // Alternating sizes: r = -1 exactly.
+    let alternating: Vec<u64> = (0..50).map(|i| if i % 2 == 0 { 2 } else { 60 }).collect();
+    let s = compute_series(&series(replica_rows(0, &alternating)), false, 2);
+    assert!(close(s.size_lag1_correlation.unwrap(), -1.0, 1e-12));
+
+    // The same sizes split into replicas of one avalanche each: no pair at
+    // all, so nothing is said.
+    let singles: Vec<Avalanche> = (0..50)
+        .flat_map(|k| replica_rows(k, &alternating[k as usize..=k as usize]))
+        .collect();
+    assert_eq!(
+        compute_series(&series(singles), false, 2).size_lag1_correlation,
+        None
+    );
+
+    // Two runs pooled, one after the other: their junction (2 then 2) is
+    // not a pair. The four pairs within them give r = -1; with the
+    // junction it would be -0.7.
+    let mut pooled = replica_rows(0, &[2, 60, 2]);
+    pooled.extend(replica_rows(0, &[2, 60, 2]));
+    let s = compute_series(&series(pooled), false, 2);
+    assert!(
+        close(s.size_lag1_correlation.unwrap(), -1.0, 1e-12),
+        "{s:?}"
+    );
+}
