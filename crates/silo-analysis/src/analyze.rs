@@ -88,10 +88,18 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         });
     }
     let output_dir = sweep_dir.join("analysis");
+    let named = opts.baseline != sensitivity::BASELINE;
     if !data
         .iter()
         .any(|d| variant_of(sweep_dir, &d.rel_path).is_some())
     {
+        if named {
+            bail!(
+                "--baseline {}: {} is a sweep without variants, so there is nothing to compare with it",
+                opts.baseline,
+                sweep_dir.display()
+            );
+        }
         let mut report = build_report(sweep_dir, &output_dir, &data, opts, warnings, None);
         write_report(&mut report, opts)?;
         return Ok(report);
@@ -114,6 +122,24 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
     }
     groups.sort_by(|a, b| a.0.cmp(&b.0));
     let baseline = opts.baseline.clone();
+    // A baseline named on the command line must be a variant of this sweep
+    // (finished or not); the default one may still be to come.
+    let series_dir = match sweep_dir.file_name().is_some_and(|n| n == "series") {
+        true => sweep_dir.to_path_buf(),
+        false => sweep_dir.join("series"),
+    };
+    let folder = |v: &str| series_dir.join(v);
+    if named && !groups.iter().any(|g| g.0 == baseline) && !folder(&baseline).is_dir() {
+        bail!(
+            "--baseline {baseline}: no variant of that name in {} (its variants: {})",
+            series_dir.display(),
+            groups
+                .iter()
+                .map(|g| g.0.as_str())
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
     let base_data = groups
         .iter()
         .position(|g| g.0 == baseline)

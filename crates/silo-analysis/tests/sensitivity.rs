@@ -1056,3 +1056,35 @@ fn variants_that_differ_only_in_one_numeric_key_form_curves_along_its_value() {
     assert!(r.sensitivity.as_ref().unwrap().levels.is_empty());
     assert!(!r.output_dir.join("sensitivity_levels.csv").exists());
 }
+
+#[test]
+fn a_baseline_named_but_not_in_the_sweep_is_refused_naming_the_variants() {
+    let t = tempfile::tempdir().unwrap();
+    write_three_variants(t.path(), 30);
+    let opts = |name: &str| AnalysisOptions {
+        baseline: name.into(),
+        figures: false,
+        ..Default::default()
+    };
+    let e = analyze(t.path(), &opts("contact.scaling=wieght"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--baseline contact.scaling=wieght: no variant of that name")
+            && e.contains("(its variants: baseline; "),
+        "{e}"
+    );
+    assert!(!t.path().join("analysis").exists(), "nothing written");
+    // A variant whose series are all still running is a variant of the
+    // sweep: its name is accepted, with the warning that it has none.
+    fs::create_dir_all(t.path().join("series/silo.width=30.0/D3_G0.1.partial")).unwrap();
+    let r = analyze(t.path(), &opts("silo.width=30.0")).unwrap();
+    assert!(!r.sensitivity.unwrap().baseline_found);
+    // A sweep without variants has nothing to compare.
+    let flat = tempfile::tempdir().unwrap();
+    common::write_sweep(flat.path(), &[3.0], &[0.1, 1.0], 30, 5);
+    let e = analyze(flat.path(), &opts("silo.width=30.0"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a sweep without variants"), "{e}");
+}
