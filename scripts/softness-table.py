@@ -11,9 +11,12 @@ per finished series, sorted by the softness kappa = k_n d / (m Gamma g)
 (stiffest first), then by the restitution (over-damped contacts first):
 kappa, e, the series, Gamma, <s> +- sem (avalanches), the kinetic energy
 per weight E_k / Gamma in m Gamma g d, and the flow rate per weight
-Q / Gamma^0.5 in grains per tau. Series still running (no softness in
-series.csv yet) are listed below the table, not in it. Standard library
-only.
+Q / Gamma^0.5 in grains per tau. Then, for each set of two or more
+series alike in outlet, softness and restitution (to 2 significant
+digits), their weighted mean <s> and the chi-square of their spread: alike
+series are the same physics at any gravity, so they should agree within
+their errors. Series still running (no softness in series.csv yet) are
+listed below, not in the tables. Standard library only.
 """
 
 import csv
@@ -93,6 +96,38 @@ def order(r):
     return (-sig(number(r["softness"])), sig(e) if e is not None else -1.0, number(r["gravity"]), r["path"])
 
 
+def chi2_p(chi2, dof):
+    """P(X >= chi2) for a chi-square of `dof` degrees of freedom: the upper
+    regularised gamma function Q(dof/2, chi2/2), from the series of the
+    lower one."""
+    a, x = dof / 2, chi2 / 2
+    if x <= 0:
+        return 1.0
+    term = total = 1.0 / a
+    n = 0
+    while term > 1e-15 * total and n < 10000:
+        n += 1
+        term *= x / (a + n)
+        total += term
+    return max(0.0, 1.0 - math.exp(a * math.log(x) - x - math.lgamma(a)) * total)
+
+
+def group_key(r):
+    e = number(r["restitution"])
+    return (number(r["outlet"]), sig(number(r["softness"])), None if e is None else sig(e))
+
+
+def agreement(rows):
+    """The weighted mean <s> of series alike in softness and restitution,
+    and the chi-square of their spread about it: (mean, err, chi2, dof)."""
+    pts = [(number(r["mean_size"]), number(r["mean_size_sem"])) for r in rows]
+    pts = [(m, e) for m, e in pts if m is not None and e]
+    w = [1 / e**2 for _, e in pts]
+    mean = sum(wi * m for wi, (m, _) in zip(w, pts)) / sum(w)
+    chi2 = sum(((m - mean) / e) ** 2 for m, e in pts)
+    return mean, 1 / math.sqrt(sum(w)), chi2, len(pts) - 1
+
+
 def main(args):
     finished, running = rows_of(args)
     if not finished and not running:
@@ -116,6 +151,27 @@ def main(args):
             "–" if q is None else fmt(q / math.sqrt(g), (q_err or 0.0) / math.sqrt(g)),
         ]
         print("| " + " | ".join(cells) + " |")
+    groups = {}
+    for r in sorted(finished, key=order):
+        groups.setdefault(group_key(r), []).append(r)
+    alike = [(k, rows) for k, rows in groups.items() if len(rows) >= 2]
+    if alike:
+        print("\nSeries alike in softness and restitution (2 significant digits), their weighted")
+        print("mean `<s>` and the chi-square of their spread about it:\n")
+        print("| D | `kappa` | `e` | series | weighted `<s>` | chi-square / dof | p |")
+        print("|---" * 7 + "|")
+        for (d, kappa, e), rows in alike:
+            mean, err, chi2, dof = agreement(rows)
+            cells = [
+                f"{d:g}",
+                compact(kappa),
+                "over-damped" if e is None else f"{e:.2g}",
+                str(len(rows)),
+                fmt(mean, err),
+                f"{chi2:.2f} / {dof}",
+                f"{chi2_p(chi2, dof):.2f}",
+            ]
+            print("| " + " | ".join(cells) + " |")
     if running:
         print("\nNot finished yet, so not in the table:")
         for r in sorted(running, key=lambda r: r["path"]):

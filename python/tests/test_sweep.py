@@ -167,7 +167,8 @@ def test_the_softness_table_script_sorts_finished_series_by_kappa(tmp_path):
     a = silo.analyze(w.path, min_avalanches=2, figures=False, partial=True)
     script = Path(__file__).resolve().parents[2] / "scripts" / "softness-table.py"
     out = subprocess.run([sys.executable, script, a.path], capture_output=True, text=True, check=True).stdout
-    rows = [[c.strip() for c in l.split("|")[1:-1]] for l in out.splitlines() if l.startswith("| ") and "`kappa`" not in l]
+    table, groups = out.split("Series alike")
+    rows = [[c.strip() for c in l.split("|")[1:-1]] for l in table.splitlines() if l.startswith("| ") and "`kappa`" not in l]
     # kappa = 1e5 / Gamma under "reference", 1e5 at any Gamma under "weight".
     assert [(r[0], r[2], r[4]) for r in rows] == [
         ("1e5", "`baseline`", "1"),
@@ -177,5 +178,11 @@ def test_the_softness_table_script_sorts_finished_series_by_kappa(tmp_path):
     assert "contact.scaling=weight/D2.5_G3" in out.split("Not finished yet")[1], out
     s = a.tables["series"]
     base3 = s[(s["path"] == "series/baseline/D2.5_G3")].iloc[0]
+    # The two series at kappa = 1e5 are one set; the weighted mean lies
+    # between them.
+    (alike,) = [[c.strip() for c in l.split("|")[1:-1]] for l in groups.splitlines() if l.startswith("| 2.5 ")]
+    assert alike[:4] == ["2.5", "1e5", "0.058", "2"], alike
+    sizes = sorted(float(r[5].split(" ±")[0]) for r in rows[:2])
+    assert sizes[0] <= float(alike[4].split(" ±")[0]) <= sizes[1], (alike, sizes)
     per_weight = float(rows[2][6].split(" ±")[0])
     assert abs(per_weight / (base3["kinetic_energy_mm2_s2"] / (9810 * 3)) - 1) < 0.01, (rows[2], base3)
