@@ -35,6 +35,28 @@ pub fn variant_of(sweep_dir: &Path, rel: &Path) -> Option<String> {
     }
 }
 
+/// Removes the analyses in `variants/` of variants this analysis does not
+/// write (left by an earlier one: a variant read then with `--partial`, or
+/// one since removed from the sweep), so that no stale table is read as
+/// current. Only folders holding an `analysis.json` are removed: they are
+/// this analysis' own output, regenerated from the series.
+fn remove_stale_variants(dir: &Path, groups: &[(String, Vec<SeriesData>)]) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let current = groups
+            .iter()
+            .any(|g| path.file_name() == Some(g.0.as_ref()));
+        if !current && path.join("analysis.json").is_file() {
+            std::fs::remove_dir_all(&path)
+                .with_context(|| format!("cannot remove the stale analysis {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Unfinished series (`*.partial` folders) of a sweep, counted to say so.
 fn count_partial(sweep_dir: &Path) -> usize {
     let list = |p: &Path| -> Vec<PathBuf> {
@@ -165,6 +187,7 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             groups.insert(at, replicate_runs[0].clone());
         }
     }
+    remove_stale_variants(&output_dir.join("variants"), &groups)?;
     let mut results = Vec::new();
     let mut links = Vec::new();
     for (name, data) in &groups {

@@ -1088,3 +1088,29 @@ fn a_baseline_named_but_not_in_the_sweep_is_refused_naming_the_variants() {
         .to_string();
     assert!(e.contains("a sweep without variants"), "{e}");
 }
+
+#[test]
+fn the_analysis_of_a_variant_no_longer_analysed_is_removed_not_left_stale() {
+    let t = tempfile::tempdir().unwrap();
+    write_three_variants(t.path(), 30);
+    let opts = AnalysisOptions {
+        figures: false,
+        ..Default::default()
+    };
+    analyze(t.path(), &opts).unwrap();
+    let variants = t.path().join("analysis/variants");
+    assert!(variants.join(NULL).join("series.csv").is_file());
+    // A folder of the user's own beside them is not this analysis' output.
+    fs::create_dir_all(variants.join("notes")).unwrap();
+    fs::write(variants.join("notes/readme.txt"), "mine").unwrap();
+    // The variant's series go (as when they are read only with --partial).
+    fs::remove_dir_all(t.path().join("series").join(NULL)).unwrap();
+    let r = analyze(t.path(), &opts).unwrap();
+    assert!(
+        !variants.join(NULL).exists(),
+        "a stale analysis stays beside the current ones"
+    );
+    assert!(variants.join(BIG).join("series.csv").is_file());
+    assert!(variants.join("notes/readme.txt").is_file());
+    assert!(r.variant_reports.iter().all(|v| v.name != NULL));
+}
