@@ -150,8 +150,7 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
         true => sweep_dir.to_path_buf(),
         false => sweep_dir.join("series"),
     };
-    let folder = |v: &str| series_dir.join(v);
-    if named && !groups.iter().any(|g| g.0 == baseline) && !folder(&baseline).is_dir() {
+    if named && !groups.iter().any(|g| g.0 == baseline) && !series_dir.join(&baseline).is_dir() {
         bail!(
             "--baseline {baseline}: no variant of that name in {} (its variants: {})",
             series_dir.display(),

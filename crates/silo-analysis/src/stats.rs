@@ -116,7 +116,7 @@ pub fn compute_series(
     let sizes: Vec<u64> = used.iter().map(|a| a.size).collect();
     let sizes_f: Vec<f64> = sizes.iter().map(|&s| s as f64).collect();
     let ms = mean_sem(&sizes_f);
-    let correlation = lag_one_correlation(&used);
+    let correlation = ms.and_then(|(mean, _)| lag_one_correlation(&used, &sizes_f, mean));
     let durations: Vec<Option<f64>> = used.iter().map(|a| a.duration_s).collect();
     let durations_tau: Vec<Option<f64>> = used.iter().map(|a| a.duration_tau).collect();
     let q = flow_rate(&sizes, &durations);
@@ -243,27 +243,20 @@ struct Correlation {
 
 /// The lag-1 correlation of the sizes of successive avalanches: pairs are
 /// avalanches of one replica with consecutive indices (so a pooled series
-/// never pairs two runs), deviations from the mean of all `used`. With
-/// independent avalanches it is about `-1/n`, with a spread of
-/// `1/sqrt(pairs)`. `None` with fewer than 3 pairs or sizes all equal.
-fn lag_one_correlation(used: &[&Avalanche]) -> Option<Correlation> {
-    let n = used.len() as f64;
-    let mean = used.iter().map(|a| a.size as f64).sum::<f64>() / n;
-    let variance = used
-        .iter()
-        .map(|a| (a.size as f64 - mean).powi(2))
-        .sum::<f64>()
-        / n;
+/// never pairs two runs), deviations from `mean`, the mean of all `sizes`
+/// (those of `used`). With independent avalanches it is about `-1/n`, with
+/// a spread of `1/sqrt(pairs)`. `None` with fewer than 3 pairs or sizes all
+/// equal.
+fn lag_one_correlation(used: &[&Avalanche], sizes: &[f64], mean: f64) -> Option<Correlation> {
+    let variance = sizes.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / sizes.len() as f64;
     let successive = |a: &Avalanche, b: &Avalanche| {
         a.replica == b.replica && matches!((a.index, b.index), (Some(i), Some(j)) if j == i + 1)
     };
-    let (sum, pairs) = used.windows(2).filter(|w| successive(w[0], w[1])).fold(
-        (0.0, 0usize),
-        |(sum, pairs), w| {
-            let product = (w[0].size as f64 - mean) * (w[1].size as f64 - mean);
-            (sum + product, pairs + 1)
-        },
-    );
+    let (sum, pairs) = (1..used.len())
+        .filter(|&i| successive(used[i - 1], used[i]))
+        .fold((0.0, 0usize), |(sum, pairs), i| {
+            (sum + (sizes[i - 1] - mean) * (sizes[i] - mean), pairs + 1)
+        });
     (pairs >= 3 && variance > 0.0).then(|| Correlation {
         r: sum / pairs as f64 / variance,
         pairs,
