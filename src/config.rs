@@ -777,6 +777,16 @@ impl Config {
                 show_number(law.gamma_n),
             ));
         }
+        if let Some(impact) = self.reinjection_impact() {
+            if impact.overlap > FILL_OVERLAP_WARNING {
+                warnings.push(format!(
+                    "silo.reinjection = \"top\" releases grains about {:.0} d above the pile: at the softness k_n d / (m Gamma g) = {:.0}{note} they would overlap by about {:.3} d where they land, close to or beyond the {MAX_OVERLAP} d at which the state check stops the run (docs/gravity.md#how-deep-the-grains-overlap). A stiffer contact (contact.kn), a lower gravity or a lower silo.reinjection_height keeps them shallower",
+                    impact.drop,
+                    self.softness(),
+                    impact.overlap,
+                ));
+            }
+        }
         let impact = self.fill_impact();
         if impact.overlap > FILL_OVERLAP_WARNING {
             warnings.push(format!(
@@ -890,6 +900,24 @@ impl Config {
         FillImpact { drop, overlap }
     }
 
+    /// How deep grains reinjected from the top (`silo.reinjection =
+    /// "top"`) overlap the pile they land on, estimated as for the fill
+    /// ([`Config::fill_impact`]) with the release height as the drop: a
+    /// grain landing on the pile presses as deep as the fill's top grains,
+    /// within the same factor [`FILL_IMPACT_FACTOR`]. `None` for the
+    /// default reinjection, which releases grains a gap above the surface.
+    pub fn reinjection_impact(&self) -> Option<FillImpact> {
+        let s = &self.silo;
+        if s.reinjection != Reinjection::Top {
+            return None;
+        }
+        let drop = s.reinjection_height;
+        let speed = (2.0 * self.protocol.gravity * drop).sqrt();
+        let law = self.contact_at_gravity();
+        let overlap = FILL_IMPACT_FACTOR * law.impact_overlap(GRAIN_GRAIN_REDUCED_MASS, speed);
+        Some(FillImpact { drop, overlap })
+    }
+
     /// Height of the fill region (diameters): the grains' area at
     /// `silo.fill_packing` across the width their centres may take.
     pub fn fill_height(&self) -> f64 {
@@ -935,10 +963,10 @@ impl Config {
     }
 }
 
-/// See [`Config::fill_impact`].
+/// See [`Config::fill_impact`] and [`Config::reinjection_impact`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FillImpact {
-    /// How far the fill's top grains fall onto the pile (diameters).
+    /// How far the grains fall onto the pile (diameters).
     pub drop: f64,
     /// The deepest overlap they make, estimated (diameters).
     pub overlap: f64,

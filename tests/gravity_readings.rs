@@ -336,3 +336,70 @@ fn a_fill_too_soft_for_its_weight_is_warned_of_before_the_run() {
     cfg.silo.fill_packing = 0.5;
     assert_eq!(fill_warning(&cfg), None, "{:?}", cfg.fill_impact());
 }
+
+#[test]
+fn the_reinjection_overlap_estimate_bounds_the_deepest_overlap_of_grains_falling_from_the_top() {
+    // Grains reinjected from high above the pile (`"top"`, 60 d) at Gamma =
+    // 10 (kappa = 1e4) land harder than the fill's (a drop of 23 d): the
+    // deepest overlap of the flow is theirs, and the estimate must
+    // hold it from above, and not by far (measured: 0.047 d in the first
+    // avalanche, against 0.062 d estimated).
+    let mut cfg = Config::default();
+    cfg.silo.width = 10.0;
+    cfg.silo.grains = 150;
+    cfg.silo.reinjection = silo::silo::Reinjection::Top;
+    cfg.silo.reinjection_height = 60.0;
+    cfg.protocol.gravity = 10.0;
+    cfg.validate().unwrap();
+    let estimate = cfg.reinjection_impact().expect("grains fall from the top");
+    assert!(
+        estimate.overlap > cfg.fill_impact().overlap * 1.4,
+        "{estimate:?}"
+    );
+    let mut r = Replica::new(&cfg, 0, 1).unwrap();
+    // The deepest overlap from the opening to the end of the first avalanche.
+    let (mut opened, mut deepest) = (false, 0.0f64);
+    loop {
+        let event = r.advance().unwrap();
+        if opened {
+            if let Some(o) = r.silo.deepest_overlap(&r.state.silo) {
+                deepest = deepest.max(o.depth);
+            }
+        }
+        match event {
+            Some(Event::Opened { .. }) => opened = true,
+            Some(Event::Avalanche(_)) => break,
+            _ => {}
+        }
+    }
+    assert!(
+        deepest <= estimate.overlap && deepest >= 0.6 * estimate.overlap,
+        "deepest {deepest} d, estimated {estimate:?}"
+    );
+}
+
+#[test]
+fn grains_reinjected_from_too_high_for_their_softness_are_warned_of_before_the_run() {
+    let warning = |cfg: &Config| {
+        cfg.validate()
+            .unwrap()
+            .into_iter()
+            .find(|w| w.contains("silo.reinjection = \"top\""))
+    };
+    let mut cfg = Config::default();
+    cfg.protocol.gravity = 10.0;
+    cfg.silo.reinjection_height = 200.0;
+    // The default reinjection releases grains a gap above the surface: the
+    // height is not used, and nothing falls far.
+    assert_eq!(cfg.reinjection_impact(), None);
+    assert_eq!(warning(&cfg), None);
+    cfg.silo.reinjection = silo::silo::Reinjection::Top;
+    let w = warning(&cfg).expect("warned");
+    assert!(
+        w.contains("200 d") && w.contains("10000") && w.contains("silo.reinjection_height"),
+        "{w}"
+    );
+    // From the default 20 d the source's softest grains stay shallow.
+    cfg.silo.reinjection_height = 20.0;
+    assert_eq!(warning(&cfg), None, "{:?}", cfg.reinjection_impact());
+}
