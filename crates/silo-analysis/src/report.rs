@@ -101,11 +101,25 @@ fn short_number(v: f64) -> String {
 /// What the grains' softness `kappa = k_n d / (m Gamma g)` does across
 /// the series' gravities, in one sentence (docs/gravity.md): gravity acts
 /// on the model only through it and the numerics. `None` when no series
-/// records it (one written before the contact was recorded).
+/// records it. An unfinished series (`--partial`) has no summary yet, and
+/// one written before the contact was recorded has none in it: the
+/// sentence then speaks of the series that record it, and counts the rest.
 pub fn softness_line(r: &AnalysisReport) -> Option<String> {
     use crate::stats::SeriesResult;
     let known: Vec<&SeriesResult> = r.series.iter().filter(|s| s.softness.is_some()).collect();
     let first = *known.first()?;
+    let unknown = r.series.len() - known.len();
+    let every = match unknown {
+        0 => "in every series",
+        _ => "in every series that records it",
+    };
+    let unrecorded = match unknown {
+        0 => String::new(),
+        n => format!(
+            " {n} of the {} series record no contact (unfinished, or written before it was recorded).",
+            r.series.len()
+        ),
+    };
     // Over-damped contacts (no restitution) rank as e = 0.
     let by = |f: fn(&SeriesResult) -> f64| {
         let order = |a: &&SeriesResult, b: &&SeriesResult| f(a).total_cmp(&f(b));
@@ -129,7 +143,11 @@ pub fn softness_line(r: &AnalysisReport) -> Option<String> {
         (a, b) => a == b,
     };
     let restitution = if one_e {
-        format!("restitution {} in every series", e(first))
+        // "that records it" is said once, after the softness.
+        match unknown {
+            0 => format!("restitution {} in every series", e(first)),
+            _ => format!("restitution {}", e(first)),
+        }
     } else {
         format!(
             "restitution from {} (Γ = {}) to {} (Γ = {})",
@@ -140,7 +158,7 @@ pub fn softness_line(r: &AnalysisReport) -> Option<String> {
         )
     };
     let many_gravities = known.iter().any(|s| !study::same(s.gravity, first.gravity));
-    Some(if !one_kappa {
+    let line = if !one_kappa {
         format!(
             "Softness κ = k_n d/(m Γ g) from {} (Γ = {}) to {} (Γ = {}), {restitution}: grains under a \
              heavier load are softer, so a change of <s> with Γ is in part a softness effect; series of \
@@ -152,16 +170,17 @@ pub fn softness_line(r: &AnalysisReport) -> Option<String> {
         )
     } else if many_gravities && one_e {
         format!(
-            "Softness κ = k_n d/(m Γ g) = {} in every series, {restitution}: the contacts scale with the \
+            "Softness κ = k_n d/(m Γ g) = {} {every}, {restitution}: the contacts scale with the \
              weight, so these series differ only in their numerics (docs/gravity.md).",
             kappa(first)
         )
     } else {
         format!(
-            "Softness κ = k_n d/(m Γ g) = {} in every series, {restitution} (docs/gravity.md).",
+            "Softness κ = k_n d/(m Γ g) = {} {every}, {restitution} (docs/gravity.md).",
             kappa(first)
         )
-    })
+    };
+    Some(line + &unrecorded)
 }
 
 /// The fitted laws in words, one line each.

@@ -419,4 +419,25 @@ fn the_report_says_how_the_grains_softness_runs_with_gravity() {
         "{}",
         r.summary_table()
     );
+
+    // A series that records no contact (unfinished, or older) is not
+    // spoken for: the sentence says so, and counts it.
+    for entry in fs::read_dir(t.path().join("series")).unwrap() {
+        let path = entry.unwrap().path().join("summary.json");
+        let mut v: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
+        if v["gravity"].as_f64() == Some(10.0) {
+            v.as_object_mut().unwrap().remove("contact");
+            fs::write(&path, v.to_string()).unwrap();
+        }
+    }
+    let r = analyze(t.path(), &options).unwrap();
+    assert!(
+        r.summary_table().contains(
+            "Softness κ = k_n d/(m Γ g) = 1e5 in every series that records it, restitution 0.058 \
+             (docs/gravity.md). 1 of the 2 series record no contact"
+        ),
+        "{}",
+        r.summary_table()
+    );
 }
