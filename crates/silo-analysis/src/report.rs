@@ -116,8 +116,9 @@ pub fn softness_line(r: &AnalysisReport) -> Option<String> {
     let unrecorded = match unknown {
         0 => String::new(),
         n => format!(
-            " {n} of the {} series record no contact (unfinished, or written before it was recorded).",
-            r.series.len()
+            " {n} of the {} series record{} no contact (unfinished, or written before it was recorded).",
+            r.series.len(),
+            if n == 1 { "s" } else { "" }
         ),
     };
     // Over-damped contacts (no restitution) rank as e = 0.

@@ -435,7 +435,7 @@ fn the_report_says_how_the_grains_softness_runs_with_gravity() {
     assert!(
         r.summary_table().contains(
             "Softness κ = k_n d/(m Γ g) = 1e5 in every series that records it, restitution 0.058 \
-             (docs/gravity.md). 1 of the 2 series record no contact"
+             (docs/gravity.md). 1 of the 2 series records no contact"
         ),
         "{}",
         r.summary_table()
