@@ -501,6 +501,78 @@ fn a_series_another_sweep_is_running_is_left_to_it_untouched_while_the_rest_run(
     }
 }
 
+/// Regression: a local sweep's failed series showed in `silo sweep status`
+/// as a series to do, "interrupted: running the sweep again continues it",
+/// though running it again fails the same way. Now it shows as failed,
+/// with the error, unless a new attempt holds its lock.
+#[test]
+fn a_series_that_failed_in_a_local_sweep_shows_as_failed_with_its_error() {
+    use silo::study::TaskState;
+    // Grains so soft for their weight (kappa = 300) that the fill overlaps
+    // them beyond 0.1 d: the state check stops the series at step 35 000.
+    let mut soft = plan();
+    (soft.outlets, soft.gravities) = (vec![2.5], vec![1.0]);
+    let c = &mut soft.base.contact;
+    (c.kn, c.kt, c.gamma_n, c.gamma_t) = (300.0, 85.7, 16.4, 11.0);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("soft");
+    let e = format!("{:#}", run_sweep(&soft, &dir, &opts(1)).unwrap_err());
+    assert!(
+        e.contains("series/D2.5_G1") && e.contains("too soft"),
+        "{e}"
+    );
+    let state = || silo::study::status(&dir).unwrap().series[0].state.clone();
+    match state() {
+        TaskState::Failed { why, .. } => {
+            assert!(
+                why.contains("overlaps") && why.contains("too soft"),
+                "{why}"
+            )
+        }
+        s => panic!("{s:?}"),
+    }
+    let st = silo::study::status(&dir).unwrap().table();
+    assert!(
+        st.contains("0 done, 0 running, 1 failed, 0 to do") && st.contains("FAILED"),
+        "{st}"
+    );
+    // Another sweep holding its lock is a new attempt: running.
+    let lock = dir.join("tasks/locks/series/D2.5_G1.lock");
+    let other_sweep = std::fs::File::create(lock).unwrap();
+    other_sweep.lock().unwrap();
+    assert!(
+        matches!(state(), TaskState::Running { .. }),
+        "{:?}",
+        state()
+    );
+}
+
+/// A new attempt at a series supersedes the record of the last one, which
+/// failed: interrupted, the series is to do again; finished, done.
+#[test]
+fn a_new_attempt_supersedes_the_record_of_a_failed_one() {
+    use silo::study::TaskState;
+    let (_tmp, dir) = copy_of(shared());
+    let specs = plan().series().unwrap();
+    let i = specs
+        .iter()
+        .position(|s| s.folder == "series/D2.75_G1")
+        .unwrap();
+    std::fs::remove_dir_all(dir.join(&specs[i].folder)).unwrap();
+    std::fs::write(
+        dir.join(format!("tasks/task-{i}.state")),
+        "state = \"failed\"\nseries = \"series/D2.75_G1\"\nhost = \"n1\"\npid = 7\n\
+         started = 100\nended = 160\nerror = \"boom\"\n",
+    )
+    .unwrap();
+    let state = || silo::study::status(&dir).unwrap().series[i].state.clone();
+    assert!(matches!(state(), TaskState::Failed { .. }), "{:?}", state());
+    interrupted_once_a_series_is_under_way(&dir);
+    assert!(matches!(state(), TaskState::ToDo { .. }), "{:?}", state());
+    run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert!(matches!(state(), TaskState::Done { .. }), "{:?}", state());
+}
+
 /// Regression: an interrupted sweep counted a series left to another sweep
 /// (its lock held) among the finished ones, and counted every series that
 /// failed among the checkpointed. Each is now counted once, in its own

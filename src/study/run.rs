@@ -387,27 +387,7 @@ fn run_queue(
                     if opts.interrupted() {
                         break;
                     }
-                    let (folder, partial) = series_paths(dir, &specs[i].folder);
-                    let r = guarded(|| {
-                        // Locked again, and prepared again under the lock:
-                        // another sweep may have run it since it was classified.
-                        let Some(_lock) = lock::take(dir, &specs[i].folder, "silo sweep")? else {
-                            return Err(busy(dir, &specs[i].folder).into());
-                        };
-                        match prepare_series(&folder, &partial, &specs[i].config)? {
-                            State::Finished => Ok(None),
-                            State::ToRun { resuming } => {
-                                let run = RunOptions {
-                                    resume: resuming,
-                                    interrupt: opts.interrupt.clone(),
-                                    stall_after_s: opts.stall_after_s,
-                                    ..RunOptions::quiet(1)
-                                };
-                                let cfg = &specs[i].config;
-                                run_one(cfg, &folder, &partial, &run, &|| bar.inc(1)).map(Some)
-                            }
-                        }
-                    });
+                    let r = attempt(&specs[i], i, dir, opts, &|| bar.inc(1));
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));
                     results.lock().expect("no job panicked").push((i, r));
@@ -417,6 +397,47 @@ fn run_queue(
     });
     bar.finish_and_clear();
     results.into_inner().expect("no job panicked")
+}
+
+/// One attempt of a local sweep at the series `spec` (index `index`):
+/// under its lock (taken again, and the series prepared again under it:
+/// another sweep may have run it since it was classified), run into its
+/// `.partial` folder and renamed. A failure is recorded for `silo sweep
+/// status` while the lock is still held; a new attempt clears the record.
+fn attempt(
+    spec: &SeriesSpec,
+    index: usize,
+    dir: &Path,
+    opts: &SweepOptions,
+    on_avalanche: &(dyn Fn() + Sync),
+) -> Result<Option<u64>> {
+    let started = super::slurm::unix_now();
+    let Some(_lock) = lock::take(dir, &spec.folder, "silo sweep")? else {
+        return Err(busy(dir, &spec.folder).into());
+    };
+    let (folder, partial) = series_paths(dir, &spec.folder);
+    let result = guarded(|| match prepare_series(&folder, &partial, &spec.config)? {
+        State::Finished => Ok(None),
+        State::ToRun { resuming } => {
+            super::slurm::clear_record(dir, index)?;
+            let run = RunOptions {
+                resume: resuming,
+                interrupt: opts.interrupt.clone(),
+                stall_after_s: opts.stall_after_s,
+                ..RunOptions::quiet(1)
+            };
+            run_one(&spec.config, &folder, &partial, &run, on_avalanche).map(Some)
+        }
+    });
+    if let Err(e) = &result {
+        if !e.chain().any(|c| c.is::<Interrupted>()) {
+            // Best effort: unrecorded, status shows the series as to do,
+            // and the sweep's own error still names the failure.
+            let why = format!("{e:#}");
+            let _ = super::slurm::record_local_failure(dir, index, &spec.folder, started, &why);
+        }
+    }
+    result
 }
 
 /// Validate `plan` and create or check its sweep folder `dir` (writing

@@ -329,13 +329,17 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
             job: r.job,
             log,
         },
-        Some(r) if r.state == Attempt::Failed => TaskState::Failed {
-            why: r.error.unwrap_or_else(|| "failed".into()),
-            job: r.job,
-            log,
-        },
-        // A local sweep keeps no record: its lock says it runs. (Or "done"
-        // without a summary: the series was moved away since.)
+        // A failure is the last word unless a new attempt holds the lock.
+        Some(r) if r.state == Attempt::Failed && lock::holder(dir, folder).is_none() => {
+            TaskState::Failed {
+                why: r.error.unwrap_or_else(|| "failed".into()),
+                job: r.job,
+                log,
+            }
+        }
+        // A local sweep keeps no record while it runs: its lock says it
+        // does. (Or "done" without a summary: the series was moved away
+        // since.)
         _ => match lock::holder(dir, folder) {
             Some(h) => TaskState::Running {
                 job: None,

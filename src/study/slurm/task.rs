@@ -74,6 +74,45 @@ pub(crate) fn read_record(dir: &Path, index: usize) -> Option<TaskRecord> {
     toml::from_str(&text).ok()
 }
 
+/// A local sweep's attempt at series `index` (`folder`), begun at unix
+/// time `started`, failed with `error`: recorded as a task's failure is, so
+/// that `silo sweep status` says it failed, and why, instead of taking its
+/// `.partial` folder for an interrupted run that a rerun would continue.
+pub(crate) fn record_local_failure(
+    dir: &Path,
+    index: usize,
+    folder: &str,
+    started: u64,
+    error: &str,
+) -> Result<()> {
+    let tasks = dir.join(TASKS_DIR);
+    std::fs::create_dir_all(&tasks)
+        .with_context(|| format!("cannot create {}", tasks.display()))?;
+    let record = TaskRecord {
+        state: Attempt::Failed,
+        series: folder.to_string(),
+        host: hostname(),
+        pid: std::process::id(),
+        job: None,
+        started,
+        ended: Some(unix_now()),
+        error: Some(error.to_string()),
+    };
+    write_record(dir, index, &record)
+}
+
+/// A local sweep's new attempt at series `index` supersedes the record of
+/// the last one (a failure, or a task's), whatever becomes of it.
+pub(crate) fn clear_record(dir: &Path, index: usize) -> Result<()> {
+    let path = state_path(dir, index);
+    match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(e).with_context(|| format!("cannot remove {}", path.display()))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// What one task did.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TaskOutcome {
