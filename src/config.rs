@@ -893,7 +893,14 @@ impl Config {
     pub fn fill_impact(&self) -> FillImpact {
         let s = &self.silo;
         let pile = f64::from(s.grains) * std::f64::consts::FRAC_PI_4 / (PILE_PACKING * s.width);
-        let drop = (self.fill_height() - pile).max(0.0);
+        self.impact_after_falling((self.fill_height() - pile).max(0.0))
+    }
+
+    /// The estimated deepest overlap of grains landing on the pile after
+    /// falling `drop` diameters: one grain's [`ContactLaw::impact_overlap`]
+    /// at the speed of the fall, times [`FILL_IMPACT_FACTOR`] for the
+    /// column behind it.
+    fn impact_after_falling(&self, drop: f64) -> FillImpact {
         let speed = (2.0 * self.protocol.gravity * drop).sqrt();
         let law = self.contact_at_gravity();
         let overlap = FILL_IMPACT_FACTOR * law.impact_overlap(GRAIN_GRAIN_REDUCED_MASS, speed);
@@ -907,15 +914,8 @@ impl Config {
     /// within the same factor [`FILL_IMPACT_FACTOR`]. `None` for the
     /// default reinjection, which releases grains a gap above the surface.
     pub fn reinjection_impact(&self) -> Option<FillImpact> {
-        let s = &self.silo;
-        if s.reinjection != Reinjection::Top {
-            return None;
-        }
-        let drop = s.reinjection_height;
-        let speed = (2.0 * self.protocol.gravity * drop).sqrt();
-        let law = self.contact_at_gravity();
-        let overlap = FILL_IMPACT_FACTOR * law.impact_overlap(GRAIN_GRAIN_REDUCED_MASS, speed);
-        Some(FillImpact { drop, overlap })
+        (self.silo.reinjection == Reinjection::Top)
+            .then(|| self.impact_after_falling(self.silo.reinjection_height))
     }
 
     /// Height of the fill region (diameters): the grains' area at

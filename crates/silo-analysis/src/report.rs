@@ -109,16 +109,15 @@ pub fn softness_line(r: &AnalysisReport) -> Option<String> {
     let known: Vec<&SeriesResult> = r.series.iter().filter(|s| s.softness.is_some()).collect();
     let first = *known.first()?;
     let unknown = r.series.len() - known.len();
-    let every = match unknown {
-        0 => "in every series",
-        _ => "in every series that records it",
-    };
-    let unrecorded = match unknown {
-        0 => String::new(),
-        n => format!(
-            " {n} of the {} series record{} no contact (unfinished, or written before it was recorded).",
-            r.series.len(),
-            if n == 1 { "s" } else { "" }
+    let (every, unrecorded) = match unknown {
+        0 => ("in every series", String::new()),
+        n => (
+            "in every series that records it",
+            format!(
+                " {n} of the {} series record{} no contact (unfinished, or written before it was recorded).",
+                r.series.len(),
+                if n == 1 { "s" } else { "" }
+            ),
         ),
     };
     // Over-damped contacts (no restitution) rank as e = 0.
