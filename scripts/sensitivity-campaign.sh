@@ -7,6 +7,7 @@
 #   scripts/sensitivity-campaign.sh confirmation   start or resume the confirmation
 #   scripts/sensitivity-campaign.sh gravity        start or resume the gravity channels
 #   scripts/sensitivity-campaign.sh gravity-d35    start or resume the gravity baseline at D = 3.5
+#   scripts/sensitivity-campaign.sh gravity-limit  start or resume a third seed of the limit rule
 #   scripts/sensitivity-campaign.sh stop           SIGINT every sweep (each running
 #                                                  series checkpoints and stops)
 #   scripts/sensitivity-campaign.sh status         progress of every campaign
@@ -90,12 +91,15 @@ gravity)
 gravity-d35)
     start gravity-d35 --in-plan-order
     ;;
+gravity-limit)
+    start gravity-limit
+    ;;
 stop)
     pkill -INT -f "silo sweep --grid studies/sensitivity-" || echo "no campaign is running"
     ;;
 status)
     binary
-    for c in screening confirmation gravity gravity-d35; do
+    for c in screening confirmation gravity gravity-d35 gravity-limit; do
         if [[ -d "runs/sensitivity-$c" ]]; then
             # The counts, then the series under way (running or interrupted).
             "$BIN" sweep status "runs/sensitivity-$c" | awk 'NR == 1 || / running / || /\.partial:/'
@@ -105,7 +109,7 @@ status)
     done
     ;;
 *)
-    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
     ;;
 esac
