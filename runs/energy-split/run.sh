@@ -10,9 +10,9 @@ cd "$(dirname "$0")/../.."
 cargo build --release --example energy_split
 PROBE=target/release/examples/energy_split
 S=runs/sensitivity-screening/series
-run_probe() { # name config
+run_probe() { # name config [avalanches, default 20]
     [[ -s "runs/energy-split/$1.profile.csv" ]] ||
-        "$PROBE" "$2" 20 100 "runs/energy-split/$1.profile.csv" \
+        "$PROBE" "$2" "${3:-20}" 100 "runs/energy-split/$1.profile.csv" \
             > "runs/energy-split/$1.csv" 2> "runs/energy-split/$1.log"
 }
 probe() { # variant gravity: the screening series' own configuration
@@ -33,3 +33,10 @@ probe silo.grains=315 3
 # as at Gamma = 1 (the configuration of the screening's series
 # contact.scaling=weight/D3_G3, hence its trajectory).
 run_probe contact.scaling=weight_G3 runs/energy-split/configs/contact.scaling=weight_G3.toml
+# The limit sliding rule at Gamma = 0.1, two fills (docs/gravity.md): the
+# gravity campaign's seed, whose E_k stayed 17 % low for 200 avalanches, and
+# the third seed's, 30 avalanches each.
+run_probe contact.sliding_spring=limit+seed2031_G0.1 \
+    runs/sensitivity-gravity/series/contact.sliding_spring=limit/D3_G0.1/config.toml 30
+run_probe contact.sliding_spring=limit+seed2033_G0.1 \
+    runs/sensitivity-gravity-limit/series/D3_G0.1/config.toml 30
