@@ -7,6 +7,7 @@
 use crate::input::{Avalanche, SeriesData};
 use serde::{Deserialize, Serialize};
 pub use silo_results::estimators::*;
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// 1 m g d (m = 1, g = 9.81 m/s^2, d = 1 mm) in mm^2/s^2.
 pub const MGD_IN_MM2_S2: f64 = silo_results::units::ENERGY_MM2_S2;
@@ -40,6 +41,19 @@ pub struct SeriesResult {
     /// (within `1 / sqrt(pairs)`) says they are.
     #[serde(default)]
     pub size_lag1_correlation: Option<f64>,
+    /// The fills the avalanches come from (replicas, and the runs of a
+    /// pooled series), and how well their `<s>` and E_k agree: the p-value
+    /// of the chi-square of the fills' values about their weighted mean
+    /// (`None` with one fill, or a fill of fewer than
+    /// [`MIN_FILL_AVALANCHES`] or without an error). A small p says
+    /// a fill's state lasts through its avalanches, so the standard error,
+    /// which treats them as independent, is too small.
+    #[serde(default)]
+    pub fills: usize,
+    #[serde(default)]
+    pub fills_size_p: Option<f64>,
+    #[serde(default)]
+    pub fills_energy_p: Option<f64>,
     /// Avalanches with s >= 2 (those that define Q).
     pub n_flowing: usize,
     pub flow_rate_per_s: Option<f64>,
@@ -132,6 +146,27 @@ pub fn compute_series(
     let ek_stat = duration_weighted_mean(&ek, &durations);
     let rot: Vec<Option<f64>> = used.iter().map(|a| a.rotational_energy_mm2_s2).collect();
     let pile: Vec<Option<f64>> = used.iter().map(|a| a.pile_energy_mm2_s2).collect();
+    let fill_ranges = fills(&used);
+    // A fill's error, estimated from its own scatter, needs avalanches
+    // enough to be trusted by the chi-square.
+    let per_fill = |f: &dyn Fn(std::ops::Range<usize>) -> Option<(f64, f64)>| {
+        let estimates: Vec<_> = fill_ranges
+            .iter()
+            .map(|r| {
+                (r.len() >= MIN_FILL_AVALANCHES)
+                    .then(|| f(r.clone()))
+                    .flatten()
+            })
+            .collect();
+        agreement(&estimates)
+    };
+    let fills_size = per_fill(&|r| match mean_sem(&sizes_f[r]) {
+        Some((m, Some(e))) => Some((m, e)),
+        _ => None,
+    });
+    let fills_energy = per_fill(&|r| {
+        duration_weighted_mean(&ek[r.clone()], &durations[r]).and_then(|q| Some((q.value, q.err?)))
+    });
     let n_flowing = sizes.iter().filter(|&&s| s >= 2).count();
     let arch_not_found = used.iter().filter(|a| a.arch_found == Some(false)).count();
     let geometric = geometric_check(&sizes);
@@ -172,6 +207,19 @@ pub fn compute_series(
             3.0 / (c.pairs as f64).sqrt()
         ));
     }
+    for (what, a) in [("<s>", fills_size), ("E_k", fills_energy)] {
+        if let Some(a) = a.filter(|a| a.p < FILLS_DISAGREE_P) {
+            warnings.push(format!(
+                "its {} fills disagree in {what} beyond their errors (chi-square {:.1} over {} dof, p = {:.1e}): \
+                 a fill's state lasts through its avalanches, so the standard error, which treats them as \
+                 independent, is too small",
+                fill_ranges.len(),
+                a.chi2,
+                a.dof,
+                a.p
+            ));
+        }
+    }
     if arch_not_found > 0 {
         warnings.push(format!(
             "{arch_not_found} avalanches ended with no arch found (fallback unclogging)"
@@ -204,6 +252,9 @@ pub fn compute_series(
         mean_size: ms.map(|m| m.0),
         mean_size_sem: ms.and_then(|m| m.1),
         size_lag1_correlation: correlation.map(|c| c.r),
+        fills: fill_ranges.len(),
+        fills_size_p: fills_size.map(|a| a.p),
+        fills_energy_p: fills_energy.map(|a| a.p),
         n_flowing,
         flow_rate_per_s: q.map(|r| r.value),
         flow_rate_per_s_err: q.and_then(|r| r.err),
@@ -232,6 +283,62 @@ pub fn compute_series(
         unfinished: data.unfinished,
         warnings,
     }
+}
+
+/// Below this p-value the fills of a series are warned of as disagreeing
+/// (about 3.3 standard errors for two fills).
+pub const FILLS_DISAGREE_P: f64 = 1e-3;
+
+/// The fewest avalanches of every fill for the fills to be compared.
+pub const MIN_FILL_AVALANCHES: usize = 20;
+
+/// The fills that `used` comes from, as ranges of it: a new one begins
+/// where the replica changes or the index does not grow (the next run of a
+/// pooled series, whose indices start again). Rows without an index count
+/// by their replica alone.
+fn fills(used: &[&Avalanche]) -> Vec<std::ops::Range<usize>> {
+    let mut out: Vec<std::ops::Range<usize>> = Vec::new();
+    for i in 0..used.len() {
+        let same_fill = i > 0
+            && used[i - 1].replica == used[i].replica
+            && match (used[i - 1].index, used[i].index) {
+                (Some(a), Some(b)) => b > a,
+                _ => true,
+            };
+        match out.last_mut() {
+            Some(r) if same_fill => r.end = i + 1,
+            _ => out.push(i..i + 1),
+        }
+    }
+    out
+}
+
+/// How well independent estimates `(value, error)` agree.
+#[derive(Debug, Clone, Copy)]
+struct Agreement {
+    chi2: f64,
+    dof: usize,
+    p: f64,
+}
+
+/// The chi-square of `estimates` about their inverse-variance weighted
+/// mean, over `len - 1` degrees of freedom, and its p-value. `None` with
+/// fewer than two, or any missing or without a positive error.
+fn agreement(estimates: &[Option<(f64, f64)>]) -> Option<Agreement> {
+    let e: Vec<(f64, f64)> = estimates.iter().copied().collect::<Option<_>>()?;
+    if e.len() < 2 || !e.iter().all(|&(_, err)| err > 0.0) {
+        return None;
+    }
+    let weight = |err: f64| 1.0 / (err * err);
+    let mean = e.iter().map(|&(v, err)| v * weight(err)).sum::<f64>()
+        / e.iter().map(|&(_, err)| weight(err)).sum::<f64>();
+    let chi2: f64 = e
+        .iter()
+        .map(|&(v, err)| (v - mean).powi(2) * weight(err))
+        .sum();
+    let dof = e.len() - 1;
+    let p = ChiSquared::new(dof as f64).ok()?.sf(chi2);
+    Some(Agreement { chi2, dof, p })
 }
 
 /// A lag-1 correlation and the number of pairs it is over.

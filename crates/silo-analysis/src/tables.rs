@@ -48,6 +48,12 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             // About 0 when successive avalanches are independent, as the
             // standard errors assume.
             "size_lag1_correlation",
+            // The fills (replicas, pooled runs) and the p-values of their
+            // agreement in <s> and E_k: a small one says a fill's state
+            // lasts, and the errors are too small.
+            "fills",
+            "fills_size_p",
+            "fills_energy_p",
             "n_flowing",
             "flow_rate_per_s",
             "flow_rate_per_s_err",
@@ -97,6 +103,9 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.mean_size),
             num(s.mean_size_sem),
             num(s.size_lag1_correlation),
+            Cell::Int(s.fills),
+            num(s.fills_size_p),
+            num(s.fills_energy_p),
             Cell::Int(s.n_flowing),
             num(s.flow_rate_per_s),
             num(s.flow_rate_per_s_err),

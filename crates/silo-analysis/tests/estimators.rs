@@ -319,3 +319,73 @@ fn successive_sizes_are_correlated_only_within_a_replica_and_warned_of_when_they
         "{s:?}"
     );
 }
+
+/// Rows of replica `replica` (indices from 1) with geometric sizes of mean
+/// `mean` and energies about `ek` (a 10 % uniform spread), 1 s each.
+fn fill_rows(rng: &mut ChaCha8Rng, replica: i64, n: usize, mean: f64, ek: f64) -> Vec<Avalanche> {
+    let sizes: Vec<u64> = (0..n).map(|_| common::geometric(rng, mean)).collect();
+    let mut rows = replica_rows(replica, &sizes);
+    for r in &mut rows {
+        r.kinetic_energy_mm2_s2 = Some(ek * rng.gen_range(0.9..1.1));
+    }
+    rows
+}
+
+#[test]
+fn fills_that_disagree_beyond_their_errors_are_warned_of() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let disagree = |s: &silo_analysis::stats::SeriesResult, what: &str| {
+        s.warnings
+            .iter()
+            .any(|w| w.contains(&format!("fills disagree in {what}")))
+    };
+
+    // One fill: nothing to compare.
+    let one = compute_series(&series(fill_rows(&mut rng, 0, 200, 30.0, 2e4)), false, 2);
+    assert_eq!(one.fills, 1);
+    assert_eq!((one.fills_size_p, one.fills_energy_p), (None, None));
+
+    // Two replicas of the same physics agree.
+    let mut rows = fill_rows(&mut rng, 0, 200, 30.0, 2e4);
+    rows.extend(fill_rows(&mut rng, 1, 200, 30.0, 2e4));
+    let same = compute_series(&series(rows), false, 2);
+    assert_eq!(same.fills, 2);
+    assert!(same.fills_size_p.unwrap() > 1e-3 && same.fills_energy_p.unwrap() > 1e-3);
+    assert!(
+        !disagree(&same, "<s>") && !disagree(&same, "E_k"),
+        "{:?}",
+        same.warnings
+    );
+
+    // A fill whose energy stays 15 % low: about 20 errors apart.
+    let mut rows = fill_rows(&mut rng, 0, 200, 30.0, 2e4);
+    rows.extend(fill_rows(&mut rng, 1, 200, 30.0, 1.7e4));
+    let low = compute_series(&series(rows), false, 2);
+    assert!(low.fills_energy_p.unwrap() < 1e-6, "{low:?}");
+    assert!(
+        disagree(&low, "E_k") && !disagree(&low, "<s>"),
+        "{:?}",
+        low.warnings
+    );
+
+    // Two runs pooled one after the other (both replica 0, indices from 1
+    // again) are two fills; here their sizes differ, 20 against 60.
+    let mut rows = fill_rows(&mut rng, 0, 200, 20.0, 2e4);
+    rows.extend(fill_rows(&mut rng, 0, 200, 60.0, 2e4));
+    let pooled = compute_series(&series(rows), false, 2);
+    assert_eq!(pooled.fills, 2);
+    assert!(
+        disagree(&pooled, "<s>") && !disagree(&pooled, "E_k"),
+        "{:?}",
+        pooled.warnings
+    );
+
+    // Fills too short for their own errors are not compared: 50 replicas
+    // of 4 avalanches.
+    let rows: Vec<Avalanche> = (0..50)
+        .flat_map(|k| fill_rows(&mut rng, k, 4, 10.0 + k as f64, 2e4))
+        .collect();
+    let short = compute_series(&series(rows), false, 2);
+    assert_eq!(short.fills, 50);
+    assert_eq!((short.fills_size_p, short.fills_energy_p), (None, None));
+}
