@@ -41,17 +41,19 @@ pub struct SeriesResult {
     /// (within `1 / sqrt(pairs)`) says they are.
     #[serde(default)]
     pub size_lag1_correlation: Option<f64>,
-    /// The fills the avalanches come from (replicas, and the runs of a
-    /// pooled series), and how well their `<s>` and E_k agree: the p-value
-    /// of the chi-square of the fills' values about their weighted mean
-    /// (`None` with one fill, or a fill of fewer than
-    /// [`MIN_FILL_AVALANCHES`] or without an error). A small p says
-    /// a fill's state lasts through its avalanches, so the standard error,
-    /// which treats them as independent, is too small.
+    /// The fills the avalanches come from: replicas, and the runs of a
+    /// pooled series.
     #[serde(default)]
     pub fills: usize,
+    /// How well the fills' `<s>` and E_k agree: the p-value of the
+    /// chi-square of their values about their weighted mean (`None` with
+    /// one fill, or a fill of fewer than [`MIN_FILL_AVALANCHES`] or without
+    /// an error). A small p says a fill's state lasts through its
+    /// avalanches, so the standard error, which treats them as
+    /// independent, is too small.
     #[serde(default)]
     pub fills_size_p: Option<f64>,
+    /// As `fills_size_p`, for E_k.
     #[serde(default)]
     pub fills_energy_p: Option<f64>,
     /// Avalanches with s >= 2 (those that define Q).
