@@ -492,9 +492,9 @@ pub fn summary_table(r: &AnalysisReport) -> String {
             x.outlet,
             x.gravity,
             n,
-            opt_pm(x.mean_size, x.mean_size_sem),
-            opt_pm(x.flow_rate_per_s, x.flow_rate_per_s_err),
-            opt_pm(x.kinetic_energy_mm2_s2, x.kinetic_energy_mm2_s2_err),
+            opt_pm(x.mean_size, x.mean_size_error),
+            opt_pm(x.flow_rate_per_s, x.flow_rate_per_s_error),
+            opt_pm(x.kinetic_energy_mm2_s2, x.kinetic_energy_mm2_s2_error),
             opt_pm(x.p_b, x.p_b_err),
             x.warnings.len()
         );

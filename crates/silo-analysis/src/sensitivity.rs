@@ -108,11 +108,11 @@ pub struct PointStats {
     pub path: String,
     pub n: usize,
     pub mean_size: Option<f64>,
-    pub mean_size_sem: Option<f64>,
+    pub mean_size_error: Option<f64>,
     pub flow_rate_per_s: Option<f64>,
-    pub flow_rate_per_s_err: Option<f64>,
+    pub flow_rate_per_s_error: Option<f64>,
     pub kinetic_energy_mm2_s2: Option<f64>,
-    pub kinetic_energy_mm2_s2_err: Option<f64>,
+    pub kinetic_energy_mm2_s2_error: Option<f64>,
     /// Its cost (`summary.json`'s wall time), to plan confirmation runs.
     #[serde(default)]
     pub wall_seconds: Option<f64>,
@@ -320,11 +320,11 @@ pub fn variant_result(
             path: s.path.clone(),
             n: s.n,
             mean_size: s.mean_size,
-            mean_size_sem: s.mean_size_sem,
+            mean_size_error: s.mean_size_error,
             flow_rate_per_s: s.flow_rate_per_s,
-            flow_rate_per_s_err: s.flow_rate_per_s_err,
+            flow_rate_per_s_error: s.flow_rate_per_s_error,
             kinetic_energy_mm2_s2: s.kinetic_energy_mm2_s2,
-            kinetic_energy_mm2_s2_err: s.kinetic_energy_mm2_s2_err,
+            kinetic_energy_mm2_s2_error: s.kinetic_energy_mm2_s2_error,
             wall_seconds: s.wall_seconds,
             pile: s.pile,
             unfinished: s.unfinished.is_some(),
@@ -355,7 +355,7 @@ pub fn variant_result(
                 outlet: l.outlet,
                 points: l.points_gamma,
                 n_mean: n_mean(&|p| {
-                    same(p.outlet, l.outlet) && positive(p.mean_size, p.mean_size_sem)
+                    same(p.outlet, l.outlet) && positive(p.mean_size, p.mean_size_error)
                 }),
                 slope: f.b,
                 slope_err: f.sigma_b,
@@ -383,9 +383,9 @@ pub fn variant_result(
                 same(p.gravity, g)
                     && p.outlet > 1.0
                     && if quantity == "Q" {
-                        positive(p.flow_rate_per_s, p.flow_rate_per_s_err)
+                        positive(p.flow_rate_per_s, p.flow_rate_per_s_error)
                     } else {
-                        positive(p.kinetic_energy_mm2_s2, p.kinetic_energy_mm2_s2_err)
+                        positive(p.kinetic_energy_mm2_s2, p.kinetic_energy_mm2_s2_error)
                     }
             };
             exponents.push(ExponentFit {

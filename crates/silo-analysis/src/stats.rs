@@ -7,7 +7,7 @@
 use crate::input::{Avalanche, SeriesData};
 use serde::{Deserialize, Serialize};
 pub use silo_results::estimators::*;
-use statrs::distribution::{ChiSquared, ContinuousCDF};
+use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
 /// 1 m g d (m = 1, g = 9.81 m/s^2, d = 1 mm) in mm^2/s^2.
 pub const MGD_IN_MM2_S2: f64 = silo_results::units::ENERGY_MM2_S2;
@@ -35,7 +35,14 @@ pub struct SeriesResult {
     pub n_rows: usize,
     pub n_transient_excluded: usize,
     pub mean_size: Option<f64>,
+    /// The standard error within the fills: the avalanches' spread over
+    /// the square root of their number, as if all were independent.
     pub mean_size_sem: Option<f64>,
+    /// The error used by every fit and comparison: `mean_size_sem` times
+    /// the fills' Birge ratio where it exceeds 1 (docs/analysis.md,
+    /// "Errors across fills"), so it includes the spread between fills.
+    #[serde(default)]
+    pub mean_size_error: Option<f64>,
     /// The lag-1 correlation of successive avalanches' sizes within a
     /// replica. The standard error assumes independent avalanches: about 0
     /// (within `1 / sqrt(pairs)`) says they are.
@@ -45,25 +52,42 @@ pub struct SeriesResult {
     /// pooled series.
     #[serde(default)]
     pub fills: usize,
-    /// How well the fills' `<s>` and E_k agree: the p-value of the
-    /// chi-square of their values about their weighted mean (`None` with
-    /// one fill, or a fill of fewer than [`MIN_FILL_AVALANCHES`] or without
-    /// an error). A small p says a fill's state lasts through its
-    /// avalanches, so the standard error, which treats them as
-    /// independent, is too small.
+    /// How well the fills' `<s>` and E_k agree: the p-value of
+    /// [`fill_spread`] (`None` with one fill). A small p says a fill's
+    /// state lasts through its avalanches, so the standard error within
+    /// the fills, which treats them as independent, is too small.
     #[serde(default)]
     pub fills_size_p: Option<f64>,
     /// As `fills_size_p`, for E_k.
     #[serde(default)]
     pub fills_energy_p: Option<f64>,
+    /// The factors on the within-fill errors of `<s>`, Q and E_k: each
+    /// the Birge ratio of the fills where it exceeds 1, else 1 (also with
+    /// one fill, where no spread between fills can be measured).
+    #[serde(default)]
+    pub fills_size_scale: Option<f64>,
+    #[serde(default)]
+    pub fills_flow_scale: Option<f64>,
+    #[serde(default)]
+    pub fills_energy_scale: Option<f64>,
     /// Avalanches with s >= 2 (those that define Q).
     pub n_flowing: usize,
     pub flow_rate_per_s: Option<f64>,
+    /// Within the fills (the ratio estimator over all avalanches).
     pub flow_rate_per_s_err: Option<f64>,
+    /// Across the fills: `flow_rate_per_s_err` times `fills_flow_scale`.
+    #[serde(default)]
+    pub flow_rate_per_s_error: Option<f64>,
     pub flow_rate_per_tau: Option<f64>,
     pub flow_rate_per_tau_err: Option<f64>,
+    #[serde(default)]
+    pub flow_rate_per_tau_error: Option<f64>,
     pub kinetic_energy_mm2_s2: Option<f64>,
+    /// Within the fills.
     pub kinetic_energy_mm2_s2_err: Option<f64>,
+    /// Across the fills: `kinetic_energy_mm2_s2_err` times `fills_energy_scale`.
+    #[serde(default)]
+    pub kinetic_energy_mm2_s2_error: Option<f64>,
     pub rotational_energy_mm2_s2: Option<f64>,
     pub pile_energy_mm2_s2: Option<f64>,
     /// Avalanches whose unclogging found no arch (fallback removal).
@@ -149,26 +173,30 @@ pub fn compute_series(
     let rot: Vec<Option<f64>> = used.iter().map(|a| a.rotational_energy_mm2_s2).collect();
     let pile: Vec<Option<f64>> = used.iter().map(|a| a.pile_energy_mm2_s2).collect();
     let fill_ranges = fills(&used);
-    // A fill's error, estimated from its own scatter, needs avalanches
-    // enough to be trusted by the chi-square.
-    let per_fill = |f: &dyn Fn(std::ops::Range<usize>) -> Option<(f64, f64)>| {
-        let estimates: Vec<_> = fill_ranges
+    // Each estimator as a ratio of sums over its terms (x, y), one per
+    // avalanche that enters it: the mean size is sum(s) / sum(1).
+    let size_terms: Vec<Option<(f64, f64)>> = sizes_f.iter().map(|&s| Some((s, 1.0))).collect();
+    let flow_terms = |d: &[Option<f64>]| -> Vec<Option<(f64, f64)>> {
+        sizes
             .iter()
-            .map(|r| {
-                (r.len() >= MIN_FILL_AVALANCHES)
-                    .then(|| f(r.clone()))
-                    .flatten()
-            })
-            .collect();
-        agreement(&estimates)
+            .zip(d)
+            .map(|(&s, t)| (s >= 2).then_some(*t).flatten().map(|t| ((s - 1) as f64, t)))
+            .collect()
     };
-    let fills_size = per_fill(&|r| match mean_sem(&sizes_f[r]) {
-        Some((m, Some(e))) => Some((m, e)),
-        _ => None,
-    });
-    let fills_energy = per_fill(&|r| {
-        duration_weighted_mean(&ek[r.clone()], &durations[r]).and_then(|q| Some((q.value, q.err?)))
-    });
+    let energy_terms: Vec<Option<(f64, f64)>> = ek
+        .iter()
+        .zip(&durations)
+        .map(|(e, t)| match (e, t) {
+            (Some(e), Some(t)) if *t > 0.0 => Some((e * t, *t)),
+            _ => None,
+        })
+        .collect();
+    let fills_size = fill_spread(&size_terms, &fill_ranges);
+    let fills_flow = fill_spread(&flow_terms(&durations), &fill_ranges);
+    let fills_flow_tau = fill_spread(&flow_terms(&durations_tau), &fill_ranges);
+    let fills_energy = fill_spread(&energy_terms, &fill_ranges);
+    let scale = |f: Option<FillSpread>| f.map_or(1.0, |f| f.scale());
+    let across = |err: Option<f64>, f: Option<FillSpread>| err.map(|e| e * scale(f));
     let n_flowing = sizes.iter().filter(|&&s| s >= 2).count();
     let arch_not_found = used.iter().filter(|a| a.arch_found == Some(false)).count();
     let geometric = geometric_check(&sizes);
@@ -253,17 +281,24 @@ pub fn compute_series(
         n_transient_excluded: if include_transients { 0 } else { n_transient },
         mean_size: ms.map(|m| m.0),
         mean_size_sem: ms.and_then(|m| m.1),
+        mean_size_error: across(ms.and_then(|m| m.1), fills_size),
         size_lag1_correlation: correlation.map(|c| c.r),
         fills: fill_ranges.len(),
         fills_size_p: fills_size.map(|a| a.p),
         fills_energy_p: fills_energy.map(|a| a.p),
+        fills_size_scale: ms.map(|_| scale(fills_size)),
+        fills_flow_scale: q.map(|_| scale(fills_flow)),
+        fills_energy_scale: ek_stat.map(|_| scale(fills_energy)),
         n_flowing,
         flow_rate_per_s: q.map(|r| r.value),
         flow_rate_per_s_err: q.and_then(|r| r.err),
+        flow_rate_per_s_error: across(q.and_then(|r| r.err), fills_flow),
         flow_rate_per_tau: q_tau.map(|r| r.value),
         flow_rate_per_tau_err: q_tau.and_then(|r| r.err),
+        flow_rate_per_tau_error: across(q_tau.and_then(|r| r.err), fills_flow_tau),
         kinetic_energy_mm2_s2: ek_stat.map(|r| r.value),
         kinetic_energy_mm2_s2_err: ek_stat.and_then(|r| r.err),
+        kinetic_energy_mm2_s2_error: across(ek_stat.and_then(|r| r.err), fills_energy),
         rotational_energy_mm2_s2: duration_weighted_mean(&rot, &durations).map(|r| r.value),
         pile_energy_mm2_s2: duration_weighted_mean(&pile, &durations).map(|r| r.value),
         arch_not_found,
@@ -291,9 +326,6 @@ pub fn compute_series(
 /// (about 3.3 standard errors for two fills).
 pub const FILLS_DISAGREE_P: f64 = 1e-3;
 
-/// The fewest avalanches of every fill for the fills to be compared.
-pub const MIN_FILL_AVALANCHES: usize = 20;
-
 /// The fills that `used` comes from, as ranges of it: a new one begins
 /// where the replica changes or the index does not grow (the next run of a
 /// pooled series, whose indices start again). Rows without an index count
@@ -315,32 +347,87 @@ fn fills(used: &[&Avalanche]) -> Vec<std::ops::Range<usize>> {
     out
 }
 
-/// How well independent estimates `(value, error)` agree.
-#[derive(Debug, Clone, Copy)]
-struct Agreement {
-    chi2: f64,
-    dof: usize,
-    p: f64,
+/// How the fills of a series spread about their common value, for one
+/// ratio estimator `R = sum(x) / sum(y)` (docs/analysis.md, "Errors across
+/// fills").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FillSpread {
+    /// The chi-square of the fills' `R_i` about their weighted mean.
+    pub chi2: f64,
+    /// Fills minus one.
+    pub dof: usize,
+    /// The p-value of `chi2 / dof` in the F distribution with `dof` and
+    /// `terms - fills` degrees of freedom (the variance is estimated).
+    pub p: f64,
+    /// `sqrt(chi2 / dof)`: about 1 when the fills differ by their
+    /// avalanches' scatter alone.
+    pub birge: f64,
 }
 
-/// The chi-square of `estimates` about their inverse-variance weighted
-/// mean, over `len - 1` degrees of freedom, and its p-value. `None` with
-/// fewer than two, or any missing or without a positive error.
-fn agreement(estimates: &[Option<(f64, f64)>]) -> Option<Agreement> {
-    let e: Vec<(f64, f64)> = estimates.iter().copied().collect::<Option<_>>()?;
-    if e.len() < 2 || !e.iter().all(|&(_, err)| err > 0.0) {
+impl FillSpread {
+    /// The factor on the pooled standard error: the Birge ratio where it
+    /// exceeds 1, else 1. Its square is then, in expectation, the
+    /// random-effects variance over the pooled one: with k fills of n
+    /// terms, `1 + n tau^2 / sigma^2`, so the error is
+    /// `sqrt(sigma^2 / (k n) + tau^2 / k)`.
+    pub fn scale(&self) -> f64 {
+        self.birge.max(1.0)
+    }
+}
+
+/// The spread of the fills `fills` (ranges of `terms`) of the ratio
+/// estimator whose terms are `terms` (`None`: the avalanche does not enter
+/// it). Each fill's `R_i` has the variance `n_i sigma^2 / (sum_i y)^2`,
+/// with the residual variance `sigma^2` of `x - R_i y` pooled over all
+/// fills (the one-way analysis of variance; for the mean size, whose
+/// `y = 1`, exactly its F test). A pooled variance needs no fill long
+/// enough for an error of its own. `None` with fewer than two fills that
+/// have terms, no residual degree of freedom, or no residual scatter.
+pub fn fill_spread(
+    terms: &[Option<(f64, f64)>],
+    fills: &[std::ops::Range<usize>],
+) -> Option<FillSpread> {
+    let mut per_fill: Vec<(f64, f64)> = Vec::new(); // (R_i, sum_i y / sqrt(n_i))
+    let (mut residual, mut n_terms) = (0.0, 0usize);
+    for r in fills {
+        let t: Vec<(f64, f64)> = terms.get(r.clone())?.iter().flatten().copied().collect();
+        let sy: f64 = t.iter().map(|p| p.1).sum();
+        if t.is_empty() || !(sy > 0.0) {
+            continue;
+        }
+        let ratio = t.iter().map(|p| p.0).sum::<f64>() / sy;
+        residual += t.iter().map(|&(x, y)| (x - ratio * y).powi(2)).sum::<f64>();
+        n_terms += t.len();
+        per_fill.push((ratio, sy / (t.len() as f64).sqrt()));
+    }
+    let k = per_fill.len();
+    if k < 2 || n_terms <= k {
         return None;
     }
-    let weight = |err: f64| 1.0 / (err * err);
-    let mean = e.iter().map(|&(v, err)| v * weight(err)).sum::<f64>()
-        / e.iter().map(|&(_, err)| weight(err)).sum::<f64>();
-    let chi2: f64 = e
+    let sigma2 = residual / (n_terms - k) as f64;
+    if !(sigma2 > 0.0 && sigma2.is_finite()) {
+        return None;
+    }
+    // Weight 1 / Var R_i = (sum_i y)^2 / (n_i sigma^2).
+    let weights: Vec<f64> = per_fill.iter().map(|&(_, w)| w * w / sigma2).collect();
+    let total: f64 = weights.iter().sum();
+    let mean = per_fill.iter().zip(&weights).map(|(f, w)| f.0 * w).sum::<f64>() / total;
+    let chi2: f64 = per_fill
         .iter()
-        .map(|&(v, err)| (v - mean).powi(2) * weight(err))
+        .zip(&weights)
+        .map(|(f, w)| (f.0 - mean).powi(2) * w)
         .sum();
-    let dof = e.len() - 1;
-    let p = ChiSquared::new(dof as f64).ok()?.sf(chi2);
-    Some(Agreement { chi2, dof, p })
+    let dof = k - 1;
+    let ratio = chi2 / dof as f64;
+    let p = FisherSnedecor::new(dof as f64, (n_terms - k) as f64)
+        .ok()?
+        .sf(ratio);
+    Some(FillSpread {
+        chi2,
+        dof,
+        p,
+        birge: ratio.sqrt(),
+    })
 }
 
 /// A lag-1 correlation and the number of pairs it is over.

@@ -135,8 +135,8 @@ pub fn limit_sizes(series: &[SeriesResult], opts: &AnalysisOptions) -> Vec<Limit
             let mut pq = Points::default();
             for s in series.iter().filter(|s| same(s.outlet, d) && usable(s, opts)) {
                 let who = format!("Γ={}", s.gravity);
-                pg.push(&who, Some(s.gravity.sqrt()), s.mean_size, s.mean_size_sem, "<s>");
-                pq.push(&who, s.flow_rate_per_s, s.mean_size, s.mean_size_sem, "<s> or Q");
+                pg.push(&who, Some(s.gravity.sqrt()), s.mean_size, s.mean_size_error, "<s>");
+                pq.push(&who, s.flow_rate_per_s, s.mean_size, s.mean_size_error, "<s> or Q");
             }
             pg.warnings(&format!("D={d}: fit of ln<s> vs Γ^0.5"), &mut warnings);
             pq.warnings(&format!("D={d}: fit of ln<s> vs Q"), &mut warnings);
@@ -222,7 +222,7 @@ pub fn apply_limits(series: &mut [SeriesResult], limits: &[LimitSize]) {
         s.p0 = Some(s0 / (s0 + 1.0));
         s.p0_err = s0_err.map(|e| e / (s0 + 1.0).powi(2));
         if let Some(m) = s.mean_size {
-            let (pb, err) = arch_breaking(m, s.mean_size_sem, s0, s0_err);
+            let (pb, err) = arch_breaking(m, s.mean_size_error, s0, s0_err);
             if pb < 0.0 {
                 let sig = err
                     .map(|e| format!(" ({:.1} sigma)", pb / e))
@@ -265,7 +265,7 @@ pub fn k_fits(series: &[SeriesResult], limits: &[LimitSize], opts: &AnalysisOpti
             let at_g = series
                 .iter()
                 .filter(|s| same(s.gravity, g) && usable(s, opts))
-                .map(|s| (s.outlet, s.mean_size, s.mean_size_sem));
+                .map(|s| (s.outlet, s.mean_size, s.mean_size_error));
             let what = format!("Γ={g}: fit of <s> = k1 exp(k2 D^2)");
             d_squared_fit(Some(g), at_g, "<s>", &what, opts)
         })
@@ -322,8 +322,8 @@ pub struct ScalingFit {
 /// All power-law fits of §6.6, log-log, weights `(err/y)^-2`.
 pub fn scalings(series: &[SeriesResult], opts: &AnalysisOptions) -> Vec<ScalingFit> {
     type Getter = fn(&SeriesResult) -> (Option<f64>, Option<f64>);
-    let q: Getter = |s| (s.flow_rate_per_s, s.flow_rate_per_s_err);
-    let ek: Getter = |s| (s.kinetic_energy_mm2_s2, s.kinetic_energy_mm2_s2_err);
+    let q: Getter = |s| (s.flow_rate_per_s, s.flow_rate_per_s_error);
+    let ek: Getter = |s| (s.kinetic_energy_mm2_s2, s.kinetic_energy_mm2_s2_error);
     let gamma: fn(&SeriesResult) -> Option<f64> = |s| Some(s.gravity);
     let d1: fn(&SeriesResult) -> Option<f64> = |s| Some(s.outlet - 1.0).filter(|v| *v > 0.0);
     let qx: fn(&SeriesResult) -> Option<f64> = |s| s.flow_rate_per_s.filter(|v| *v > 0.0);

@@ -380,12 +380,87 @@ fn fills_that_disagree_beyond_their_errors_are_warned_of() {
         pooled.warnings
     );
 
-    // Fills too short for their own errors are not compared: 50 replicas
-    // of 4 avalanches.
+    // Short fills are compared too: their errors come from the scatter
+    // pooled over all fills. 50 replicas of 4 avalanches, half of them of
+    // mean 2 and half of mean 80, disagree.
     let rows: Vec<Avalanche> = (0..50)
-        .flat_map(|k| fill_rows(&mut rng, k, 4, 10.0 + k as f64, 2e4))
+        .flat_map(|k| fill_rows(&mut rng, k, 4, if k % 2 == 0 { 2.0 } else { 80.0 }, 2e4))
         .collect();
     let short = compute_series(&series(rows), false, 2);
     assert_eq!(short.fills, 50);
-    assert_eq!((short.fills_size_p, short.fills_energy_p), (None, None));
+    assert!(short.fills_size_p.unwrap() < 1e-3, "{short:?}");
+    assert!(short.fills_size_scale.unwrap() > 1.2, "{short:?}");
+}
+
+#[test]
+fn identical_fills_give_the_pooled_standard_error() {
+    // Four replicas with the very same avalanches: no spread between them,
+    // so every error across fills is the standard error within them.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let one = fill_rows(&mut rng, 0, 60, 30.0, 2e4);
+    let rows: Vec<Avalanche> = (0..4)
+        .flat_map(|k| {
+            one.iter().map(move |a| Avalanche {
+                replica: Some(k),
+                ..a.clone()
+            })
+        })
+        .collect();
+    let s = compute_series(&series(rows), false, 2);
+    assert_eq!(s.fills, 4);
+    assert_eq!(s.fills_size_scale, Some(1.0));
+    assert_eq!(s.mean_size_error, s.mean_size_sem);
+    assert_eq!(s.flow_rate_per_s_error, s.flow_rate_per_s_err);
+    assert_eq!(s.kinetic_energy_mm2_s2_error, s.kinetic_energy_mm2_s2_err);
+    assert!(s.mean_size_error.unwrap() > 0.0);
+
+    // One fill: nothing to measure between fills, the pooled error stands.
+    let s = compute_series(&series(one), false, 2);
+    assert_eq!((s.fills, s.fills_size_scale), (1, Some(1.0)));
+    assert_eq!(s.mean_size_error, s.mean_size_sem);
+}
+
+#[test]
+fn errors_across_fills_cover_fills_that_differ() {
+    // Each series: 4 fills of 50 avalanches; fill i's mean size is
+    // 30 (1 + 0.3 z_i), z_i standard normal, so the fills differ by about
+    // 9 grains where the avalanches' scatter gives a fill's mean about 4.
+    // Over many series, the pooled mean falls within 2 errors across fills
+    // of 30 about as often as Student's t with 3 degrees of freedom says
+    // (86 %); the standard error within fills covers it far less often.
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let normal = |rng: &mut ChaCha8Rng| {
+        let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    let (trials, mut within, mut across) = (400, 0, 0);
+    let (mut var_across, mut var_within) = (0.0, 0.0);
+    for _ in 0..trials {
+        let rows: Vec<Avalanche> = (0..4)
+            .flat_map(|k| {
+                let mean = (30.0 * (1.0 + 0.3 * normal(&mut rng))).max(1.0);
+                fill_rows(&mut rng, k, 50, mean, 2e4)
+            })
+            .collect();
+        let s = compute_series(&series(rows), false, 2);
+        let (m, sem, err) = (
+            s.mean_size.unwrap(),
+            s.mean_size_sem.unwrap(),
+            s.mean_size_error.unwrap(),
+        );
+        assert!(err >= sem);
+        within += usize::from((m - 30.0).abs() < 2.0 * sem);
+        across += usize::from((m - 30.0).abs() < 2.0 * err);
+        var_across += err * err;
+        var_within += sem * sem;
+    }
+    let (within, across) = (within as f64 / trials as f64, across as f64 / trials as f64);
+    assert!(across > 0.8, "covered {across} of the time, within fills {within}");
+    assert!(within < 0.65, "within fills covered {within} of the time");
+    // In the mean, the variance across fills is the random-effects one:
+    // sigma^2 / 200 + tau^2 / 4, with sigma^2 = 30 * 31 (geometric) and
+    // tau = 9: 4.7 + 20.3 = 25 (the Birge floor of 1 adds a little).
+    let var_across = var_across / trials as f64;
+    assert!((20.0..32.0).contains(&var_across), "{var_across}");
+    assert!(var_within / (trials as f64) < 6.0);
 }

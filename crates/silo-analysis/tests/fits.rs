@@ -28,6 +28,7 @@ fn point(d: f64, g: f64, mean: f64, sem: f64) -> SeriesResult {
         n: 1000,
         mean_size: Some(mean),
         mean_size_sem: Some(sem),
+        mean_size_error: Some(sem),
         ..Default::default()
     }
 }
@@ -231,9 +232,9 @@ fn scalings_recover_beverloo_exponents() {
             let q = 40.0 * g.sqrt() * (d - 1.0f64).powf(1.5);
             let mut s = point(d, g, 10.0, 1.0);
             s.flow_rate_per_s = Some(q);
-            s.flow_rate_per_s_err = Some(0.01 * q);
+            s.flow_rate_per_s_error = Some(0.01 * q);
             s.kinetic_energy_mm2_s2 = Some(q * q);
-            s.kinetic_energy_mm2_s2_err = Some(0.02 * q * q);
+            s.kinetic_energy_mm2_s2_error = Some(0.02 * q * q);
             series.push(s);
         }
     }

@@ -108,9 +108,9 @@ pub fn pts(
 
 /// A column of the series table with its error: what a figure plots.
 pub type Get = fn(&SeriesResult) -> (Option<f64>, Option<f64>);
-pub const MEAN: Get = |s| (s.mean_size, s.mean_size_sem);
-pub const FLOW: Get = |s| (s.flow_rate_per_s, s.flow_rate_per_s_err);
-pub const ENERGY: Get = |s| (s.kinetic_energy_mm2_s2, s.kinetic_energy_mm2_s2_err);
+pub const MEAN: Get = |s| (s.mean_size, s.mean_size_error);
+pub const FLOW: Get = |s| (s.flow_rate_per_s, s.flow_rate_per_s_error);
+pub const ENERGY: Get = |s| (s.kinetic_energy_mm2_s2, s.kinetic_energy_mm2_s2_error);
 pub const PB: Get = |s| (s.p_b, s.p_b_err);
 pub const SQRT_G: Get = |s| (Some(s.gravity.sqrt()), None);
 pub const GRAVITY: Get = |s| (Some(s.gravity), None);
@@ -121,7 +121,7 @@ pub const NORMALISED: Get = |s| match (s.mean_size, s.s0) {
     (Some(m), Some(s0)) if s0 > 0.0 => {
         let y = m / s0;
         let rel =
-            (s.mean_size_sem.unwrap_or(0.0) / m.max(1e-300)).hypot(s.s0_err.unwrap_or(0.0) / s0);
+            (s.mean_size_error.unwrap_or(0.0) / m.max(1e-300)).hypot(s.s0_err.unwrap_or(0.0) / s0);
         (Some(y), Some(y * rel))
     }
     _ => (None, None),
@@ -130,7 +130,7 @@ pub const NORMALISED: Get = |s| match (s.mean_size, s.s0) {
 pub const SQRT_E: Get = |s| match s.kinetic_energy_mm2_s2 {
     Some(e) if e > 0.0 => (
         Some(e.sqrt()),
-        s.kinetic_energy_mm2_s2_err.map(|x| x / (2.0 * e.sqrt())),
+        s.kinetic_energy_mm2_s2_error.map(|x| x / (2.0 * e.sqrt())),
     ),
     _ => (None, None),
 };

@@ -206,15 +206,15 @@ fn point_sides(p: &PointStats) -> Vec<(At, Side)> {
     vec![
         (
             At::new("<s>", d, g, Scale::Log),
-            side(p.mean_size, p.mean_size_sem),
+            side(p.mean_size, p.mean_size_error),
         ),
         (
             At::new("Q", d, g, Scale::Linear),
-            side(p.flow_rate_per_s, p.flow_rate_per_s_err),
+            side(p.flow_rate_per_s, p.flow_rate_per_s_error),
         ),
         (
             At::new("E_k", d, g, Scale::Linear),
-            side(p.kinetic_energy_mm2_s2, p.kinetic_energy_mm2_s2_err),
+            side(p.kinetic_energy_mm2_s2, p.kinetic_energy_mm2_s2_error),
         ),
     ]
 }

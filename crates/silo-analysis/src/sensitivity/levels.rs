@@ -157,7 +157,7 @@ pub fn levels_table(curves: &[LevelCurve]) -> Table {
             "gravity",
             "n",
             "mean_size",
-            "mean_size_sem",
+            "mean_size_error",
             "slope",
             "slope_err",
             "outlet_pressure",
@@ -179,7 +179,7 @@ pub fn levels_table(curves: &[LevelCurve]) -> Table {
                     num(Some(s.gravity)),
                     Cell::Int(s.n),
                     num(s.mean_size),
-                    num(s.mean_size_sem),
+                    num(s.mean_size_error),
                     num(slope.map(|f| f.slope)),
                     num(slope.and_then(|f| f.slope_err)),
                     num(s.pile.outlet_pressure),
@@ -263,7 +263,7 @@ fn key_figure(key: &str, curves: &[&LevelCurve]) -> Figure {
             };
             panels[0]
                 .series
-                .push(of(&|s| Some((s.mean_size?, s.mean_size_sem))));
+                .push(of(&|s| Some((s.mean_size?, s.mean_size_error))));
             panels[2]
                 .series
                 .push(of(&|s| Some((s.pile.outlet_pressure? / s.gravity, None))));
