@@ -17,8 +17,10 @@ pub struct SweepArgs {
     #[command(flatten)]
     plan: PlanArgs,
     /// Sweep directory (results go to DIR/series/...).
-    #[arg(long, required = true)]
+    #[arg(long, required_unless_present = "plan")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    cost: CostFlags,
     /// Series run at once [default: one per core].
     #[arg(long, default_value_t = 0)]
     jobs: usize,
@@ -58,6 +60,37 @@ struct StatusArgs {
     dir: PathBuf,
 }
 
+/// The flags of `silo sweep --plan`.
+#[derive(Args)]
+struct CostFlags {
+    /// Run nothing and write nothing: print what each series of the grid
+    /// will cost (its expected <s>, grain-steps and core-seconds an
+    /// avalanche, the avalanches and fills --target-error needs) and the totals.
+    #[arg(long, display_order = 90)]
+    plan: bool,
+    /// With --plan: the relative error of <s> wanted, across fills (0.1 is
+    /// 10 %), for every outlet (E) or one (D:E; repeatable, e.g. 5:0.25).
+    #[arg(long, value_name = "E|D:E", display_order = 91, requires = "plan")]
+    target_error: Vec<String>,
+    /// With --plan: the results folder whose finished series the cost model is fitted to.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "runs",
+        display_order = 92,
+        requires = "plan"
+    )]
+    runs: PathBuf,
+    /// With --plan: grain-steps per second of one core (e.g. from `silo bench`)
+    /// [default: that of the fitted series].
+    #[arg(long, value_name = "GS", display_order = 93, requires = "plan")]
+    rate: Option<f64>,
+    /// With --plan: the relative spread of <s> between fills [default:
+    /// measured on the repeated series of --runs, else 0.1].
+    #[arg(long, value_name = "R", display_order = 94, requires = "plan")]
+    fill_spread: Option<f64>,
+}
+
 /// The flags of `silo sweep` for SLURM.
 #[derive(Args)]
 struct SlurmFlags {
@@ -83,9 +116,12 @@ pub fn main(a: SweepArgs) -> Result<()> {
         print!("{}", study::status(&s.dir)?.table());
         return Ok(());
     }
-    let out = a.out.clone().expect("clap requires --out");
     let grid = a.plan.grid()?;
     check_threads("--jobs", a.jobs)?;
+    if a.cost.plan {
+        return plan_main(&a, &grid.plan);
+    }
+    let out = a.out.clone().expect("clap requires --out");
     check_stall_after(a.stall_after)?;
     for w in grid.plan.validate()? {
         eprintln!("warning: {w}");
@@ -115,6 +151,41 @@ pub fn main(a: SweepArgs) -> Result<()> {
     let report = study::run_sweep(&grid.plan, &out, &opts)?;
     print!("{}", report.table());
     println!("analyse with: silo analyze {}", out.display());
+    Ok(())
+}
+
+/// `silo sweep ... --plan`: the cost of every series of `plan`, and the
+/// totals. Runs nothing, writes nothing.
+fn plan_main(a: &SweepArgs, plan: &SweepPlan) -> Result<()> {
+    if a.slurm.enabled() {
+        bail!("--plan runs nothing and writes nothing: leave out --slurm and --submit (the plan prints the array's time limit)");
+    }
+    let warnings = plan.validate()?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(r) = a.cost.rate {
+        if !(r.is_finite() && r > 0.0) {
+            bail!("--rate {r}: grain-steps per second must be positive");
+        }
+    }
+    if let Some(r) = a.cost.fill_spread {
+        if !(r.is_finite() && (0.0..1.0).contains(&r)) {
+            bail!("--fill-spread {r}: a relative spread must be at least 0 and below 1");
+        }
+    }
+    let opts = study::cost::CostOptions {
+        targets: study::cost::Targets::parse(&a.cost.target_error)?,
+        results: a.cost.runs.clone(),
+        rate: a.cost.rate,
+        spread: a.cost.fill_spread,
+    };
+    let cost = study::cost::plan_cost(plan, &opts)?;
+    let jobs = match a.jobs {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        j => j,
+    };
+    print!("{}", cost.table(jobs));
     Ok(())
 }
 

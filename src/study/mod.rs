@@ -22,6 +22,8 @@
 //! - `status.rs`: where every series of a sweep stands ([`status`], `silo sweep status`);
 //!   `lock.rs`: each series' lock, which keeps two processes (two local
 //!   sweeps, or a local sweep and a SLURM task) off one series;
+//! - [`cost`]: what a sweep will cost before it runs (`silo sweep --plan`),
+//!   from a cost model fitted to the finished series of a results folder;
 //! - [`bench`](mod@bench): the standard benchmark (`silo bench`).
 //!
 //! A series is written into `<name>.partial` and renamed to `<name>` when
@@ -36,6 +38,7 @@
 //! same `(D, Gamma)` has the same seed in every variant.
 
 pub mod bench;
+pub mod cost;
 mod folder;
 mod grid;
 mod keys;

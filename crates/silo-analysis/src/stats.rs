@@ -180,7 +180,12 @@ pub fn compute_series(
         sizes
             .iter()
             .zip(d)
-            .map(|(&s, t)| (s >= 2).then_some(*t).flatten().map(|t| ((s - 1) as f64, t)))
+            .map(|(&s, t)| {
+                (s >= 2)
+                    .then_some(*t)
+                    .flatten()
+                    .map(|t| ((s - 1) as f64, t))
+            })
             .collect()
     };
     let energy_terms: Vec<Option<(f64, f64)>> = ek
@@ -411,7 +416,12 @@ pub fn fill_spread(
     // Weight 1 / Var R_i = (sum_i y)^2 / (n_i sigma^2).
     let weights: Vec<f64> = per_fill.iter().map(|&(_, w)| w * w / sigma2).collect();
     let total: f64 = weights.iter().sum();
-    let mean = per_fill.iter().zip(&weights).map(|(f, w)| f.0 * w).sum::<f64>() / total;
+    let mean = per_fill
+        .iter()
+        .zip(&weights)
+        .map(|(f, w)| f.0 * w)
+        .sum::<f64>()
+        / total;
     let chi2: f64 = per_fill
         .iter()
         .zip(&weights)

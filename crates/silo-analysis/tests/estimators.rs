@@ -455,7 +455,10 @@ fn errors_across_fills_cover_fills_that_differ() {
         var_within += sem * sem;
     }
     let (within, across) = (within as f64 / trials as f64, across as f64 / trials as f64);
-    assert!(across > 0.8, "covered {across} of the time, within fills {within}");
+    assert!(
+        across > 0.8,
+        "covered {across} of the time, within fills {within}"
+    );
     assert!(within < 0.65, "within fills covered {within} of the time");
     // In the mean, the variance across fills is the random-effects one:
     // sigma^2 / 200 + tau^2 / 4, with sigma^2 = 30 * 31 (geometric) and

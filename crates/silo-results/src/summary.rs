@@ -163,6 +163,17 @@ pub struct Brief {
     pub e_rest: Option<f64>,
     pub grain_steps: Option<u64>,
     pub wall_seconds: Option<f64>,
+    /// What the cost model of `silo sweep --plan` is fitted to: the
+    /// simulated time (tau), the avalanches recorded (transients
+    /// included), the grains that passed, and the series' grains, step and
+    /// clog window.
+    pub simulated_tau: Option<f64>,
+    pub avalanches_recorded: Option<u64>,
+    pub grains_passed: Option<u64>,
+    pub grains: Option<u64>,
+    pub replicas: Option<u64>,
+    pub dt: Option<f64>,
+    pub clog_window_steps: Option<u64>,
     /// Each replica's settled pile before its outlet opened: the pressure
     /// on the closed outlet and the mean pressure on the bottom (m g / d).
     pub outlet_pressure: Option<Vec<f64>>,

@@ -1,0 +1,191 @@
+//! `silo sweep --plan`: the cost model against the measured cost of the
+//! series in `runs/`, the avalanches a target error needs, and a plan that
+//! runs nothing and writes nothing.
+
+mod common;
+
+use common::{silo, snapshot};
+use silo::study::cost::{
+    avalanches_needed, plan_cost, read_measured, CostModel, CostOptions, Targets,
+};
+use silo::study::Grid;
+use std::path::Path;
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_cost_model_fits_every_series_in_runs_within_a_factor_of_1_5() {
+    // The model the plan of the study uses: fitted to the finished series
+    // of the study's physics (the default one) in the repository.
+    let measured = read_measured(&repo().join("runs")).unwrap();
+    let default = silo::config::Config::default();
+    let study: Vec<_> = measured
+        .iter()
+        .filter(|m| {
+            let c = &m.config;
+            c.contact == default.contact
+                && c.silo.grains == default.silo.grains
+                && c.silo.width == default.silo.width
+                && c.silo.wall_friction == default.silo.wall_friction
+                && c.silo.outlet_convention == default.silo.outlet_convention
+                && c.silo.base_spacing == default.silo.base_spacing
+                && c.protocol.rest_energy_per_grain == default.protocol.rest_energy_per_grain
+        })
+        .collect();
+    assert!(
+        study.len() >= 20,
+        "{} series of the study's physics",
+        study.len()
+    );
+    let model = CostModel::fit(&study).expect("a model");
+    assert!(model.per_fall > 0.0 && model.per_avalanche > 0.0 && model.per_grain > 0.0);
+    for m in &study {
+        let ratio = model.grain_steps_of(m) / m.grain_steps as f64;
+        assert!(
+            (1.0 / 1.5..1.5).contains(&ratio),
+            "{}: the model gives {ratio:.2} times its grain-steps",
+            m.path.display()
+        );
+    }
+    // And the plan's fit is that one: the study's grid picks the same series.
+    let grid = Grid::read(&repo().join("studies/paper.toml")).unwrap();
+    let opts = CostOptions {
+        targets: Targets::parse(&["0.1".into()]).unwrap(),
+        results: repo().join("runs"),
+        rate: None,
+        spread: None,
+    };
+    let plan = plan_cost(&grid.plan, &opts).unwrap();
+    let fitted = plan.model.unwrap();
+    assert_eq!(fitted.series, study.len());
+    assert_eq!(plan.points.len(), 36);
+    assert!(plan
+        .points
+        .iter()
+        .all(|p| p.core_hours.is_some_and(|h| h > 0.0)));
+}
+
+#[test]
+fn a_target_error_asks_for_the_avalanches_of_a_geometric_law_over_fills() {
+    // No spread between fills: (1 + 1/<s>) / E^2 avalanches, in 4 fills.
+    assert_eq!(avalanches_needed(30.0, 0.1, 0.0), (104, 4));
+    // A spread of 10 % with 4 fills takes a quarter of a 10 % budget.
+    let (n, k) = avalanches_needed(30.0, 0.1, 0.1);
+    assert_eq!(k, 4);
+    assert_eq!(n, 140); // ceil(1.0333 / 0.0075) = 138, a multiple of 4
+                        // A spread as large as the target needs more fills: 2 r^2 / E^2.
+    let (n, k) = avalanches_needed(30.0, 0.05, 0.1);
+    assert_eq!(k, 8);
+    assert_eq!(n % 8, 0);
+    // The error the plan promises holds: (1 + 1/s)/n + r^2/k <= E^2.
+    for (s, e, r) in [
+        (5.0, 0.1, 0.05),
+        (3000.0, 0.15, 0.07),
+        (20_000.0, 0.25, 0.2),
+    ] {
+        let (n, k) = avalanches_needed(s, e, r);
+        let err2 = (1.0 + 1.0 / s) / n as f64 + r * r / k as f64;
+        assert!(err2 <= e * e * (1.0 + 1e-12), "{s} {e} {r}: {n} in {k}");
+    }
+}
+
+#[test]
+fn the_plan_prints_the_study_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let before = snapshot(&repo().join("studies"));
+    let out = silo()
+        .current_dir(tmp.path())
+        .args(["sweep", "--plan", "--grid"])
+        .arg(repo().join("studies/paper.toml"))
+        .args([
+            "--target-error",
+            "0.1",
+            "--target-error",
+            "5:0.25",
+            "--jobs",
+            "2",
+            "--runs",
+        ])
+        .arg(repo().join("runs"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        stdout.lines().filter(|l| l.starts_with("series/D")).count(),
+        36
+    );
+    for needed in [
+        "core-hours",
+        "--jobs 2",
+        "SLURM: an array of 36 tasks",
+        "cost model (",
+    ] {
+        assert!(stdout.contains(needed), "no {needed:?} in\n{stdout}");
+    }
+    // D = 5 at 25 %, the others at 10 %.
+    let d5 = stdout
+        .lines()
+        .find(|l| l.starts_with("series/D5_G1 "))
+        .unwrap();
+    assert!(d5.contains(" 0.25 "), "{d5}");
+    assert!(
+        std::fs::read_dir(tmp.path()).unwrap().next().is_none(),
+        "it wrote a file"
+    );
+    assert_eq!(snapshot(&repo().join("studies")), before);
+}
+
+#[test]
+fn a_plan_refuses_what_it_cannot_cost() {
+    let grid = repo().join("studies/paper.toml");
+    let cases: [(&[&str], &str); 5] = [
+        (&[], "needs --target-error"),
+        (&["--target-error", "0"], "above 0 and below 1"),
+        (&["--target-error", "1.5"], "above 0 and below 1"),
+        (&["--target-error", "x:0.1"], "is not a number"),
+        (
+            &["--target-error", "0.1", "--runs", "no/such/folder"],
+            "no results folder",
+        ),
+    ];
+    for (extra, why) in cases {
+        let out = silo()
+            .args(["sweep", "--plan", "--grid"])
+            .arg(&grid)
+            .args(extra)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{extra:?} succeeded");
+        assert!(stderr.contains(why), "{extra:?}: {stderr}");
+    }
+    // The plan's flags need --plan, and --plan runs no SLURM.
+    let out = silo()
+        .args(["sweep", "--grid"])
+        .arg(&grid)
+        .args(["--out", "x", "--target-error", "0.1"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let out = silo()
+        .args([
+            "sweep",
+            "--plan",
+            "--slurm",
+            "--target-error",
+            "0.1",
+            "--grid",
+        ])
+        .arg(&grid)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("runs nothing"));
+}
