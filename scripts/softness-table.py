@@ -9,13 +9,14 @@ Each argument is an analysis folder (its `variants/*/series.csv` are read,
 or its `series.csv` when it has no variants) or a `series.csv` file. One row
 per finished series, sorted by the softness kappa = k_n d / (m Gamma g)
 (stiffest first), then by the restitution (over-damped contacts first):
-kappa, e, the series, Gamma, <s> +- sem (avalanches), the kinetic energy
-per weight E_k / Gamma in m Gamma g d, and the flow rate per weight
-Q / Gamma^0.5 in grains per tau. Then, for each set of two or more
-series alike in outlet, softness and restitution (to 2 significant
-digits), their weighted mean <s> and the chi-square of their spread: alike
-series are the same physics at any gravity, so they should agree within
-their errors. Series still running (no softness in series.csv yet) are
+kappa, e, the series, Gamma, <s> +- its error (avalanches), the kinetic
+energy per weight E_k / Gamma in m Gamma g d, and the flow rate per weight
+Q / Gamma^0.5 in grains per tau. The errors are series.csv's across the
+fills (`*_error`), or the within-fill ones from an older analysis. Then,
+for each set of two or more series alike in outlet, softness and
+restitution (to 2 significant digits), their weighted mean <s> and the
+chi-square of their spread: alike series are the same physics at any
+gravity, so they should agree within their errors. Series still running (no softness in series.csv yet) are
 listed below, not in the tables. Standard library only.
 """
 
@@ -38,6 +39,12 @@ fmt, short = _table.fmt, _table.short
 
 def number(text):
     return float(text) if text not in ("", None) else None
+
+
+def error(r, column, within):
+    """A series' error across its fills (`series.csv`'s `*_error`), or the
+    within-fill one (`within`) from an analysis older than that column."""
+    return number(r.get(column, r[within]))
 
 
 def sig(x, digits=2):
@@ -120,7 +127,7 @@ def group_key(r):
 def agreement(rows):
     """The weighted mean <s> of series alike in softness and restitution,
     and the chi-square of their spread about it: (mean, err, chi2, dof)."""
-    pts = [(number(r["mean_size"]), number(r["mean_size_sem"])) for r in rows]
+    pts = [(number(r["mean_size"]), error(r, "mean_size_error", "mean_size_sem")) for r in rows]
     pts = [(m, e) for m, e in pts if m is not None and e]
     w = [1 / e**2 for _, e in pts]
     mean = sum(wi * m for wi, (m, _) in zip(w, pts)) / sum(w)
@@ -137,8 +144,8 @@ def main(args):
     for r in sorted(finished, key=order):
         g = number(r["gravity"])
         e = number(r["restitution"])
-        ek, ek_err = number(r["kinetic_energy_mm2_s2"]), number(r["kinetic_energy_mm2_s2_err"])
-        q, q_err = number(r["flow_rate_per_tau"]), number(r["flow_rate_per_tau_err"])
+        ek, ek_err = number(r["kinetic_energy_mm2_s2"]), error(r, "kinetic_energy_mm2_s2_error", "kinetic_energy_mm2_s2_err")
+        q, q_err = number(r["flow_rate_per_tau"]), error(r, "flow_rate_per_tau_error", "flow_rate_per_tau_err")
         per_weight = ENERGY_MM2_S2 * g
         cells = [
             compact(number(r["softness"])),
@@ -146,7 +153,7 @@ def main(args):
             f"`{short(r['variant'])}`",
             f"{number(r['outlet']):g}",
             f"{g:g}",
-            fmt(number(r["mean_size"]), number(r["mean_size_sem"])) + f" ({number(r['n']):.0f})",
+            fmt(number(r["mean_size"]), error(r, "mean_size_error", "mean_size_sem")) + f" ({number(r['n']):.0f})",
             "–" if ek is None else fmt(ek / per_weight, (ek_err or 0.0) / per_weight),
             "–" if q is None else fmt(q / math.sqrt(g), (q_err or 0.0) / math.sqrt(g)),
         ]
