@@ -143,10 +143,27 @@ fn the_plan_prints_the_study_and_writes_nothing() {
 }
 
 #[test]
+fn without_a_target_the_plan_costs_the_grid_as_it_is() {
+    // The source's 1000 avalanches a point, on a 64-core node.
+    let out = silo()
+        .args(["sweep", "--plan", "--avalanches", "1000", "--jobs", "64", "--grid"])
+        .arg(repo().join("studies/paper.toml"))
+        .arg("--runs")
+        .arg(repo().join("runs"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("series/D")).collect();
+    assert_eq!(rows.len(), 36);
+    assert!(rows.iter().all(|r| r.contains(" grid ") && r.contains(" 1000 ")), "{stdout}");
+    assert!(stdout.contains("--jobs 64"), "{stdout}");
+}
+
+#[test]
 fn a_plan_refuses_what_it_cannot_cost() {
     let grid = repo().join("studies/paper.toml");
-    let cases: [(&[&str], &str); 5] = [
-        (&[], "needs --target-error"),
+    let cases: [(&[&str], &str); 4] = [
         (&["--target-error", "0"], "above 0 and below 1"),
         (&["--target-error", "1.5"], "above 0 and below 1"),
         (&["--target-error", "x:0.1"], "is not a number"),

@@ -69,7 +69,8 @@ struct CostFlags {
     #[arg(long, display_order = 90)]
     plan: bool,
     /// With --plan: the relative error of <s> wanted, across fills (0.1 is
-    /// 10 %), for every outlet (E) or one (D:E; repeatable, e.g. 5:0.25).
+    /// 10 %), for every outlet (E) or one (D:E; repeatable, e.g. 5:0.25)
+    /// [default: none, the grid's avalanches and replicas are costed].
     #[arg(long, value_name = "E|D:E", display_order = 91, requires = "plan")]
     target_error: Vec<String>,
     /// With --plan: the results folder whose finished series the cost model is fitted to.

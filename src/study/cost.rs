@@ -316,6 +316,8 @@ pub enum SizeSource {
     Series(usize),
     /// `ln <s> = a + b D^2` over the other outlets at the same gravity.
     FitAcrossOutlets,
+    /// `ln <s> = a + b Gamma^0.5` over the other gravities at the same outlet.
+    FitAcrossGravities,
     /// `ln <s> = a + b D^2 + c Gamma^0.5` over every series of the physics.
     FitAcrossOutletsAndGravities,
     /// Nothing to go on: run a short pilot series first.
@@ -328,6 +330,7 @@ impl std::fmt::Display for SizeSource {
             SizeSource::Series(1) => write!(f, "a series"),
             SizeSource::Series(n) => write!(f, "{n} series"),
             SizeSource::FitAcrossOutlets => write!(f, "fit across D"),
+            SizeSource::FitAcrossGravities => write!(f, "fit across Gamma"),
             SizeSource::FitAcrossOutletsAndGravities => write!(f, "fit across D, Gamma"),
             SizeSource::Pilot => write!(f, "pilot needed"),
         }
@@ -356,22 +359,29 @@ pub fn expected_size(outlet: f64, gravity: f64, same: &[&Measured]) -> (Option<f
         .copied()
         .filter(|m| self::same(m.gravity(), gravity))
         .collect();
-    let fit = |points: &[&&Measured], with_gravity: bool| -> Option<f64> {
+    let at_outlet: Vec<&&Measured> = positive
+        .iter()
+        .copied()
+        .filter(|m| self::same(m.outlet(), outlet))
+        .collect();
+    // The columns of a fit: the outlet's D^2, the gravity's Gamma^0.5, or both.
+    let fit = |points: &[&&Measured], by_outlet: bool, by_gravity: bool| -> Option<f64> {
+        let columns = |d: f64, g: f64| {
+            let mut x = vec![1.0];
+            if by_outlet {
+                x.push(d * d);
+            }
+            if by_gravity {
+                x.push(g.sqrt());
+            }
+            x
+        };
         let rows: Vec<(Vec<f64>, f64, f64)> = points
             .iter()
-            .map(|m| {
-                let mut x = vec![1.0, m.outlet().powi(2)];
-                if with_gravity {
-                    x.push(m.gravity().sqrt());
-                }
-                (x, m.mean_size.ln(), m.avalanches as f64)
-            })
+            .map(|m| (columns(m.outlet(), m.gravity()), m.mean_size.ln(), m.avalanches as f64))
             .collect();
         let beta = weighted_least_squares(&rows)?;
-        let mut x = vec![1.0, outlet * outlet];
-        if with_gravity {
-            x.push(gravity.sqrt());
-        }
+        let x = columns(outlet, gravity);
         let ln = x.iter().zip(&beta).map(|(x, b)| x * b).sum::<f64>();
         ln.exp().is_finite().then(|| ln.exp())
     };
@@ -382,12 +392,17 @@ pub fn expected_size(outlet: f64, gravity: f64, same: &[&Measured]) -> (Option<f
         v.len()
     };
     if distinct(&at_gravity, &|m| m.outlet()) >= 2 {
-        if let Some(s) = fit(&at_gravity, false) {
+        if let Some(s) = fit(&at_gravity, true, false) {
             return (Some(s), SizeSource::FitAcrossOutlets);
         }
     }
+    if distinct(&at_outlet, &|m| m.gravity()) >= 2 {
+        if let Some(s) = fit(&at_outlet, false, true) {
+            return (Some(s), SizeSource::FitAcrossGravities);
+        }
+    }
     if distinct(&positive, &|m| m.outlet()) >= 2 && distinct(&positive, &|m| m.gravity()) >= 2 {
-        if let Some(s) = fit(&positive, true) {
+        if let Some(s) = fit(&positive, true, true) {
             return (Some(s), SizeSource::FitAcrossOutletsAndGravities);
         }
     }
@@ -483,7 +498,8 @@ pub fn avalanches_needed(mean_size: f64, target: f64, spread: f64) -> (u64, u32)
 }
 
 /// The target errors: one for every outlet, and some for single outlets
-/// (`D:E`).
+/// (`D:E`). A point with none is costed with the grid's avalanches and
+/// replicas.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Targets {
     pub all: Option<f64>,
@@ -518,9 +534,6 @@ impl Targets {
                     t.all = Some(check(num(v)?, v)?);
                 }
             }
-        }
-        if t.all.is_none() && t.by_outlet.is_empty() {
-            bail!("--plan needs --target-error E (the relative error of <s> wanted, e.g. 0.1), or D:E for each outlet");
         }
         Ok(t)
     }
@@ -639,9 +652,11 @@ fn plan_point(
         .map(|(m, s)| m.grain_steps_per_avalanche(c, s));
     let seconds = steps.zip(model).map(|(g, m)| g / m.rate);
     let target = targets.at(spec.outlet);
-    let need = mean_size
-        .zip(target)
-        .map(|(s, e)| avalanches_needed(s, e, spread));
+    // Without a target, the series as the grid has it.
+    let need = match target {
+        Some(e) => mean_size.map(|s| avalanches_needed(s, e, spread)),
+        None => Some((c.avalanches, c.replicas)),
+    };
     // The fills' transients are avalanches too.
     let core_hours = seconds
         .zip(need)
@@ -676,7 +691,10 @@ fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 impl CostPlan {
     /// Total core-hours of the points that could be costed.
     pub fn core_hours(&self) -> f64 {
-        self.points.iter().filter_map(|p| p.core_hours).sum()
+        self.points
+            .iter()
+            .filter_map(|p| p.core_hours)
+            .fold(0.0, |a, b| a + b)
     }
 
     /// The table and the totals, as `silo sweep --plan` prints them, for
@@ -713,7 +731,7 @@ impl CostPlan {
                 p.source.to_string(),
                 opt(p.grain_steps_per_avalanche, |v| format!("{:.0}", v / 1e6)),
                 opt(p.core_seconds_per_avalanche, |v| format!("{v:.1}")),
-                opt(p.target, |v| format!("{v}")),
+                opt(p.target, |v| format!("{v}")).replace('-', "grid"),
                 p.avalanches.map_or("-".into(), |n| n.to_string()),
                 p.fills.map_or("-".into(), |n| n.to_string()),
                 opt(p.core_hours, |v| format!("{v:.2}")),
