@@ -282,3 +282,45 @@ fn grazing_impacts_on_fixed_grains_never_gain_energy() {
         }
     }
 }
+
+/// The two-grain collision at the study's steps: the schedule's (1e-3,
+/// 1e-4, 1e-4/3, 1e-4/6) and `t_c / N` for N = 20, 40 (docs/model.md,
+/// "The study's numerics"). Print the table with `cargo test --test
+/// contact_physics restitution_and_contact_time_by_steps -- --nocapture`.
+#[test]
+fn restitution_and_contact_time_by_steps_per_contact() {
+    let law = ContactLaw::default();
+    let (e0, tc0) = law.head_on(0.5).unwrap();
+    let steps = [
+        ("schedule, Gamma <= 0.002", 1e-3),
+        ("t_c / 20", tc0 / 20.0),
+        ("t_c / 40", tc0 / 40.0),
+        ("schedule, Gamma < 2", 1e-4),
+        ("schedule, Gamma < 4.5", 1e-4 / 3.0),
+        ("schedule, Gamma >= 4.5", 1e-4 / 6.0),
+    ];
+    println!("| step | dt (tau) | t_c / dt | restitution (exact {e0:.4}) | contact time (exact {tc0:.4e}) |");
+    println!("|---|---|---|---|---|");
+    let mut errors = vec![];
+    for (name, dt) in steps {
+        let (e, tc) = head_on(false, dt);
+        println!(
+            "| {name} | {dt:.3e} | {:.1} | {e:.4} ({:+.1} %) | {tc:.4e} ({:+.1} %) |",
+            tc0 / dt,
+            100.0 * (e / e0 - 1.0),
+            100.0 * (tc / tc0 - 1.0)
+        );
+        errors.push((dt, (e / e0 - 1.0).abs(), (tc / tc0 - 1.0).abs()));
+    }
+    // A finer step resolves the collision better (up to 2 %: where the
+    // last step of contact falls makes the measured value wander). The
+    // restitution is within 10 % of the exact one at t_c / 40, within 6 %
+    // at the schedule's 1e-4.
+    errors.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for w in errors.windows(2) {
+        assert!(w[1].1 <= w[0].1 + 0.02, "{errors:?}");
+    }
+    let at = |dt: f64| errors.iter().find(|x| (x.0 - dt).abs() < 1e-12).unwrap();
+    assert!(at(tc0 / 40.0).1 < 0.10, "{errors:?}");
+    assert!(at(1e-4).1 < 0.06, "{errors:?}");
+}
