@@ -146,17 +146,36 @@ fn the_plan_prints_the_study_and_writes_nothing() {
 fn without_a_target_the_plan_costs_the_grid_as_it_is() {
     // The source's 1000 avalanches a point, on a 64-core node.
     let out = silo()
-        .args(["sweep", "--plan", "--avalanches", "1000", "--jobs", "64", "--grid"])
+        .args([
+            "sweep",
+            "--plan",
+            "--avalanches",
+            "1000",
+            "--jobs",
+            "64",
+            "--grid",
+        ])
         .arg(repo().join("studies/paper.toml"))
         .arg("--runs")
         .arg(repo().join("runs"))
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("series/D")).collect();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("series/D"))
+        .collect();
     assert_eq!(rows.len(), 36);
-    assert!(rows.iter().all(|r| r.contains(" grid ") && r.contains(" 1000 ")), "{stdout}");
+    assert!(
+        rows.iter()
+            .all(|r| r.contains(" grid ") && r.contains(" 1000 ")),
+        "{stdout}"
+    );
     assert!(stdout.contains("--jobs 64"), "{stdout}");
 }
 

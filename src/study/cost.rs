@@ -378,7 +378,13 @@ pub fn expected_size(outlet: f64, gravity: f64, same: &[&Measured]) -> (Option<f
         };
         let rows: Vec<(Vec<f64>, f64, f64)> = points
             .iter()
-            .map(|m| (columns(m.outlet(), m.gravity()), m.mean_size.ln(), m.avalanches as f64))
+            .map(|m| {
+                (
+                    columns(m.outlet(), m.gravity()),
+                    m.mean_size.ln(),
+                    m.avalanches as f64,
+                )
+            })
             .collect();
         let beta = weighted_least_squares(&rows)?;
         let x = columns(outlet, gravity);

@@ -92,6 +92,15 @@ pub struct SeriesResult {
     pub pile_energy_mm2_s2: Option<f64>,
     /// Avalanches whose unclogging found no arch (fallback removal).
     pub arch_not_found: usize,
+    /// The mean number of grains of the arch that stopped an avalanche,
+    /// over those whose arch was found, with its standard error within
+    /// and across fills.
+    #[serde(default)]
+    pub arch_grains: Option<f64>,
+    #[serde(default)]
+    pub arch_grains_sem: Option<f64>,
+    #[serde(default)]
+    pub arch_grains_error: Option<f64>,
     pub geometric: Option<GeometricCheck>,
     /// Filled in by the cross-series analysis (limit size of this D).
     pub s0: Option<f64>,
@@ -200,6 +209,16 @@ pub fn compute_series(
     let fills_flow = fill_spread(&flow_terms(&durations), &fill_ranges);
     let fills_flow_tau = fill_spread(&flow_terms(&durations_tau), &fill_ranges);
     let fills_energy = fill_spread(&energy_terms, &fill_ranges);
+    let arch_terms: Vec<Option<(f64, f64)>> = used
+        .iter()
+        .map(|a| match (a.arch_found, a.arch_grains) {
+            (Some(false), _) | (_, None) => None,
+            (_, Some(g)) => Some((g, 1.0)),
+        })
+        .collect();
+    let arches: Vec<f64> = arch_terms.iter().flatten().map(|t| t.0).collect();
+    let arch = mean_sem(&arches);
+    let fills_arch = fill_spread(&arch_terms, &fill_ranges);
     let scale = |f: Option<FillSpread>| f.map_or(1.0, |f| f.scale());
     let across = |err: Option<f64>, f: Option<FillSpread>| err.map(|e| e * scale(f));
     let n_flowing = sizes.iter().filter(|&&s| s >= 2).count();
@@ -307,6 +326,9 @@ pub fn compute_series(
         rotational_energy_mm2_s2: duration_weighted_mean(&rot, &durations).map(|r| r.value),
         pile_energy_mm2_s2: duration_weighted_mean(&pile, &durations).map(|r| r.value),
         arch_not_found,
+        arch_grains: arch.map(|a| a.0),
+        arch_grains_sem: arch.and_then(|a| a.1),
+        arch_grains_error: across(arch.and_then(|a| a.1), fills_arch),
         geometric,
         s0: None,
         s0_err: None,

@@ -75,6 +75,11 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             "rotational_energy_mm2_s2",
             "pile_energy_mm2_s2",
             "arch_not_found",
+            // The arch that stopped the avalanches: its mean grains, within
+            // and across fills.
+            "arch_grains",
+            "arch_grains_sem",
+            "arch_grains_error",
             "geometric_p",
             "chi2",
             "chi2_dof",
@@ -134,6 +139,9 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.rotational_energy_mm2_s2),
             num(s.pile_energy_mm2_s2),
             Cell::Int(s.arch_not_found),
+            num(s.arch_grains),
+            num(s.arch_grains_sem),
+            num(s.arch_grains_error),
             num(g.map(|g| g.p)),
             num(g.and_then(|g| g.chi2)),
             num(g.and_then(|g| g.dof).map(|d| d as f64)),

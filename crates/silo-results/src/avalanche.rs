@@ -89,10 +89,12 @@ pub struct Row {
     pub kinetic_energy_mm2_s2: Option<f64>,
     pub rotational_energy_mm2_s2: Option<f64>,
     pub pile_energy_mm2_s2: Option<f64>,
+    /// Grains of the arch that stopped the avalanche.
+    pub arch_grains: Option<f64>,
 }
 
 /// The columns [`read_csv`] looks for (each is a column of [`columns`]).
-pub const READ_COLUMNS: [&str; 11] = [
+pub const READ_COLUMNS: [&str; 12] = [
     "replica",
     "index",
     "size",
@@ -104,6 +106,7 @@ pub const READ_COLUMNS: [&str; 11] = [
     "kinetic_energy_mm2_s2",
     "rotational_energy_mm2_s2",
     "pile_energy_mm2_s2",
+    "arch_grains",
 ];
 
 /// Largest `size` read: 2^53, the last integer every size below which is
@@ -153,7 +156,7 @@ fn parse_csv(input: impl std::io::Read, path: &Path) -> Result<Vec<Row>> {
             .copied()
             .ok_or_else(|| anyhow!("{}: missing column `{name}`", path.display()))
     };
-    let [c_rep, c_idx, _, _, c_arch, c_dt, c_ds, c_ek, c_ekmm, c_rot, c_pile] =
+    let [c_rep, c_idx, _, _, c_arch, c_dt, c_ds, c_ek, c_ekmm, c_rot, c_pile, c_grains] =
         READ_COLUMNS.map(|name| col.get(name).copied());
     let c_size = need("size")?;
     let c_transient = need("transient")?;
@@ -221,6 +224,7 @@ fn parse_csv(input: impl std::io::Read, path: &Path) -> Result<Vec<Row>> {
             kinetic_energy_mm2_s2: num(c_ekmm, "kinetic_energy_mm2_s2")?,
             rotational_energy_mm2_s2: num(c_rot, "rotational_energy_mm2_s2")?,
             pile_energy_mm2_s2: num(c_pile, "pile_energy_mm2_s2")?,
+            arch_grains: num(c_grains, "arch_grains")?,
         };
         if a.duration_s.is_none() {
             a.duration_s = a.duration_tau.map(|t| t * crate::units::TAU_S);
