@@ -16,9 +16,11 @@
 //! this list): the primitives `fit`, `collapse`, `plot`, `table` and
 //! `input`; `options` (the choices and the methods they make); `stats` (one
 //! series); `study` (the fits across series); `sensitivity` (variants
-//! against the baseline); `findings` (the [`AnalysisReport`]); its outputs
+//! against the baseline); `findings` (the [`AnalysisReport`]); `claims`
+//! (the study's claims tested on it); its outputs
 //! `tables`, `figures` and `report`; and `analyze`, which drives them all.
 
+pub mod claims;
 pub mod collapse;
 pub mod figures;
 pub mod findings;

@@ -368,6 +368,51 @@ pub fn scalings_table(r: &AnalysisReport) -> Table {
     t
 }
 
+/// The study's claims, tested ([`crate::claims`]).
+pub fn claims_table(r: &AnalysisReport) -> Table {
+    let mut t = Table::new(
+        "claims",
+        &["claim", "value", "error", "expected", "verdict", "detail"],
+    );
+    for c in crate::claims::claims(r) {
+        t.push(vec![
+            text(c.claim),
+            num(c.value),
+            num(c.error),
+            text(c.expected),
+            text(c.verdict.as_str()),
+            text(c.detail),
+        ]);
+    }
+    t
+}
+
+/// The claims as a markdown table (`claims.md`), for docs/results.md.
+pub fn claims_markdown(r: &AnalysisReport) -> String {
+    let mut s =
+        String::from("| claim | number | expected | verdict | how |\n|---|---|---|---|---|\n");
+    for c in crate::claims::claims(r) {
+        let number = match (c.value, c.error) {
+            // The error to two significant digits, the value to match.
+            (Some(v), Some(e)) if e > 0.0 && e.is_finite() => {
+                let digits = (1 - e.log10().floor() as i32).max(0) as usize;
+                format!("{v:.digits$} ± {e:.digits$}")
+            }
+            (Some(v), _) if v.fract() == 0.0 => format!("{v}"),
+            (Some(v), _) => format!("{v:.3}"),
+            _ => "–".into(),
+        };
+        s += &format!(
+            "| {} | {number} | {} | {} | {} |\n",
+            c.claim,
+            c.expected,
+            c.verdict.as_str(),
+            c.detail
+        );
+    }
+    s
+}
+
 /// Writes every table as CSV and JSON (scans as CSV, and all of them in
 /// `collapse.json`). Returns the file names.
 pub fn write_tables(r: &AnalysisReport, dir: &Path) -> Result<Vec<String>> {
@@ -379,6 +424,7 @@ pub fn write_tables(r: &AnalysisReport, dir: &Path) -> Result<Vec<String>> {
         scalings_table(r),
         histogram_table(r),
         collapse_summary_table(r),
+        claims_table(r),
     ];
     for t in &with_json {
         t.write_csv(&dir.join(format!("{}.csv", t.name)))?;
@@ -388,6 +434,10 @@ pub fn write_tables(r: &AnalysisReport, dir: &Path) -> Result<Vec<String>> {
         files.push(format!("{}.csv", t.name));
         files.push(format!("{}.json", t.name));
     }
+    let path = dir.join("claims.md");
+    fs::write(&path, claims_markdown(r))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    files.push("claims.md".into());
     for s in r.scans() {
         let t = scan_table(s);
         t.write_csv(&dir.join(format!("{}.csv", t.name)))?;

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 /// The modules from the bottom up; a module may name only those before it.
-const FLOORS: [&str; 14] = [
+const FLOORS: [&str; 15] = [
     "fit",
     "collapse",
     "plot",
@@ -17,6 +17,7 @@ const FLOORS: [&str; 14] = [
     "study",
     "sensitivity",
     "findings",
+    "claims",
     "tables",
     "figures",
     "report",

@@ -441,3 +441,59 @@ fn the_report_says_how_the_grains_softness_runs_with_gravity() {
         r.summary_table()
     );
 }
+
+#[test]
+fn the_claims_hold_where_the_generating_laws_make_them_and_fail_where_not() {
+    // The synthetic study: ln <s> linear in Gamma^0.5 with a slope that
+    // grows with D, <s0> = 2 exp(0.25 D^2), Q = 40 Gamma^0.5 (D - 1)^1.5,
+    // geometric sizes; but E_k = 5000 Gamma (D - 1), so E_k is not
+    // proportional to (D - 1)^3 and that claim must fail.
+    use silo_analysis::claims::{claims, Verdict};
+    let t = tempfile::tempdir().unwrap();
+    common::write_sweep(
+        t.path(),
+        &[2.5, 3.0, 4.0],
+        &[0.001, 0.01, 0.1, 1.0],
+        600,
+        23,
+    );
+    let r = analyze(t.path(), &AnalysisOptions::default()).unwrap();
+    let all = claims(&r);
+    let verdict = |start: &str| {
+        let c = all.iter().find(|c| c.claim.starts_with(start)).unwrap();
+        (c.verdict, c.value, c.error)
+    };
+    for holds in [
+        "ln <s> is linear",
+        "the slope of ln <s>",
+        "a finite <s0>",
+        "<s0> = p1",
+        "Q ∝ Gamma^0.5",
+        "Q ∝ (D - 1)^1.5",
+        "E_k ∝ Gamma",
+        "p_b grows with Gamma",
+        "n(s) is exponential",
+    ] {
+        assert_eq!(verdict(holds).0, Verdict::Holds, "{holds}: {:?}", all);
+    }
+    let (v, value, err) = verdict("E_k ∝ (D - 1)^3");
+    assert_eq!(v, Verdict::Fails);
+    assert!(
+        (value.unwrap() - 1.0).abs() < 3.0 * err.unwrap(),
+        "{value:?} ± {err:?}"
+    );
+    let (_, p2, e2) = verdict("<s0> = p1");
+    assert!(
+        (p2.unwrap() - 0.25).abs() < 3.0 * e2.unwrap(),
+        "{p2:?} ± {e2:?}"
+    );
+    // The tables: claims.csv, claims.json and claims.md.
+    for f in ["claims.csv", "claims.json", "claims.md"] {
+        assert!(r.files.iter().any(|x| x == f), "{f} in {:?}", r.files);
+    }
+    let md = fs::read_to_string(r.output_dir.join("claims.md")).unwrap();
+    assert_eq!(
+        md.lines().filter(|l| l.contains("| fails |")).count(),
+        all.iter().filter(|c| c.verdict == Verdict::Fails).count()
+    );
+}
