@@ -47,7 +47,7 @@ enum Command {
     /// Run one task of a sweep's SLURM job array (the command of DIR/sweep.sbatch).
     #[command(hide = true)]
     SweepTask(sweep_task::TaskArgs),
-    /// Analyse a sweep (or any folder of series): tables, figures 2-13, report.html.
+    /// Analyse a sweep (or any folder of series): tables, figures 2-14, the claims, report.html.
     Analyze(analyze::AnalyzeArgs),
     /// Snapshots of clogged silos side by side, arch highlighted (the study's Fig. 1).
     Snapshot(snapshot::SnapshotArgs),

@@ -1,4 +1,4 @@
-//! The figures of docs/model.md §7 (numbers 2 to 13), built from the analysis
+//! The figures of docs/model.md §7 (numbers 2 to 14), built from the analysis
 //! results and drawn by [`crate::plot`] as SVG and PNG.
 //!
 //! One function per figure, named after what it shows; figures that differ
@@ -10,7 +10,8 @@
 //! - fig. 6: `size_vs_outlet`;
 //! - fig. 7: `k_vs_gravity`;
 //! - fig. 8, 9: `arch_breaking` (`p_b` against `D` or `E_k`);
-//! - fig. 10 to 13: `power_law_scaling` (`Q` or `E_k` against `Γ` or `D - 1`).
+//! - fig. 10 to 13: `power_law_scaling` (`Q` or `E_k` against `Γ` or `D - 1`);
+//! - fig. 14: `size_distributions` (`n(s)` at three outlets).
 //!
 //! Their building blocks (grouped series, plotted columns, fitted lines)
 //! are in `figures/parts.rs`.
@@ -492,6 +493,85 @@ fn power_law_scaling(study: &Study, y: Scaled, x: ScaledAgainst) -> Drawn {
     }
 }
 
+/// Figure 14: `n(s)` at three outlets (the smallest, a middle one and the
+/// largest) of the gravity with the most outlets: the fraction of
+/// avalanches of size `>= s` against `s / <s>`, on a log axis, with the
+/// geometric law `p^s` (`p = <s> / (<s> + 1)`) of each. An exponential
+/// `n(s)` is a straight line, the same for every outlet.
+fn size_distributions(study: &Study) -> Drawn {
+    let r = study.r;
+    let mut gravities: Vec<f64> = r.series.iter().map(|s| s.gravity).collect();
+    gravities.sort_by(f64::total_cmp);
+    gravities.dedup_by(|a, b| same(*a, *b));
+    let with_sizes = |g: f64| -> Vec<&crate::stats::SeriesResult> {
+        let mut v: Vec<_> = r
+            .series
+            .iter()
+            .filter(|s| same(s.gravity, g) && s.mean_size.is_some_and(|m| m > 0.0) && s.n > 0)
+            .collect();
+        v.sort_by(|a, b| a.outlet.total_cmp(&b.outlet));
+        v
+    };
+    // The most outlets; among equals, the gravity nearest 1.
+    let g = gravities.iter().copied().max_by(|&a, &b| {
+        (with_sizes(a).len(), -a.ln().abs())
+            .partial_cmp(&(with_sizes(b).len(), -b.ln().abs()))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut p = Panel::new(
+        &g.map_or("no series".into(), |g| format!("Γ = {g}")),
+        "s / <s>",
+        "fraction of avalanches of size >= s",
+        false,
+        true,
+    );
+    p.legend_title = "D".into();
+    if let Some(g) = g {
+        let all = with_sizes(g);
+        let mut pick: Vec<&crate::stats::SeriesResult> = match all.len() {
+            0..=3 => all.clone(),
+            n => vec![all[0], all[n / 2], all[n - 1]],
+        };
+        pick.dedup_by(|a, b| same(a.outlet, b.outlet));
+        for (i, s) in pick.iter().enumerate() {
+            let mean = s.mean_size.unwrap_or(1.0);
+            let n = s.histogram.iter().map(|h| h.1).sum::<u64>() as f64;
+            let mut series = Series::new(format!("D = {}", s.outlet), i);
+            let mut above = n;
+            for &(size, count) in &s.histogram {
+                series.points.push(Pt {
+                    x: size as f64 / mean,
+                    y: above / n,
+                    xerr: None,
+                    yerr: None,
+                });
+                above -= count as f64;
+            }
+            let q = mean / (mean + 1.0);
+            let top = s.histogram.last().map_or(0, |h| h.0) as f64;
+            let law = (0..=40)
+                .map(|k| top * k as f64 / 40.0)
+                .map(|x| (x / mean, q.powf(x)))
+                .filter(|(_, y)| *y > 0.0)
+                .collect();
+            series.lines.push(Line {
+                pts: law,
+                dashed: true,
+            });
+            p.series.push(series);
+        }
+    }
+    Drawn {
+        figure: figure(
+            "fig14_ns",
+            "Avalanche size distributions",
+            "n(s) at three outlets: the fraction of avalanches of size >= s against s/<s> (log), dashed the geometric law p^s of each.",
+            vec![p],
+        ),
+        hidden: 0,
+    }
+}
+
 /// Every figure, in the report's order, and a warning for each figure with
 /// points its log axes cannot show.
 pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
@@ -511,6 +591,7 @@ pub fn all_figures(r: &AnalysisReport) -> (Vec<Figure>, Vec<String>) {
         power_law_scaling(&study, Scaled::FlowRate, ScaledAgainst::OutletMinus1),
         power_law_scaling(&study, Scaled::Energy, ScaledAgainst::Gravity),
         power_law_scaling(&study, Scaled::Energy, ScaledAgainst::OutletMinus1),
+        size_distributions(&study),
     ];
     let mut figs = Vec::new();
     let mut warnings = Vec::new();
