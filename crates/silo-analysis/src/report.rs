@@ -402,6 +402,11 @@ pub fn write_html(r: &AnalysisReport, path: &Path) -> Result<()> {
         "y = A x^n, weighted log-log least squares; deviation_sigma = (n - expected)/error.",
     );
     section("Collapse scans", tables::collapse_summary_table(r), "");
+    section(
+        "The study's claims",
+        tables::claims_table(r),
+        "Each claim of the study tested on the fits above: a shape by its chi-square (p >= 0.01), an exponent within 3 errors, a trend's sign at 2 errors (also as claims.md).",
+    );
     h.push_str("<p>Scan grids and scores: ");
     for s in r.scans() {
         let _ = write!(
