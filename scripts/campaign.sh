@@ -16,17 +16,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-JOBS="${JOBS:-2}"
-BIN=runs/bin/silo
-
-binary() {
-    if [[ ! -x "$BIN" ]]; then
-        cargo build --release --bin silo
-        mkdir -p runs/bin
-        cp target/release/silo "$BIN"
-        git rev-parse --short HEAD > runs/bin/COMMIT
-    fi
-}
+source scripts/campaign-binary.sh
 
 usage() {
     sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'

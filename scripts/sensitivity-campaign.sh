@@ -21,17 +21,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-JOBS="${JOBS:-2}"
-BIN=runs/bin/silo
-
-binary() {
-    if [[ ! -x "$BIN" ]]; then
-        cargo build --release --bin silo
-        mkdir -p runs/bin
-        cp target/release/silo "$BIN"
-        git rev-parse --short HEAD > runs/bin/COMMIT
-    fi
-}
+source scripts/campaign-binary.sh
 
 # Starts `silo sweep` detached and niced (builds and benchmarks keep the
 # machine's priority), appending to its log.

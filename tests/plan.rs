@@ -91,36 +91,44 @@ fn a_target_error_asks_for_the_avalanches_of_a_geometric_law_over_fills() {
     }
 }
 
+/// `silo sweep --plan --grid studies/paper.toml ARGS` (with `--runs` the
+/// repository's `runs/` unless ARGS give one), run in the empty folder
+/// `cwd`: whether it succeeded, its stdout and stderr.
+fn plan(cwd: &Path, args: &[&str]) -> (bool, String, String) {
+    let mut cmd = silo();
+    cmd.current_dir(cwd)
+        .args(["sweep", "--plan", "--grid"])
+        .arg(repo().join("studies/paper.toml"));
+    if !args.contains(&"--runs") {
+        cmd.arg("--runs").arg(repo().join("runs"));
+    }
+    let out = cmd.args(args).output().unwrap();
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.success(), text(&out.stdout), text(&out.stderr))
+}
+
+fn rows(stdout: &str) -> Vec<&str> {
+    stdout
+        .lines()
+        .filter(|l| l.starts_with("series/D"))
+        .collect()
+}
+
 #[test]
 fn the_plan_prints_the_study_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let before = snapshot(&repo().join("studies"));
-    let out = silo()
-        .current_dir(tmp.path())
-        .args(["sweep", "--plan", "--grid"])
-        .arg(repo().join("studies/paper.toml"))
-        .args([
-            "--target-error",
-            "0.1",
-            "--target-error",
-            "5:0.25",
-            "--jobs",
-            "2",
-            "--runs",
-        ])
-        .arg(repo().join("runs"))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(
-        stdout.lines().filter(|l| l.starts_with("series/D")).count(),
-        36
-    );
+    let args = [
+        "--target-error",
+        "0.1",
+        "--target-error",
+        "5:0.25",
+        "--jobs",
+        "2",
+    ];
+    let (ok, stdout, stderr) = plan(tmp.path(), &args);
+    assert!(ok, "{stderr}");
+    assert_eq!(rows(&stdout).len(), 36);
     for needed in [
         "core-hours",
         "--jobs 2",
@@ -130,8 +138,8 @@ fn the_plan_prints_the_study_and_writes_nothing() {
         assert!(stdout.contains(needed), "no {needed:?} in\n{stdout}");
     }
     // D = 5 at 25 %, the others at 10 %.
-    let d5 = stdout
-        .lines()
+    let d5 = rows(&stdout)
+        .into_iter()
         .find(|l| l.starts_with("series/D5_G1 "))
         .unwrap();
     assert!(d5.contains(" 0.25 "), "{d5}");
@@ -145,31 +153,10 @@ fn the_plan_prints_the_study_and_writes_nothing() {
 #[test]
 fn without_a_target_the_plan_costs_the_grid_as_it_is() {
     // The source's 1000 avalanches a point, on a 64-core node.
-    let out = silo()
-        .args([
-            "sweep",
-            "--plan",
-            "--avalanches",
-            "1000",
-            "--jobs",
-            "64",
-            "--grid",
-        ])
-        .arg(repo().join("studies/paper.toml"))
-        .arg("--runs")
-        .arg(repo().join("runs"))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: Vec<&str> = stdout
-        .lines()
-        .filter(|l| l.starts_with("series/D"))
-        .collect();
+    let tmp = tempfile::tempdir().unwrap();
+    let (ok, stdout, stderr) = plan(tmp.path(), &["--avalanches", "1000", "--jobs", "64"]);
+    assert!(ok, "{stderr}");
+    let rows = rows(&stdout);
     assert_eq!(rows.len(), 36);
     assert!(
         rows.iter()
@@ -181,8 +168,8 @@ fn without_a_target_the_plan_costs_the_grid_as_it_is() {
 
 #[test]
 fn a_plan_refuses_what_it_cannot_cost() {
-    let grid = repo().join("studies/paper.toml");
-    let cases: [(&[&str], &str); 4] = [
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: [(&[&str], &str); 5] = [
         (&["--target-error", "0"], "above 0 and below 1"),
         (&["--target-error", "1.5"], "above 0 and below 1"),
         (&["--target-error", "x:0.1"], "is not a number"),
@@ -190,38 +177,20 @@ fn a_plan_refuses_what_it_cannot_cost() {
             &["--target-error", "0.1", "--runs", "no/such/folder"],
             "no results folder",
         ),
+        (&["--slurm"], "runs nothing"),
     ];
     for (extra, why) in cases {
-        let out = silo()
-            .args(["sweep", "--plan", "--grid"])
-            .arg(&grid)
-            .args(extra)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{extra:?} succeeded");
+        let (ok, _, stderr) = plan(tmp.path(), extra);
+        assert!(!ok, "{extra:?} succeeded");
         assert!(stderr.contains(why), "{extra:?}: {stderr}");
     }
-    // The plan's flags need --plan, and --plan runs no SLURM.
+    // The plan's flags need --plan.
     let out = silo()
         .args(["sweep", "--grid"])
-        .arg(&grid)
+        .arg(repo().join("studies/paper.toml"))
         .args(["--out", "x", "--target-error", "0.1"])
         .output()
         .unwrap();
     assert!(!out.status.success());
-    let out = silo()
-        .args([
-            "sweep",
-            "--plan",
-            "--slurm",
-            "--target-error",
-            "0.1",
-            "--grid",
-        ])
-        .arg(&grid)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("runs nothing"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--plan"));
 }

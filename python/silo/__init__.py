@@ -658,8 +658,9 @@ class Analysis:
             ``series`` (one row per series: ``outlet``, ``gravity``,
             ``mean_size``, ``mean_size_sem``, ``flow_rate_per_s``, ...),
             ``limit_sizes``, ``k_fits``, ``scalings``, ``histograms``,
-            ``collapse``, ``collapse_scan_*``, and in a sweep with variants
-            ``sensitivity`` (and ``sensitivity_levels``).
+            ``collapse``, ``collapse_scan_*``, ``claims`` (the study's
+            claims tested), and in a sweep with variants ``sensitivity``
+            (and ``sensitivity_levels``).
         table: the summary ``silo analyze`` prints.
         warnings: the analysis' warnings.
     """

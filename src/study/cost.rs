@@ -267,46 +267,21 @@ impl CostModel {
 }
 
 /// `beta` minimising `sum((x . beta) / y - 1)^2` over `rows` `(x, y)`, with
-/// the inactive coefficients held at 0: the normal equations, solved by
-/// Gaussian elimination. `None` if singular.
+/// the inactive coefficients held at 0: weighted least squares with
+/// weights `1 / y^2`. `None` if singular.
 fn relative_least_squares(rows: &[([f64; 3], f64)], active: &[bool; 3]) -> Option<[f64; 3]> {
     let idx: Vec<usize> = (0..3).filter(|&j| active[j]).collect();
-    let k = idx.len();
-    if k == 0 {
-        return None;
-    }
-    let mut a = vec![vec![0.0; k + 1]; k];
-    for (x, y) in rows {
-        if !(*y > 0.0) {
-            continue;
-        }
-        for (r, &i) in idx.iter().enumerate() {
-            for (c, &j) in idx.iter().enumerate() {
-                a[r][c] += x[i] * x[j] / (y * y);
-            }
-            a[r][k] += x[i] / y;
-        }
-    }
-    for col in 0..k {
-        let pivot = (col..k).max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))?;
-        if a[pivot][col].abs() < 1e-300 {
-            return None;
-        }
-        a.swap(col, pivot);
-        for r in 0..k {
-            if r != col {
-                let f = a[r][col] / a[col][col];
-                for c in col..=k {
-                    a[r][c] -= f * a[col][c];
-                }
-            }
-        }
-    }
+    let weighted: Vec<(Vec<f64>, f64, f64)> = rows
+        .iter()
+        .filter(|(_, y)| *y > 0.0)
+        .map(|(x, y)| (idx.iter().map(|&i| x[i]).collect(), *y, 1.0 / (y * y)))
+        .collect();
+    let fitted = weighted_least_squares(&weighted)?;
     let mut beta = [0.0; 3];
-    for (r, &i) in idx.iter().enumerate() {
-        beta[i] = a[r][k] / a[r][r];
+    for (&i, b) in idx.iter().zip(fitted) {
+        beta[i] = b;
     }
-    beta.iter().all(|b| b.is_finite()).then_some(beta)
+    Some(beta)
 }
 
 /// Where a point's expected `<s>` comes from.
@@ -415,10 +390,12 @@ pub fn expected_size(outlet: f64, gravity: f64, same: &[&Measured]) -> (Option<f
     (None, SizeSource::Pilot)
 }
 
-/// Weighted least squares of `y` on the columns of `x` (rows `(x, y, w)`).
+/// Weighted least squares of `y` on the columns of `x` (rows `(x, y, w)`):
+/// the normal equations, solved by Gaussian elimination with partial
+/// pivoting. `None` if singular.
 fn weighted_least_squares(rows: &[(Vec<f64>, f64, f64)]) -> Option<Vec<f64>> {
     let k = rows.first()?.0.len();
-    if rows.len() < k {
+    if k == 0 || rows.len() < k {
         return None;
     }
     let mut a = vec![vec![0.0; k + 1]; k];
