@@ -135,6 +135,15 @@ pub struct Numerics {
     /// the `dt` it gives beside it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub steps_per_contact: Option<f64>,
+    /// How `steps_per_contact` meets the source's schedule: `"source"`
+    /// (default: `t_c / N` at every `Gamma` where `steps_per_contact` is
+    /// set, else the schedule) or `"contact"` (the coarser of the two: `t_c
+    /// / N` where the schedule is finer, the schedule where it is already
+    /// coarser; needs `steps_per_contact`). The study's named choice
+    /// (docs/model.md, "The study's numerics"). Never written when
+    /// `"source"`.
+    #[serde(skip_serializing_if = "Schedule::is_source")]
+    pub schedule: Schedule,
     /// Verlet skin (grain diameters).
     pub skin: f64,
     /// Instructions of the step: `"auto"` (AVX2 encodings where the CPU has
@@ -198,6 +207,7 @@ impl Default for Numerics {
             dt: None,
             dt_scale: 1.0,
             steps_per_contact: None,
+            schedule: Schedule::Source,
             skin: 0.2,
             isa: crate::engine::Isa::Auto,
         }
@@ -206,6 +216,25 @@ impl Default for Numerics {
 
 fn is_one(v: &f64) -> bool {
     *v == 1.0
+}
+
+/// `numerics.schedule`: how the step from the contact time meets the
+/// source's schedule.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Schedule {
+    /// The source's schedule, or `t_c / N` at every `Gamma` where
+    /// `numerics.steps_per_contact` is set.
+    #[default]
+    Source,
+    /// The coarser of the source's schedule and `t_c / N`.
+    Contact,
+}
+
+impl Schedule {
+    fn is_source(&self) -> bool {
+        *self == Schedule::Source
+    }
 }
 
 /// The study's time-step schedule (docs/model.md §4).
@@ -303,9 +332,11 @@ impl Config {
 
     /// The step `dt()` gives when `numerics.dt` is not set.
     fn unset_dt(&self) -> f64 {
-        match self.numerics.steps_per_contact {
-            Some(n) => self.step_time().value() / n,
-            None => scheduled_dt(self.protocol.gravity) * self.numerics.dt_scale,
+        let schedule = scheduled_dt(self.protocol.gravity) * self.numerics.dt_scale;
+        match (self.numerics.steps_per_contact, self.numerics.schedule) {
+            (Some(n), Schedule::Source) => self.step_time().value() / n,
+            (Some(n), Schedule::Contact) => (self.step_time().value() / n).max(schedule),
+            (None, _) => schedule,
         }
     }
 
@@ -369,6 +400,7 @@ impl Config {
         let mut v = toml::Value::try_from(&c).expect("a config serialises");
         let numerics = v["numerics"].as_table_mut().expect("[numerics] is a table");
         numerics.insert("dt_scale".into(), toml::Value::Float(c.numerics.dt_scale));
+        numerics.insert("schedule".into(), toml::Value::String("source".into()));
         // Unset by default; listed with the value that reads as the default
         // at Gamma = 1 (the scheduled step, the 20 000-step window).
         let tc = c.step_time().value();
@@ -704,6 +736,14 @@ impl Config {
                 "numerics.dt_scale",
                 show_number(scale),
                 "must be at most 1: it shortens the scheduled step (set numerics.dt for any other step)",
+            ));
+        }
+        if self.numerics.schedule == Schedule::Contact && self.numerics.steps_per_contact.is_none()
+        {
+            return Err(invalid(
+                "numerics.schedule",
+                "\"contact\"",
+                "needs numerics.steps_per_contact, the N of the step t_c / N it takes where the schedule is finer",
             ));
         }
         if let Some(n) = self.numerics.steps_per_contact {
@@ -1153,6 +1193,36 @@ fn scaled_note(c: &ContactLaw, gravity: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_contact_schedule_takes_the_coarser_of_the_schedule_and_t_c_over_n() {
+        let at = |gravity: f64| {
+            let mut c = Config::default();
+            c.protocol.gravity = gravity;
+            c.numerics.steps_per_contact = Some(20.0);
+            c.numerics.schedule = Schedule::Contact;
+            c.validate().unwrap();
+            (c.dt(), c.step_time().value() / 20.0)
+        };
+        // The schedule's 1e-3 is coarser than t_c / 20 at Gamma <= 0.002.
+        let (dt, tc_n) = at(0.001);
+        assert!(dt == 1e-3 && tc_n < 1e-3);
+        // Elsewhere t_c / 20, coarser than the schedule's 1e-4 and below.
+        for g in [0.01, 1.0, 3.0, 10.0] {
+            let (dt, tc_n) = at(g);
+            assert_eq!(dt, tc_n);
+            assert!(dt > scheduled_dt(g));
+        }
+        // It is written out, and read back to the same step.
+        let mut c = Config::default();
+        c.numerics.steps_per_contact = Some(20.0);
+        c.numerics.schedule = Schedule::Contact;
+        let text = c.resolved().to_toml();
+        assert!(text.contains("schedule = \"contact\""), "{text}");
+        assert_eq!(Config::from_toml(&text).unwrap().dt(), c.dt());
+        // The default is never written.
+        assert!(!Config::default().resolved().to_toml().contains("schedule"));
+    }
 
     #[test]
     fn schedule_follows_the_study() {

@@ -945,6 +945,7 @@ mod fuzz {
         ("numerics", "dt"),
         ("numerics", "dt_scale"),
         ("numerics", "steps_per_contact"),
+        ("numerics", "schedule"),
         ("numerics", "skin"),
         ("numerics", "isa"),
     ];
