@@ -58,6 +58,11 @@ pub struct SweepPlan {
     /// that is not a full product, e.g. a second outlet at one gravity only.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub exclude: Vec<[f64; 2]>,
+    /// Avalanches of the series at some outlets, `[D, N]`, in place of
+    /// `avalanches` (in every variant): the error a point needs differs by
+    /// outlet, and so does an avalanche's cost (`silo sweep --plan`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub avalanches_at: Vec<[f64; 2]>,
 }
 
 fn one() -> u32 {
@@ -85,6 +90,7 @@ impl Default for SweepPlan {
             design: Design::Ofat,
             replicates: 1,
             exclude: vec![],
+            avalanches_at: vec![],
         }
     }
 }
@@ -124,6 +130,8 @@ struct GridFile {
     replicates: u32,
     #[serde(default)]
     exclude: Vec<[f64; 2]>,
+    #[serde(default)]
+    avalanches_at: Vec<[f64; 2]>,
     jobs: Option<usize>,
 }
 
@@ -176,6 +184,7 @@ impl SweepPlan {
             design: g.design,
             replicates: g.replicates,
             exclude: g.exclude,
+            avalanches_at: g.avalanches_at,
         };
         Ok((plan, g.jobs))
     }
@@ -239,6 +248,23 @@ impl SweepPlan {
                 bail!("invalid grid: `exclude` lists [{d}, {g}] twice");
             }
         }
+        for (i, &[d, n]) in self.avalanches_at.iter().enumerate() {
+            if !self.outlets.iter().any(|&o| o.to_bits() == d.to_bits()) {
+                bail!(
+                    "invalid grid: `avalanches_at[{i}]` = [{d}, {n}]: {d} is no outlet of the grid ({:?})",
+                    self.outlets
+                );
+            }
+            if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
+                bail!("invalid grid: `avalanches_at[{i}]` = [{d}, {n}]: the avalanches must be a whole number, at least 1");
+            }
+            if self.avalanches_at[..i]
+                .iter()
+                .any(|a| a[0].to_bits() == d.to_bits())
+            {
+                bail!("invalid grid: `avalanches_at` gives the outlet {d} twice");
+            }
+        }
         if self.exclude.len() >= self.outlets.len() * self.gravities.len() {
             bail!("invalid grid: `exclude` leaves out every point of the grid: nothing to run");
         }
@@ -261,6 +287,15 @@ impl SweepPlan {
     /// Whether the plan has variants (and so a folder level for them).
     pub fn has_variants(&self) -> bool {
         !self.vary.is_empty() || !self.variants.is_empty() || self.replicates > 1
+    }
+
+    /// The avalanches of a series at `outlet`: `avalanches_at`'s, else
+    /// `avalanches`.
+    pub fn avalanches_of(&self, outlet: f64) -> u64 {
+        self.avalanches_at
+            .iter()
+            .find(|a| a[0].to_bits() == outlet.to_bits())
+            .map_or(self.avalanches, |a| a[1] as u64)
     }
 
     /// Whether the point `(D, Gamma)` is left out of the grid.
@@ -290,7 +325,7 @@ impl SweepPlan {
                     let mut c = variant.config.clone();
                     c.silo.outlet = outlet;
                     c.protocol.gravity = gravity;
-                    c.avalanches = self.avalanches;
+                    c.avalanches = self.avalanches_of(outlet);
                     c.seed =
                         replicate_seed(series_seed(self.seed, outlet, gravity), variant.replicate);
                     let folder = if nested {
@@ -332,6 +367,7 @@ impl SweepPlan {
             design: self.has_variants().then_some(self.design),
             replicates: self.replicates,
             exclude: &self.exclude,
+            avalanches_at: &self.avalanches_at,
             vary: &self.vary,
             base,
             variant: &self.variants,
@@ -365,6 +401,8 @@ struct Written<'a> {
     replicates: u32,
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     exclude: &'a [[f64; 2]],
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    avalanches_at: &'a [[f64; 2]],
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     vary: &'a BTreeMap<String, Vec<toml::Value>>,
     base: toml::Value,
@@ -413,6 +451,36 @@ mod tests {
             Some(crate::config::scheduled_dt(1.0))
         );
         assert_eq!(s[3].config.avalanches, 10);
+    }
+
+    #[test]
+    fn avalanches_at_an_outlet_replace_the_grids_there_and_nothing_else() {
+        let mut p = plan();
+        let full = p.series().unwrap();
+        p.avalanches_at = vec![[3.0, 4.0]];
+        p.validate().unwrap();
+        for (x, f) in p.series().unwrap().iter().zip(&full) {
+            if x.outlet == 3.0 {
+                assert_eq!(x.config.avalanches, 4);
+                assert_eq!(x.config.seed, f.config.seed);
+            } else {
+                assert_eq!(x, f, "the other outlets are unchanged");
+            }
+        }
+        let (back, _) = SweepPlan::from_toml_str(&p.to_toml()).unwrap();
+        assert_eq!(back, p);
+        assert!(!plan().to_toml().contains("avalanches_at"));
+        for (bad, why) in [
+            (vec![[4.0, 4.0]], "no outlet of the grid"),
+            (vec![[3.0, 2.5]], "whole number"),
+            (vec![[3.0, 0.0]], "whole number"),
+            (vec![[3.0, 4.0], [3.0, 5.0]], "twice"),
+        ] {
+            let mut q = plan();
+            q.avalanches_at = bad;
+            let e = format!("{:#}", q.validate().unwrap_err());
+            assert!(e.contains("avalanches_at") && e.contains(why), "{e}");
+        }
     }
 
     #[test]
