@@ -60,7 +60,8 @@ pub struct PlanArgs {
     /// Gravities Gamma, comma-separated.
     #[arg(long, value_parser = number_list, allow_hyphen_values = true)]
     pub gravities: Option<std::vec::Vec<f64>>,
-    /// Avalanches per series [default: 20, or the grid's].
+    /// Avalanches per series, at every outlet (it replaces the grid's
+    /// `avalanches_at` too) [default: 20, or the grid's].
     #[arg(long)]
     pub avalanches: Option<u64>,
     /// Seed of the sweep; each series derives its own from it and its (D, Gamma).
@@ -130,6 +131,7 @@ impl PlanArgs {
         }
         if let Some(v) = self.avalanches {
             plan.avalanches = v;
+            plan.avalanches_at.clear();
         }
         if let Some(v) = self.seed {
             plan.seed = v;
