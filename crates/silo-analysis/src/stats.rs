@@ -419,7 +419,7 @@ pub fn fill_spread(
     for r in fills {
         let t: Vec<(f64, f64)> = terms.get(r.clone())?.iter().flatten().copied().collect();
         let sy: f64 = t.iter().map(|p| p.1).sum();
-        if t.is_empty() || !(sy > 0.0) {
+        if t.is_empty() || sy.is_nan() || sy <= 0.0 {
             continue;
         }
         let ratio = t.iter().map(|p| p.0).sum::<f64>() / sy;
