@@ -239,13 +239,17 @@ impl CostModel {
         })
     }
 
+    /// The simulated time of `avalanches` avalanches that pass `grains`
+    /// grains in all (tau): the model of the module docs.
+    fn tau(&self, c: &Config, avalanches: f64, grains: f64) -> f64 {
+        let root = c.protocol.gravity.sqrt();
+        let fixed = c.window_steps() as f64 * c.dt() + self.per_fall / root + self.per_avalanche;
+        avalanches * fixed + self.per_grain * grains / (root * beverloo(c.silo.outlet))
+    }
+
     /// Simulated time of one avalanche of `mean_size` grains (tau).
     pub fn tau_per_avalanche(&self, c: &Config, mean_size: f64) -> f64 {
-        let root = c.protocol.gravity.sqrt();
-        c.window_steps() as f64 * c.dt()
-            + self.per_fall / root
-            + self.per_avalanche
-            + self.per_grain * mean_size / (root * beverloo(c.silo.outlet))
+        self.tau(c, 1.0, mean_size)
     }
 
     /// Grain-steps of one avalanche of `mean_size` grains.
@@ -257,11 +261,7 @@ impl CostModel {
     /// avalanches and passages: what the fit is judged on.
     pub fn grain_steps_of(&self, m: &Measured) -> f64 {
         let c = &m.config;
-        let n = m.avalanches_recorded as f64;
-        let root = c.protocol.gravity.sqrt();
-        let tau = n
-            * (c.window_steps() as f64 * c.dt() + self.per_fall / root + self.per_avalanche)
-            + self.per_grain * m.grains_passed as f64 / (root * beverloo(c.silo.outlet));
+        let tau = self.tau(c, m.avalanches_recorded as f64, m.grains_passed as f64);
         c.silo.grains as f64 * tau / c.dt()
     }
 }
