@@ -69,7 +69,9 @@ pub struct ProtocolConfig {
     pub gravity: f64,
     /// `epsilon`: `E_rest = epsilon N Gamma` (m g d).
     pub rest_energy_per_grain: f64,
-    /// Consecutive steps at or below `E_rest` that make a clog (and a settled fill).
+    /// Consecutive steps at or below `E_rest` that make a clog (and a settled
+    /// fill); steps of the source's schedule under `numerics.schedule =
+    /// "contact"`, so that the window keeps its duration.
     pub clog_window: u64,
     /// The same window as a time in units of the actual gravity's
     /// `sqrt(d / (Gamma g))` (`tau / sqrt(Gamma)`), when set: it replaces
@@ -353,18 +355,29 @@ impl Config {
 
     /// Consecutive steps at or below the threshold that make a clog (and a
     /// settled fill): `protocol.clog_window`, or `protocol.clog_window_time`
-    /// in steps of `dt()` (rounded, at least one).
+    /// in steps of `dt()` (rounded, at least one). Under `numerics.schedule
+    /// = "contact"`, `protocol.clog_window` counts steps of the source's
+    /// schedule: the window lasts as long as the source's.
     pub fn window_steps(&self) -> u64 {
-        match self.protocol.clog_window_time {
-            Some(t) => {
-                let steps = (t / (self.protocol.gravity.sqrt() * self.dt())).round();
-                if steps.is_finite() && steps >= 1.0 {
-                    (steps as u64).min(MAX_WINDOW_STEPS)
-                } else {
-                    1
-                }
+        // A count of steps, rounded, at least one.
+        let whole = |n: f64| {
+            let n = n.round();
+            if n.is_finite() && n >= 1.0 {
+                (n as u64).min(MAX_WINDOW_STEPS)
+            } else {
+                1
             }
-            None => self.protocol.clog_window,
+        };
+        match (self.protocol.clog_window_time, self.numerics.schedule) {
+            (Some(t), _) => whole(t / (self.protocol.gravity.sqrt() * self.dt())),
+            (None, Schedule::Source) => self.protocol.clog_window,
+            // A coarser step keeps the source's windows in time: as many
+            // of its own steps as last `clog_window` steps of the schedule,
+            // so that only the step differs from the source.
+            (None, Schedule::Contact) => {
+                let schedule = scheduled_dt(self.protocol.gravity) * self.numerics.dt_scale;
+                whole(self.protocol.clog_window as f64 * schedule / self.dt())
+            }
         }
     }
 
@@ -1222,6 +1235,31 @@ mod tests {
         assert_eq!(Config::from_toml(&text).unwrap().dt(), c.dt());
         // The default is never written.
         assert!(!Config::default().resolved().to_toml().contains("schedule"));
+    }
+
+    #[test]
+    fn the_contact_schedule_keeps_the_source_windows_in_time() {
+        for g in [0.001, 0.01, 1.0, 3.0, 10.0] {
+            let mut source = Config::default();
+            source.protocol.gravity = g;
+            let mut contact = source.clone();
+            contact.numerics.steps_per_contact = Some(20.0);
+            contact.numerics.schedule = Schedule::Contact;
+            let window = |c: &Config| c.window_steps() as f64 * c.dt();
+            // The source's 20 000 steps, within one step of the coarser one.
+            assert_eq!(source.window_steps(), DEFAULT_WINDOW);
+            assert!((window(&contact) - window(&source)).abs() <= 0.5 * contact.dt(), "{g}");
+            // And the same read back from the config.toml it writes.
+            let back = Config::from_toml(&contact.resolved().to_toml()).unwrap();
+            assert_eq!(back.window_steps(), contact.window_steps());
+        }
+        // A window set in time is the same under either schedule.
+        let mut c = Config::default();
+        c.protocol.clog_window_time = Some(2.0);
+        c.numerics.steps_per_contact = Some(20.0);
+        let source = c.window_steps();
+        c.numerics.schedule = Schedule::Contact;
+        assert_eq!(c.window_steps(), source);
     }
 
     #[test]
