@@ -5,7 +5,7 @@
 use crate::collapse::Scan;
 use crate::findings::AnalysisReport;
 use crate::fit::LinearFit;
-pub use crate::table::{num, Cell, Table};
+pub use crate::table::{num, with_error, Cell, Column, Table};
 use anyhow::{Context, Result};
 use std::fs;
 use std::path::Path;
@@ -393,14 +393,8 @@ pub fn claims_markdown(r: &AnalysisReport) -> String {
         String::from("| claim | number | expected | verdict | how |\n|---|---|---|---|---|\n");
     for c in crate::claims::claims(r) {
         let number = match (c.value, c.error) {
-            // The error to two significant digits, the value to match.
-            (Some(v), Some(e)) if e > 0.0 && e.is_finite() => {
-                let digits = (1 - e.log10().floor() as i32).max(0) as usize;
-                format!("{v:.digits$} ± {e:.digits$}")
-            }
-            (Some(v), _) if v.fract() == 0.0 => format!("{v}"),
-            (Some(v), _) => format!("{v:.3}"),
-            _ => "–".into(),
+            (Some(v), None) if v.fract() == 0.0 => format!("{v}"),
+            (v, e) => with_error(v, e),
         };
         s += &format!(
             "| {} | {number} | {} | {} | {} |\n",
@@ -411,6 +405,65 @@ pub fn claims_markdown(r: &AnalysisReport) -> String {
         );
     }
     s
+}
+
+/// Every table of the study in markdown (`tables.md`), one section a
+/// question, for docs/results.md (`scripts/results.sh` copies it there).
+pub fn tables_markdown(r: &AnalysisReport) -> String {
+    let series = series_table(r).markdown(&[
+        Column("D", "outlet", None),
+        Column("Γ", "gravity", None),
+        Column("n", "n", None),
+        Column("fills", "fills", None),
+        Column("<s>", "mean_size", Some("mean_size_error")),
+        Column("Q (1/s)", "flow_rate_per_s", Some("flow_rate_per_s_error")),
+        Column("E_k (mm²/s²)", "kinetic_energy_mm2_s2", Some("kinetic_energy_mm2_s2_error")),
+        Column("arch grains", "arch_grains", Some("arch_grains_error")),
+        Column("p_b", "p_b", Some("p_b_err")),
+        Column("n(s) geometric, p", "chi2_p_value", None),
+    ]);
+    let limits = limits_table(r).markdown(&[
+        Column("D", "outlet", None),
+        Column("points", "points_gamma", None),
+        Column("slope of ln <s> on Γ^0.5", "b", Some("b_err")),
+        Column("<s0> (Γ → 0)", "s0_gamma", Some("s0_gamma_err")),
+        Column("chi²/dof", "chi2_red_gamma", None),
+        Column("<s0> (Q → 0)", "s0_flow", Some("s0_flow_err")),
+    ]);
+    let k = k_table(r).markdown(&[
+        Column("fit", "fit", None),
+        Column("Γ", "gravity", None),
+        Column("points", "points", None),
+        Column("k1 (p1)", "k1", Some("k1_err")),
+        Column("k2 (p2)", "k2", Some("k2_err")),
+        Column("chi²/dof", "chi2_red", None),
+    ]);
+    let scalings = scalings_table(r).markdown(&[
+        Column("relation", "relation", None),
+        Column("group", "group", None),
+        Column("points", "points", None),
+        Column("exponent", "exponent", Some("exponent_err")),
+        Column("expected", "expected_exponent", None),
+        Column("off by (σ)", "deviation_sigma", None),
+        Column("chi²/dof", "chi2_red", None),
+    ]);
+    let collapse = collapse_summary_table(r).markdown(&[
+        Column("scan", "scan", None),
+        Column("variable", "variable", None),
+        Column("points", "points", None),
+        Column("best value", "best_value", None),
+        Column("score", "best_score", None),
+        Column("interior minimum", "interior_minimum", None),
+    ]);
+    format!(
+        "### Per point (figures 2, 3, 4, 8, 9, 10 to 14)\n\n{series}\n\
+         ### The limit size (figures 2 and 6)\n\n{limits}\n\
+         ### Size against outlet: k1 exp(k2 D²) per Γ, and p1 exp(p2 D²) for <s0> (figures 6 and 7)\n\n{k}\n\
+         ### Flow and energy scalings (figures 4c, 10 to 13)\n\n{scalings}\n\
+         ### The collapse (figure 5)\n\n{collapse}\n\
+         ### The claims\n\n{}",
+        claims_markdown(r)
+    )
 }
 
 /// Writes every table as CSV and JSON (scans as CSV, and all of them in
@@ -434,10 +487,11 @@ pub fn write_tables(r: &AnalysisReport, dir: &Path) -> Result<Vec<String>> {
         files.push(format!("{}.csv", t.name));
         files.push(format!("{}.json", t.name));
     }
-    let path = dir.join("claims.md");
-    fs::write(&path, claims_markdown(r))
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    files.push("claims.md".into());
+    for (name, text) in [("claims.md", claims_markdown(r)), ("tables.md", tables_markdown(r))] {
+        let path = dir.join(name);
+        fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        files.push(name.into());
+    }
     for s in r.scans() {
         let t = scan_table(s);
         t.write_csv(&dir.join(format!("{}.csv", t.name)))?;
