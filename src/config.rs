@@ -1248,7 +1248,10 @@ mod tests {
             let window = |c: &Config| c.window_steps() as f64 * c.dt();
             // The source's 20 000 steps, within one step of the coarser one.
             assert_eq!(source.window_steps(), DEFAULT_WINDOW);
-            assert!((window(&contact) - window(&source)).abs() <= 0.5 * contact.dt(), "{g}");
+            assert!(
+                (window(&contact) - window(&source)).abs() <= 0.5 * contact.dt(),
+                "{g}"
+            );
             // And the same read back from the config.toml it writes.
             let back = Config::from_toml(&contact.resolved().to_toml()).unwrap();
             assert_eq!(back.window_steps(), contact.window_steps());

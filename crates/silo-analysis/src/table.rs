@@ -182,7 +182,10 @@ mod tests {
         assert_eq!(with_error(Some(0.48), Some(0.0693)), "0.480 ± 0.069");
         assert_eq!(with_error(Some(767.6), Some(9.48)), "767.6 ± 9.5");
         assert_eq!(with_error(Some(506.2), Some(39.4)), "506 ± 39");
-        assert_eq!(with_error(Some(249367.4), Some(5032.3)), "(2.494 ± 0.050)e5");
+        assert_eq!(
+            with_error(Some(249367.4), Some(5032.3)),
+            "(2.494 ± 0.050)e5"
+        );
         assert_eq!(with_error(Some(0.55389), None), "0.5539");
         assert_eq!(with_error(Some(1268.4), Some(0.0)), "1268");
         assert_eq!(with_error(Some(200.0), None), "200");

@@ -417,7 +417,11 @@ pub fn tables_markdown(r: &AnalysisReport) -> String {
         Column("fills", "fills", None),
         Column("<s>", "mean_size", Some("mean_size_error")),
         Column("Q (1/s)", "flow_rate_per_s", Some("flow_rate_per_s_error")),
-        Column("E_k (mm²/s²)", "kinetic_energy_mm2_s2", Some("kinetic_energy_mm2_s2_error")),
+        Column(
+            "E_k (mm²/s²)",
+            "kinetic_energy_mm2_s2",
+            Some("kinetic_energy_mm2_s2_error"),
+        ),
         Column("arch grains", "arch_grains", Some("arch_grains_error")),
         Column("p_b", "p_b", Some("p_b_err")),
         Column("n(s) geometric, p", "chi2_p_value", None),
@@ -487,7 +491,10 @@ pub fn write_tables(r: &AnalysisReport, dir: &Path) -> Result<Vec<String>> {
         files.push(format!("{}.csv", t.name));
         files.push(format!("{}.json", t.name));
     }
-    for (name, text) in [("claims.md", claims_markdown(r)), ("tables.md", tables_markdown(r))] {
+    for (name, text) in [
+        ("claims.md", claims_markdown(r)),
+        ("tables.md", tables_markdown(r)),
+    ] {
         let path = dir.join(name);
         fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
         files.push(name.into());
