@@ -1025,3 +1025,29 @@ fn every_study_grid_is_a_valid_plan() {
         d35.variants
     );
 }
+
+/// A sweep with fewer series than jobs gives each series the spare cores;
+/// its replicas then run on several threads, to the same bytes.
+#[test]
+fn a_lone_series_on_spare_cores_gives_the_bytes_of_one_core() {
+    let mut p = plan();
+    p.outlets = vec![2.5];
+    p.gravities = vec![1.0];
+    p.base.replicas = 2;
+    p.avalanches = 4;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let report = run_sweep(&p, &dir, &opts(4)).unwrap();
+    assert_eq!(report.run, 1, "{}", report.table());
+    let folder = dir.join("series/D2.5_G1");
+    let cfg = Config::from_file(&folder.join("config.toml")).unwrap();
+    assert_eq!(cfg.replicas, 2);
+    let alone = tempfile::tempdir().unwrap();
+    series::run_series(&cfg, alone.path(), &RunOptions::quiet(1)).unwrap();
+    for f in ["avalanches.csv", "config.toml"] {
+        assert!(
+            std::fs::read(alone.path().join(f)).unwrap() == std::fs::read(folder.join(f)).unwrap(),
+            "{f} differs between 4 cores and 1"
+        );
+    }
+}

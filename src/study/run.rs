@@ -367,12 +367,14 @@ fn run_queue(
     dir: &Path,
     opts: &SweepOptions,
 ) -> Vec<(usize, Result<Option<u64>>)> {
-    let jobs = match opts.jobs {
+    let cores = match opts.jobs {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         j => j,
-    }
-    .min(todo.len())
-    .max(1);
+    };
+    let jobs = cores.min(todo.len()).max(1);
+    // Fewer series than cores (the end of a campaign): each series gets
+    // the spare cores for its replicas. Threads change no result.
+    let threads = (cores / jobs).max(1);
     let total_avalanches: u64 = todo.iter().map(|&i| specs[i].config.avalanches).sum();
     let bar = progress_bar(opts.progress && !todo.is_empty(), total_avalanches);
     let done = AtomicUsize::new(specs.len() - todo.len());
@@ -387,7 +389,7 @@ fn run_queue(
                     if opts.interrupted() {
                         break;
                     }
-                    let r = attempt(&specs[i], i, dir, opts, &|| bar.inc(1));
+                    let r = attempt(&specs[i], i, dir, opts, threads, &|| bar.inc(1));
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));
                     results.lock().expect("no job panicked").push((i, r));
@@ -404,11 +406,13 @@ fn run_queue(
 /// another sweep may have run it since it was classified), run into its
 /// `.partial` folder and renamed. A failure is recorded for `silo sweep
 /// status` while the lock is still held; a new attempt clears the record.
+/// The series runs on `threads` threads, shared by its replicas.
 fn attempt(
     spec: &SeriesSpec,
     index: usize,
     dir: &Path,
     opts: &SweepOptions,
+    threads: usize,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<Option<u64>> {
     let started = super::slurm::unix_now();
@@ -424,7 +428,7 @@ fn attempt(
                 resume: resuming,
                 interrupt: opts.interrupt.clone(),
                 stall_after_s: opts.stall_after_s,
-                ..RunOptions::quiet(1)
+                ..RunOptions::quiet(threads)
             };
             run_one(&spec.config, &folder, &partial, &run, on_avalanche).map(Some)
         }
