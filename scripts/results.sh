@@ -28,12 +28,28 @@ target/release/silo analyze runs/paper
 mkdir -p docs/figures/paper
 rm -f docs/figures/paper/fig*.svg docs/figures/paper/fig*.png
 cp runs/paper/analysis/fig*.svg runs/paper/analysis/fig*.png docs/figures/paper/
-python3 -c '
+status=$(target/release/silo sweep status runs/paper | head -1)
+STATUS="$status" python3 -c '
+import os, re
 doc = open("docs/results.md").read()
-tables = open("runs/paper/analysis/tables.md").read()
-start, end = "<!-- tables.md -->\n", "<!-- /tables.md -->"
-i, j = doc.index(start) + len(start), doc.index(end)
-open("docs/results.md", "w").write(doc[:i] + "\n" + tables + "\n" + doc[j:])
+
+def put(doc, name, text):
+    start, end = f"<!-- {name} -->\n", f"<!-- /{name} -->"
+    i, j = doc.index(start) + len(start), doc.index(end)
+    return doc[:i] + text + doc[j:]
+
+total, done = re.search(r"(\d+) series: (\d+) done", os.environ["STATUS"]).groups()
+if done == total:
+    status = f"**Status: the campaign is finished: {done} of {total} points.**\n"
+else:
+    status = (
+        f"**Status: {done} of {total} points finished; the campaign goes on.** The tables\n"
+        "below hold the finished points. It continues from any clone with one\n"
+        "command, `scripts/campaign.sh start paper` ([Reproduce](#reproduce)).\n"
+    )
+doc = put(doc, "status", status)
+doc = put(doc, "tables.md", "\n" + open("runs/paper/analysis/tables.md").read() + "\n")
+open("docs/results.md", "w").write(doc)
 '
 
 if $check; then
