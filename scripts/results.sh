@@ -28,7 +28,7 @@ target/release/silo analyze runs/paper
 mkdir -p docs/figures/paper
 rm -f docs/figures/paper/fig*.svg docs/figures/paper/fig*.png
 cp runs/paper/analysis/fig*.svg runs/paper/analysis/fig*.png docs/figures/paper/
-status=$(target/release/silo sweep status runs/paper | head -1)
+status=$(target/release/silo sweep status runs/paper)
 STATUS="$status" python3 -c '
 import os, re
 doc = open("docs/results.md").read()
@@ -47,6 +47,10 @@ else:
         "below hold the finished points. It continues from any clone with one\n"
         "command, `scripts/campaign.sh start paper` ([Reproduce](#reproduce)).\n"
     )
+failed = [l.strip() for l in os.environ["STATUS"].splitlines() if " FAILED" in l]
+if failed:
+    status += "\nThe points that failed, with their reasons (`silo sweep status runs/paper`):\n\n```\n"
+    status += "\n".join(failed) + "\n```\n"
 doc = put(doc, "status", status)
 doc = put(doc, "tables.md", "\n" + open("runs/paper/analysis/tables.md").read() + "\n")
 open("docs/results.md", "w").write(doc)

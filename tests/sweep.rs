@@ -545,6 +545,16 @@ fn a_series_that_failed_in_a_local_sweep_shows_as_failed_with_its_error() {
         "{:?}",
         state()
     );
+    // On another machine, or a fresh clone, `tasks/` is gone: the note in
+    // the series' own folder (which travels with it) still says why.
+    drop(other_sweep);
+    let note = dir.join("series/D2.5_G1.partial/failure.txt");
+    assert!(std::fs::read_to_string(&note).unwrap().contains("too soft"));
+    std::fs::remove_dir_all(dir.join("tasks")).unwrap();
+    match state() {
+        TaskState::Failed { why, .. } => assert!(why.contains("too soft"), "{why}"),
+        s => panic!("{s:?}"),
+    }
 }
 
 /// A new attempt at a series supersedes the record of the last one, which

@@ -423,7 +423,7 @@ fn attempt(
     let result = guarded(|| match prepare_series(&folder, &partial, &spec.config)? {
         State::Finished => Ok(None),
         State::ToRun { resuming } => {
-            super::slurm::clear_record(dir, index)?;
+            super::slurm::clear_record(dir, index, &spec.folder)?;
             let run = RunOptions {
                 resume: resuming,
                 interrupt: opts.interrupt.clone(),

@@ -5,8 +5,8 @@
 use super::lock::{self, lock_path};
 use super::plan::{SeriesSpec, SweepPlan, PARTIAL_SUFFIX, PLAN_FILE};
 use super::slurm::{
-    hostname, log_path, queued_tasks, read_record, squeue_state, unix_now, Attempt, TaskRecord,
-    SBATCH_FILE,
+    failure_note, hostname, log_path, queued_tasks, read_record, squeue_state, unix_now, Attempt,
+    TaskRecord, SBATCH_FILE,
 };
 use super::SUMMARY_FILE;
 use crate::config::Config;
@@ -347,7 +347,16 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
                 since: h.since,
                 partial: progress(),
             },
-            None => to_do(),
+            // No record here (another machine, a fresh clone): the note the
+            // failure left in the series' folder.
+            None => match std::fs::read_to_string(failure_note(dir, folder)) {
+                Ok(why) => TaskState::Failed {
+                    why: why.trim_end().to_string(),
+                    job: None,
+                    log,
+                },
+                Err(_) => to_do(),
+            },
         },
     }
 }

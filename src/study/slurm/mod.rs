@@ -40,7 +40,9 @@ pub use options::{SlurmOptions, DEFAULT_JOB_NAME, DEFAULT_THROTTLE};
 pub(crate) use queue::{queued_tasks, squeue_state};
 pub use script::{sbatch_script, write_job, Job};
 pub use submit::{array_spec, submit, Submitted};
-pub(crate) use task::{clear_record, hostname, read_record, record_local_failure, unix_now};
+pub(crate) use task::{
+    clear_record, failure_note, hostname, read_record, record_local_failure, unix_now,
+};
 pub use task::{log_path, run_task, Attempt, TaskOutcome, TaskRecord};
 
 /// The job script.

@@ -4,6 +4,7 @@
 
 use super::{LOGS_DIR, TASKS_DIR};
 use crate::study::lock;
+use crate::study::plan::PARTIAL_SUFFIX;
 use crate::study::{run_series_at, write_atomic, Outcome, SweepPlan, PLAN_FILE, SUMMARY_FILE};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -66,7 +67,35 @@ pub fn log_path(dir: &Path, index: usize) -> PathBuf {
 
 fn write_record(dir: &Path, index: usize, r: &TaskRecord) -> Result<()> {
     let text = toml::to_string(r).expect("a record always serialises");
-    write_atomic(&state_path(dir, index), text.as_bytes())
+    write_atomic(&state_path(dir, index), text.as_bytes())?;
+    // A failure is also noted in the series' own folder, which travels with
+    // its checkpoints (into git, to another machine) while `tasks/` stays.
+    let note = failure_note(dir, &r.series);
+    match (&r.state, &r.error) {
+        (Attempt::Failed, Some(why)) if note.parent().is_some_and(Path::is_dir) => {
+            write_atomic(&note, format!("{why}\n").as_bytes())
+        }
+        _ => remove_if_there(&note),
+    }
+}
+
+/// The note of the last failure of the series `folder`, in its unfinished
+/// folder: the error, as `silo sweep status` gives it.
+pub(crate) fn failure_note(dir: &Path, folder: &str) -> PathBuf {
+    dir.join(format!("{folder}{PARTIAL_SUFFIX}"))
+        .join(FAILURE_NOTE)
+}
+
+/// The file name of [`failure_note`].
+const FAILURE_NOTE: &str = "failure.txt";
+
+fn remove_if_there(note: &Path) -> Result<()> {
+    match std::fs::remove_file(note) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(e).with_context(|| format!("cannot remove {}", note.display()))
+        }
+        _ => Ok(()),
+    }
 }
 
 pub(crate) fn read_record(dir: &Path, index: usize) -> Option<TaskRecord> {
@@ -101,16 +130,11 @@ pub(crate) fn record_local_failure(
     write_record(dir, index, &record)
 }
 
-/// A local sweep's new attempt at series `index` supersedes the record of
-/// the last one (a failure, or a task's), whatever becomes of it.
-pub(crate) fn clear_record(dir: &Path, index: usize) -> Result<()> {
-    let path = state_path(dir, index);
-    match std::fs::remove_file(&path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            Err(e).with_context(|| format!("cannot remove {}", path.display()))
-        }
-        _ => Ok(()),
-    }
+/// A local sweep's new attempt at series `index` (`folder`) supersedes the
+/// record of the last one (a failure, or a task's), whatever becomes of it.
+pub(crate) fn clear_record(dir: &Path, index: usize, folder: &str) -> Result<()> {
+    remove_if_there(&state_path(dir, index))?;
+    remove_if_there(&failure_note(dir, folder))
 }
 
 /// What one task did.
