@@ -1,15 +1,27 @@
 #!/usr/bin/env python3
 """Markdown tables of a sweep's sensitivity, from `silo analyze`'s
-`analysis/sensitivity.csv` (docs/gravity.md's tables are made so).
+`analysis/sensitivity.csv` (docs/gravity.md's and docs/sensitivity.md's
+tables are made so).
 
     scripts/sensitivity-table.py runs/sensitivity-gravity/analysis/sensitivity.csv
+    scripts/sensitivity-table.py --changes '<s>,<s0>' runs/sensitivity-screening/analysis/sensitivity.csv
+    scripts/sensitivity-table.py --largest runs/sensitivity-screening/analysis/sensitivity.csv
 
-Per variant and outlet: <s> +- sem at each gravity (with its avalanches),
-the slope of ln<s> against Gamma^0.5 and <s0>, then Q and E_k; each change
-against the baseline in standard errors (z). A value from a series not
-finished yet (`silo analyze --partial`) carries a `*`. Long numbers in a
-variant's name are shown to 4 significant digits (the grid file has them
-in full). Standard library only.
+Without an option, per variant and outlet: <s> +- its error at each gravity
+(with its avalanches), the slope of ln<s> against Gamma^0.5 and <s0>, then
+Q and E_k; each change against the baseline in standard errors (z).
+
+`--changes Q1,Q2,...`: one table, a column per quantity and point (outlet,
+gravity), the baseline's values first, then each variant's relative change
+and its z, `+4.9 % (+0.4)` (a slope or an exponent: its value and its
+difference, `0.19 ± 0.09 | +0.07 ± 0.11 (+0.6)`). A change beyond 3σ (the
+analysis' verdict `moves`) is bold.
+
+`--largest`: per variant that moves nothing, its largest |z| and where.
+
+A value from a series not finished yet (`silo analyze --partial`) carries a
+`*`. Long numbers in a variant's name are shown to 4 significant digits (the
+grid file has them in full). Standard library only.
 """
 
 import csv
@@ -55,11 +67,104 @@ def number(text):
     return float(text) if text not in ("", None) else None
 
 
-def main(path):
+def signed(x, digits):
+    """`+4.9`, `−0.4`: a sign always, the minus as typeset."""
+    text = f"{x:+.{digits}f}"
+    return text.replace("-", "−")
+
+
+def typeset(text):
+    return text.replace("-", "−") if text.startswith("-") else text
+
+
+# Quantities compared by their difference, not by a relative change.
+DIFFERENCES = ("slope", "Q exponent", "E_k exponent")
+
+
+def point_name(quantity, outlet, gravity, outlets):
+    name = f"`{quantity}`" if quantity.startswith("<") else quantity
+    at = []
+    if outlet is not None and len(outlets) > 1:
+        at.append(f"D = {outlet:g}")
+    if gravity is not None:
+        at.append(f"Γ = {gravity:g}")
+    return name + (", " + ", ".join(at) if at else "")
+
+
+def changes(rows, quantities):
+    """The `--changes` table of `rows` over `quantities`."""
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
+    points = []
+    for q in quantities:
+        found = sorted(
+            {(number(r["outlet"]), number(r["gravity"])) for r in rows if r["quantity"] == q},
+            key=lambda p: (p[0] if p[0] is not None else -1, p[1] if p[1] is not None else -1),
+        )
+        if not found:
+            sys.exit(f"no quantity {q!r} in the table")
+        points += [(q, d, g) for d, g in found]
+
+    def find(variant, q, d, g):
+        for r in rows:
+            if r["variant"] == variant and r["quantity"] == q and number(r["outlet"]) == d and number(r["gravity"]) == g:
+                return r
+        return None
+
+    heads = []
+    for q, d, g in points:
+        name = point_name(q, d, g, outlets)
+        heads += [name, "change (z)"] if q in DIFFERENCES else [name]
+    print("| variant | " + " | ".join(heads) + " |")
+    print("|---" * (1 + len(heads)) + "|")
+    for v in variants:
+        cells = []
+        for q, d, g in points:
+            r = find(v, q, d, g)
+            star = "*" if r is not None and r["unfinished"] == "true" else ""
+            if r is None:
+                cells += ["–", "–"] if q in DIFFERENCES else ["–"]
+                continue
+            value = typeset(fmt(number(r["value"]), number(r["err"]))) + star
+            if r["verdict"] == "baseline":
+                cells += [value, "—"] if q in DIFFERENCES else [value]
+                continue
+            z = number(r["z"])
+            if q in DIFFERENCES:
+                diff = fmt(number(r["difference"]), number(r["difference_err"]))
+                text = f"{signed(number(r['difference']), 0)[0]}{diff.lstrip('-')} ({signed(z, 1)})"
+                cells += [value, f"**{text}**" if r["verdict"] == "moves" else text]
+                continue
+            rc = 100 * number(r["relative_change"])
+            text = f"{signed(rc, 1)} % ({signed(z, 1)}){star}"
+            cells.append(f"**{text}**" if r["verdict"] == "moves" else text)
+        print(f"| `{short(v)}` | " + " | ".join(cells) + " |")
+
+
+def largest(rows):
+    """The `--largest` table: each variant that moves nothing, its largest |z|."""
+    variants = list(dict.fromkeys(r["variant"] for r in rows if r["verdict"] != "baseline"))
+    outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
+    print("| variant | largest z, in absolute value | on |")
+    print("|---|---|---|")
+    for v in variants:
+        mine = [r for r in rows if r["variant"] == v and r["z"]]
+        if not mine or any(r["verdict"] == "moves" for r in mine):
+            continue
+        top = max(mine, key=lambda r: abs(number(r["z"])))
+        on = point_name(top["quantity"], number(top["outlet"]), number(top["gravity"]), outlets)
+        print(f"| `{short(v)}` | {abs(number(top['z'])):.1f} | {on} |")
+
+
+def main(path, mode=None, quantities=None):
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows:
         sys.exit(f"{path}: no rows")
+    if mode == "changes":
+        return changes(rows, quantities)
+    if mode == "largest":
+        return largest(rows)
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
     gravities = sorted({number(r["gravity"]) for r in rows if r["gravity"]})
@@ -110,6 +215,12 @@ def main(path):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
+    args = sys.argv[1:]
+    if len(args) == 3 and args[0] == "--changes":
+        main(args[2], "changes", args[1].split(","))
+    elif len(args) == 2 and args[0] == "--largest":
+        main(args[1], "largest")
+    elif len(args) == 1 and not args[0].startswith("-"):
+        main(args[0])
+    else:
         sys.exit(__doc__)
-    main(sys.argv[1])

@@ -17,7 +17,17 @@ for each set of two or more series alike in outlet, softness and
 restitution (to 2 significant digits), their weighted mean <s> and the
 chi-square of their spread: alike series are the same physics at any
 gravity, so they should agree within their errors. Series still running (no softness in series.csv yet) are
-listed below, not in the tables. Standard library only.
+listed below, not in the tables.
+
+    scripts/softness-table.py --lag1 ANALYSIS [MORE ...]
+    scripts/softness-table.py --fills ANALYSIS [MORE ...]
+
+`--lag1`: over every series of the analyses (finished: an analysis made
+without `--partial`), the mean of
+`size_lag1_correlation` and its standard error, the largest, and the series
+the analysis warns of (beyond 3 / sqrt(pairs)). `--fills`: each pooled series
+(a baseline and its replicates), its fills, their Birge factors on <s>, Q and
+E_k and the p-values of their disagreement. Standard library only.
 """
 
 import csv
@@ -89,10 +99,11 @@ def rows_of(args):
                 for r in csv.DictReader(f):
                     if "softness" not in r:
                         sys.exit(f"{path}: no softness column; analyze its sweep again with this silo")
-                    # A pooled row ("A + B") repeats series listed on their own.
-                    if " + " in r["path"] or r["path"] in seen:
+                    # A pooled row ("A + B") repeats series listed on their own;
+                    # a path is one series within its own analysis.
+                    if " + " in r["path"] or (arg, r["path"]) in seen:
                         continue
-                    seen.add(r["path"])
+                    seen.add((arg, r["path"]))
                     r["variant"] = variant_of(r["path"])
                     (finished if number(r["softness"]) else running).append(r)
     return finished, running
@@ -135,7 +146,50 @@ def agreement(rows):
     return mean, 1 / math.sqrt(sum(w)), chi2, len(pts) - 1
 
 
+def lag1(args):
+    # Every series the analyses read, with a softness or not (series older
+    # than the `contact` record have none).
+    finished, older = rows_of(args)
+    finished += older
+    r = [number(x["size_lag1_correlation"]) for x in finished]
+    r = [x for x in r if x is not None]
+    if len(r) < 2:
+        sys.exit("fewer than two series with a lag-1 correlation")
+    mean = sum(r) / len(r)
+    sd = math.sqrt(sum((x - mean) ** 2 for x in r) / (len(r) - 1))
+    warned = sum("successive avalanche sizes are correlated" in x["warning"] for x in finished)
+    top = max(r, key=abs)
+    print("| series | mean lag-1 correlation of sizes | largest | warned of (beyond 3 / sqrt(pairs)) |")
+    print("|---|---|---|---|")
+    print(f"| {len(r)} | {fmt(mean, sd / math.sqrt(len(r))).replace('-', '−')} | {top:+.3f} | {warned} |".replace("+-", "−").replace("-", "−"))
+
+
+def fills(args):
+    print("| pooled series | fills | Birge factor, `<s>` (p) | Q | E_k (p) |")
+    print("|---|---|---|---|---|")
+    seen = set()
+    for arg in args:
+        for path in tables(arg):
+            with open(path, newline="") as f:
+                for r in csv.DictReader(f):
+                    if " + " not in r["path"] or (arg, r["path"]) in seen:
+                        continue
+                    seen.add((arg, r["path"]))
+                    cells = [
+                        f"D = {number(r['outlet']):g}, Γ = {number(r['gravity']):g}",
+                        r["fills"],
+                        f"{number(r['fills_size_scale']):.3g} ({number(r['fills_size_p']):.2g})",
+                        f"{number(r['fills_flow_scale']):.3g}",
+                        f"{number(r['fills_energy_scale']):.3g} ({number(r['fills_energy_p']):.2g})",
+                    ]
+                    print("| " + " | ".join(cells) + " |")
+
+
 def main(args):
+    if args[0] == "--lag1":
+        return lag1(args[1:])
+    if args[0] == "--fills":
+        return fills(args[1:])
     finished, running = rows_of(args)
     if not finished and not running:
         sys.exit("no series in " + " ".join(args))
@@ -186,6 +240,6 @@ def main(args):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
+    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help") or sys.argv[1:] in (["--lag1"], ["--fills"]):
         sys.exit(__doc__)
     main(sys.argv[1:])

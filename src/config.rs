@@ -112,9 +112,10 @@ pub enum RestEnergy {
     PerGrain,
     /// The source's words, "the value it had before opening the hole": the
     /// fill settles by `epsilon N Gamma` as usual; each replica's clogs are
-    /// then detected against the mean translational kinetic energy of its
-    /// last `clog_window` settling steps (the quiet window that opened the
-    /// outlet), so no single noisy step sets it.
+    /// then detected against the mean translational kinetic energy of the
+    /// quiet window that opened its outlet (its last
+    /// [`Config::window_steps`] settling steps: `clog_window`, or
+    /// `clog_window_time` when set), so no single noisy step sets it.
     Opening,
 }
 
@@ -401,34 +402,48 @@ impl Config {
     }
 
     /// Every key of a configuration with its default value, as a TOML
-    /// table: the resolved defaults plus the keys a `config.toml` leaves out
-    /// while they hold their default (`protocol.avalanche_max_tau`,
-    /// `protocol.clog_window_time`, `numerics.dt_scale`,
-    /// `numerics.steps_per_contact`; the unset ones with the value that
-    /// reads as the default at Gamma = 1), so that tools naming keys (sweep
-    /// variants, the fuzz) know them all.
+    /// table, so that tools naming keys (sweep variants, the fuzz) know them
+    /// all: the resolved defaults, plus [`Config::unwritten_keys`].
     pub fn every_key() -> toml::Value {
-        let mut c = Self::default().resolved();
-        c.protocol.avalanche_max_tau = Some(c.avalanche_max_tau());
+        let c = Self::default().resolved();
         let mut v = toml::Value::try_from(&c).expect("a config serialises");
-        let numerics = v["numerics"].as_table_mut().expect("[numerics] is a table");
-        numerics.insert("dt_scale".into(), toml::Value::Float(c.numerics.dt_scale));
-        numerics.insert("schedule".into(), toml::Value::String("source".into()));
-        // Unset by default; listed with the value that reads as the default
-        // at Gamma = 1 (the scheduled step, the 20 000-step window).
-        let tc = c.step_time().value();
-        numerics.insert(
-            "steps_per_contact".into(),
-            toml::Value::Float(tc / scheduled_dt(1.0)),
-        );
-        v["protocol"]
-            .as_table_mut()
-            .expect("[protocol] is a table")
-            .insert(
-                "clog_window_time".into(),
-                toml::Value::Float(DEFAULT_WINDOW as f64 * scheduled_dt(1.0)),
-            );
+        for (section, key, value) in c.unwritten_keys() {
+            v[section]
+                .as_table_mut()
+                .expect("a section is a table")
+                .insert(key.into(), value);
+        }
         v
+    }
+
+    /// The keys a `config.toml` leaves out while they hold their default
+    /// (unset, or skipped when at their default), as `(section, key, value)`:
+    /// each with the value that reads as its default, the unset ones at
+    /// Gamma = 1 (the scheduled step, the 20 000-step window). A key the
+    /// parser knows that neither the written defaults nor this list hold
+    /// fails `every_key_lists_every_key_the_parser_knows`.
+    fn unwritten_keys(&self) -> [(&'static str, &'static str, toml::Value); 5] {
+        use toml::Value::{Float, String};
+        let tc = self.step_time().value();
+        [
+            (
+                "protocol",
+                "avalanche_max_tau",
+                Float(self.avalanche_max_tau()),
+            ),
+            (
+                "protocol",
+                "clog_window_time",
+                Float(DEFAULT_WINDOW as f64 * scheduled_dt(1.0)),
+            ),
+            ("numerics", "dt_scale", Float(self.numerics.dt_scale)),
+            ("numerics", "schedule", String("source".into())),
+            (
+                "numerics",
+                "steps_per_contact",
+                Float(tc / scheduled_dt(1.0)),
+            ),
+        ]
     }
 
     /// The longest one avalanche may flow before the run gives up on a clog
@@ -1271,6 +1286,59 @@ mod tests {
         assert_eq!(scheduled_dt(1.0), 1e-4);
         assert_eq!(scheduled_dt(3.0), 1e-4 / 3.0);
         assert_eq!(scheduled_dt(10.0), 1e-4 / 6.0);
+    }
+
+    /// The keys the parser knows in `section` ("": the top level), read
+    /// from its refusal of one it does not know (serde: "unknown field
+    /// `x`, expected one of `a`, `b`, ..." or "expected `a` or `b`").
+    fn parser_keys(section: &str) -> Vec<String> {
+        let header = if section.is_empty() {
+            String::new()
+        } else {
+            format!("[{section}]\n")
+        };
+        let e = Config::from_toml(&format!("{header}not_a_key = 1\n"))
+            .unwrap_err()
+            .to_string();
+        let expected = e
+            .split_once("unknown field `not_a_key`, expected ")
+            .and_then(|(_, rest)| rest.split_once(" (at byte"))
+            .unwrap_or_else(|| panic!("[{section}]: {e}"))
+            .0;
+        let mut keys: Vec<String> = expected
+            .split('`')
+            .skip(1)
+            .step_by(2)
+            .map(String::from)
+            .collect();
+        keys.sort();
+        keys
+    }
+
+    /// `every_key` lists every key of every section the parser reads, so
+    /// that a key added to a section without a written default or an entry
+    /// in `unwritten_keys` (an unset option, a key skipped at its default)
+    /// fails here; and each listed value reads back.
+    #[test]
+    fn every_key_lists_every_key_the_parser_knows() {
+        let every = Config::every_key();
+        let top = every.as_table().expect("a table");
+        let listed = |t: &toml::Table| {
+            let mut keys: Vec<String> = t.keys().cloned().collect();
+            keys.sort();
+            keys
+        };
+        assert_eq!(listed(top), parser_keys(""), "the top level");
+        let mut sections = 0;
+        for (section, value) in top {
+            if let Some(t) = value.as_table() {
+                assert_eq!(listed(t), parser_keys(section), "[{section}]");
+                sections += 1;
+            }
+        }
+        assert_eq!(sections, 4, "{every}");
+        let text = toml::to_string(&every).expect("a table serialises");
+        Config::from_toml(&text).expect("every listed value reads");
     }
 
     #[test]

@@ -3,6 +3,9 @@
 //! may use the renderer. A new `use crate::...` that points upward fails
 //! here with the file and the line.
 
+#[path = "common/imports.rs"]
+mod imports;
+
 use std::path::{Path, PathBuf};
 
 /// Each layer and the layers (besides itself) it may import, bottom first.
@@ -44,32 +47,23 @@ fn layer_of(rel: &Path) -> String {
     first.trim_end_matches(".rs").to_string()
 }
 
-/// The top-level modules a line names through `crate::`.
-fn crate_paths(line: &str) -> Vec<String> {
-    let mut out = vec![];
-    let mut rest = line;
-    while let Some(i) = rest.find("crate::") {
-        rest = &rest[i + "crate::".len()..];
-        if let Some(group) = rest.strip_prefix('{') {
-            // `crate::{a, b::c}`: every first segment in the group.
-            let end = group.find('}').unwrap_or(group.len());
-            for item in group[..end].split(',') {
-                let name: String = item
-                    .trim()
-                    .chars()
-                    .take_while(|c| c.is_alphanumeric() || *c == '_')
-                    .collect();
-                out.push(name);
-            }
-        } else {
-            out.push(
-                rest.chars()
-                    .take_while(|c| c.is_alphanumeric() || *c == '_')
-                    .collect(),
-            );
-        }
+/// The module of a file under `src/`: `series/protocol.rs` is
+/// `series::protocol`, `series/mod.rs` is `series`.
+fn module_of(rel: &Path) -> Vec<String> {
+    let mut m: Vec<String> = rel
+        .with_extension("")
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if m.last().is_some_and(|l| l == "mod") {
+        m.pop();
     }
-    out
+    m
+}
+
+/// The top-level modules `text`, the file of `module`, names, by line.
+fn named(module: &[&str], text: &str) -> Vec<(usize, String)> {
+    imports::named_modules(module, text)
 }
 
 #[test]
@@ -92,21 +86,19 @@ fn no_layer_imports_one_above_it() {
             continue;
         };
         let text = std::fs::read_to_string(f).unwrap();
+        let module = module_of(rel);
+        let module: Vec<&str> = module.iter().map(String::as_str).collect();
+        for (n, target) in named(&module, &text) {
+            let ok = target == layer
+                || allowed.contains(&target.as_str())
+                || !names.contains(&target.as_str());
+            if !ok {
+                wrong.push(format!("{}:{n}: {layer} imports {target}", rel.display()));
+            }
+        }
         for (n, line) in text.lines().enumerate() {
             if line.trim_start().starts_with("//") {
                 continue;
-            }
-            for target in crate_paths(line) {
-                let ok = target == layer
-                    || allowed.contains(&target.as_str())
-                    || !names.contains(&target.as_str());
-                if !ok {
-                    wrong.push(format!(
-                        "{}:{}: {layer} imports {target}",
-                        rel.display(),
-                        n + 1
-                    ));
-                }
             }
             if line.contains("silo_render") && !RENDERING.contains(&layer.as_str()) {
                 wrong.push(format!(
@@ -126,13 +118,47 @@ fn no_layer_imports_one_above_it() {
 
 #[test]
 fn the_import_scanner_sees_grouped_and_plain_paths() {
+    let names = |module: &[&str], text: &str| -> Vec<String> {
+        named(module, text).into_iter().map(|(_, m)| m).collect()
+    };
+    let series = ["series", "protocol"];
     assert_eq!(
-        crate_paths("use crate::series::protocol::Replica;"),
+        names(&series, "use crate::series::protocol::Replica;"),
         ["series"]
     );
     assert_eq!(
-        crate_paths("use crate::{config::Config, engine};"),
+        names(&series, "use crate::{config::Config, engine};"),
         ["config", "engine"]
     );
-    assert!(crate_paths("use super::x;").is_empty());
+    // `super::` climbs from the file's module: within `series`, or to the
+    // crate root from a top-level module's file.
+    assert_eq!(names(&series, "use super::x;"), ["series"]);
+    assert_eq!(names(&series, "use super::super::cli::Args;"), ["cli"]);
+    assert_eq!(names(&["series"], "use super::study::Plan;"), ["study"]);
+    assert_eq!(
+        names(&["engine"], "use super::{cli, silo::X};"),
+        ["cli", "silo"]
+    );
+    // An inline module is one more level to climb.
+    assert_eq!(
+        names(
+            &["engine"],
+            "mod tests {\n    use super::super::cli;\n}\nuse super::study;"
+        ),
+        ["cli", "study"]
+    );
+    // A group over lines, nested groups, and the lines they are on.
+    let grouped = "use crate::{\n    config::{Config, Schedule},\n    cli::Args,\n};";
+    assert_eq!(
+        named(&series, grouped),
+        [(2, "config".to_string()), (3, "cli".to_string())]
+    );
+    // Comments and strings name nothing; `pub(super)` and `pub(crate)` are no paths.
+    let words = "// crate::cli\n/* super::cli */ let s = \"crate::cli\"; let c = '{';\npub(crate) fn f() {}\npub(super) fn g() {}";
+    assert!(
+        names(&["engine"], words).is_empty(),
+        "{:?}",
+        names(&["engine"], words)
+    );
+    assert!(names(&["engine"], "let r = r#\"crate::cli\"#; use super::x;") == ["x"]);
 }

@@ -1,8 +1,21 @@
 //! The open modelling choices of docs/model.md §9, each tested against the
 //! physics it stands for, so that a choice ignored or wired wrong fails:
-//! stiffness relative to weight, the outlet convention, reinjection from a
-//! height, which arch grains are removed, the clog threshold read as "the
-//! value before opening", the base of spacing 1.5 and frictional side walls.
+//!
+//! | choice (key) | the test's physical fact |
+//! |---|---|
+//! | `contact.damping` | reduced-mass damping: every pair decays at `gamma_n / 2`, so a grain pair and a grain on a fixed grain rebound at their analytic restitutions (0.33 and 0.18, against direct damping's 0.058 and 0.18) |
+//! | `contact.clamp_normal` | the clamped force never attracts, and the rebound is the clamp's analytic one |
+//! | `contact.sliding_spring` | `limit`: the spring holds the Coulomb limit from the first sliding step; `spring_plus_dashpot`: spring and dashpot together on the limit; `capped` the spring alone |
+//! | `contact.scaling` | `weight`: a grain sinks equally under its weight at every gravity; `weight_stiffness` and `weight_damping`: the restitution rises or falls with gravity as the analytic law says |
+//! | `protocol.rest_energy` | `opening`: the threshold is the mean kinetic energy of the quiet window, so the first clog comes later |
+//! | `silo.outlet_convention` | `centres`: the rims' centres `D` apart |
+//! | `silo.base_spacing` | 1.5: the base still holds every grain |
+//! | `silo.wall_friction` | grains bounce within the Coulomb limit, and a wedged pair rolls down at two thirds of `g`; the walls carry part of a clogged pile |
+//! | `silo.reinjection` | `top`: grains released at a fixed height above the settled pile |
+//! | `protocol.removal` | each rule takes its own grains, so its own course |
+//! | `silo.width`, `silo.grains` | the bottom of a settled pile between smooth walls carries its whole weight |
+//! | `numerics.dt`, `numerics.dt_scale`, `numerics.steps_per_contact` | the step limit follows the scaled contact time; `dt_scale` shortens every step; `steps_per_contact = N` resolves a collision in `N` steps at every gravity |
+//! | `protocol.clog_window`, `protocol.clog_window_time` | the outlet opens after the pile stayed quiet for the window, a fixed number of free-fall times at every gravity under `clog_window_time` |
 
 mod common;
 
@@ -554,7 +567,15 @@ fn contact_of(table: &str) -> ContactLaw {
 /// engine's step of `dt`: the restitution, and the least normal force
 /// (positive: repulsion) over the contact.
 fn head_on_collision(law: &ContactLaw, dt: f64) -> (f64, f64) {
-    let p = Params::new(law, dt, 0.0, 0.2);
+    let (e, least, _) = head_on_collision_at(law, dt, 0.0);
+    (e, least)
+}
+
+/// [`head_on_collision`] with the law taken at `gravity`: the two grains
+/// fall side by side, so gravity leaves their horizontal collision alone.
+/// Also the steps the contact lasted.
+fn head_on_collision_at(law: &ContactLaw, dt: f64, gravity: f64) -> (f64, f64, u64) {
+    let p = Params::new(law, dt, gravity, 0.2);
     let mut w = World::new(
         vec![],
         Walls {
@@ -565,11 +586,12 @@ fn head_on_collision(law: &ContactLaw, dt: f64) -> (f64, f64) {
     w.add_grain([-0.505, 0.0], [0.5, 0.0]);
     w.add_grain([0.505, 0.0], [-0.5, 0.0]);
     let mut s = Scratch::default();
-    let (mut touched, mut least) = (false, f64::INFINITY);
+    let (mut touched, mut least, mut steps) = (false, f64::INFINITY, 0);
     for _ in 0..1_000_000 {
         engine::step(&p, &mut w, &mut s, &mut ());
         if w.pos[1][0] - w.pos[0][0] < 1.0 {
             touched = true;
+            steps += 1;
             // Grain 0 comes from the left: repulsion pushes it to -x.
             least = least.min(-w.force[0][0]);
         } else if touched {
@@ -577,7 +599,7 @@ fn head_on_collision(law: &ContactLaw, dt: f64) -> (f64, f64) {
         }
     }
     assert!(touched);
-    (w.vel[1][0] - w.vel[0][0], least)
+    (w.vel[1][0] - w.vel[0][0], least, steps)
 }
 
 /// The restitution of a head-on collision whose normal force is clamped at
@@ -668,4 +690,271 @@ fn spring_plus_dashpot_puts_spring_and_dashpot_together_on_the_coulomb_limit() {
         (capped - spring - dashpot).abs() < 1e-9 * limit,
         "the two rules differ by the dashpot's share: {capped} vs {spring}"
     );
+}
+
+/// The restitution of a linear spring-dashpot of reduced mass `m_r` whose
+/// dashpot applies `damping` (the force per unit relative speed): `e =
+/// exp(-beta t_c)`, `beta = damping / 2 m_r`, `t_c = pi / sqrt(k_n / m_r -
+/// beta^2)`. Written out here, apart from the engine's own formula.
+fn spring_dashpot_restitution(kn: f64, damping: f64, reduced_mass: f64) -> f64 {
+    let beta = damping / (2.0 * reduced_mass);
+    let omega = (kn / reduced_mass - beta * beta).sqrt();
+    (-beta * std::f64::consts::PI / omega).exp()
+}
+
+/// One grain at unit speed onto a fixed grain (an infinitely heavy
+/// partner, reduced mass 1), no gravity: the restitution.
+fn onto_fixed_grain(law: &ContactLaw, dt: f64) -> f64 {
+    let p = Params::new(law, dt, 0.0, 0.2);
+    let mut w = World::new(
+        vec![[0.0, 0.0]],
+        Walls {
+            left: -1e3,
+            right: 1e3,
+        },
+    );
+    w.add_grain([-1.005, 0.0], [1.0, 0.0]);
+    let mut s = Scratch::default();
+    let mut touched = false;
+    for _ in 0..1_000_000 {
+        engine::step(&p, &mut w, &mut s, &mut ());
+        if w.pos[0][0] > -1.0 {
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    assert!(touched);
+    -w.vel[0][0]
+}
+
+#[test]
+fn reduced_mass_damping_gives_every_pair_the_same_decay_rate_and_its_own_restitution() {
+    // docs/model.md §9: under "direct" damping the dashpot is gamma_n v_n
+    // whatever the pair, so the lighter pair (two grains, m_r = 1/2) decays
+    // twice as fast as a grain on a fixed grain (m_r = 1). Under
+    // "reduced_mass" it is gamma_n m_r v_n: every pair decays at gamma_n / 2.
+    let direct = contact_of("damping = \"direct\"");
+    let reduced = contact_of("damping = \"reduced_mass\"");
+    let (k, g) = (reduced.kn, reduced.gamma_n);
+    // The two readings' analytic restitutions, pair by pair.
+    let pair_direct = spring_dashpot_restitution(k, g, 0.5);
+    let pair_reduced = spring_dashpot_restitution(k, g * 0.5, 0.5);
+    let fixed = spring_dashpot_restitution(k, g, 1.0);
+    assert!((pair_direct - 0.058).abs() < 1e-3, "{pair_direct}");
+    assert!((pair_reduced - 0.327).abs() < 1e-3, "{pair_reduced}");
+    assert!((fixed - 0.184).abs() < 1e-3, "{fixed}");
+    let dt = 1e-6;
+    let measure = |law: &ContactLaw| (head_on_collision(law, dt).0, onto_fixed_grain(law, dt));
+    let (pair_r, fixed_r) = measure(&reduced);
+    assert!(
+        (pair_r - pair_reduced).abs() < 0.01 * pair_reduced,
+        "reduced mass, two grains: e = {pair_r}, analytic {pair_reduced} (direct damping's {pair_direct})"
+    );
+    assert!(
+        (fixed_r - fixed).abs() < 0.01 * fixed,
+        "reduced mass, onto a fixed grain: e = {fixed_r}, analytic {fixed}"
+    );
+    let (pair_d, fixed_d) = measure(&direct);
+    assert!(
+        (pair_d - pair_direct).abs() < 0.01 * pair_direct,
+        "direct, two grains: e = {pair_d}, analytic {pair_direct}"
+    );
+    assert!(
+        (fixed_d - fixed).abs() < 0.01 * fixed,
+        "direct, onto a fixed grain: e = {fixed_d}, analytic {fixed}"
+    );
+    // The same decay rate for both pairs: ln(1/e) / t_c = gamma_n / 2.
+    for (e, m_r) in [(pair_r, 0.5), (fixed_r, 1.0)] {
+        let beta = g / 2.0;
+        let t_c = std::f64::consts::PI / (k / m_r - beta * beta).sqrt();
+        let rate = -e.ln() / t_c;
+        assert!(
+            (rate - beta).abs() < 0.01 * beta,
+            "m_r = {m_r}: decay rate {rate}, gamma_n / 2 = {beta}"
+        );
+    }
+}
+
+#[test]
+fn the_limit_rule_holds_the_spring_on_the_coulomb_limit_from_the_first_sliding_step() {
+    // docs/model.md §9: a contact at a fixed overlap, its tangential
+    // displacement driven so fast that the dashpot alone is 1.5 times the
+    // Coulomb limit: it slides from its first step. The `limit` rule sets
+    // the spring to the limit on every sliding step, k_t |zeta| = mu F_n at
+    // once; `capped` leaves it at its own stretch, v_t dt a step, below the
+    // limit. When the drive stops, the spring alone pushes back: with the
+    // full Coulomb force under `limit`, with its small stretch under
+    // `capped` (physics.md: the energy no force paid for).
+    let (xi, vt, dt) = (1e-3, 1.0, 1e-4);
+    let run = |table: &str| {
+        let base = contact_of(table);
+        // gamma_t chosen so that the dashpot is 1.5 mu F_n at v_t.
+        let probe = Params::new(&base, dt, 1.0, 0.2).grain_fixed;
+        let limit = probe.mu * probe.kn * xi;
+        let law = ContactLaw {
+            gamma_t: 1.5 * limit / vt,
+            ..base
+        };
+        let law = Params::new(&law, dt, 1.0, 0.2).grain_fixed;
+        assert!((law.gt * vt - 1.5 * limit).abs() < 1e-9 * limit);
+        let mut zeta = 0.0;
+        let mut driven = Vec::new();
+        for _ in 0..5 {
+            let f = law.force(xi, 0.0, vt, &mut zeta, dt);
+            assert!(
+                (f.tangential.abs() - limit).abs() < 1e-9 * limit,
+                "{table}: not sliding"
+            );
+            driven.push(law.kt * zeta.abs());
+        }
+        // The drive stops: the spring's recoil, within the Coulomb limit.
+        let recoil = law.force(xi, 0.0, 0.0, &mut zeta, dt).tangential.abs();
+        (driven, recoil, law.kt * vt * dt, limit)
+    };
+    let (springs, recoil, stretch, limit) = run("sliding_spring = \"limit\"");
+    for (i, spring) in springs.iter().enumerate() {
+        assert!(
+            (spring - limit).abs() < 1e-9 * limit,
+            "limit rule, sliding step {}: k_t |zeta| = {spring}, the Coulomb limit {limit}",
+            i + 1
+        );
+    }
+    assert!(
+        (recoil - limit).abs() < 1e-9 * limit,
+        "limit rule: recoil {recoil}, the Coulomb limit {limit}"
+    );
+    let (springs, recoil, _, _) = run("sliding_spring = \"capped\"");
+    for (i, spring) in springs.iter().enumerate() {
+        let own = stretch * (i + 1) as f64;
+        assert!(
+            (spring - own).abs() < 1e-9 * own,
+            "capped, sliding step {}: k_t |zeta| = {spring}, its stretch {own}",
+            i + 1
+        );
+    }
+    let last = springs[springs.len() - 1];
+    assert!(
+        (recoil - last).abs() < 1e-9 * limit && recoil < 0.5 * limit,
+        "capped: recoil {recoil}, its stretch {last}, the limit {limit}"
+    );
+}
+
+#[test]
+fn the_half_readings_make_the_restitution_rise_or_fall_with_gravity() {
+    // docs/gravity.md: "weight_stiffness" scales k ~ Gamma only, so the
+    // damping ratio gamma_n / sqrt(k_n) falls as Gamma rises and the
+    // grains grow bouncier; "weight_damping" scales gamma ~ Gamma^0.5
+    // only, so they grow deader. The engine's collisions at Gamma = 1 and
+    // 10 against the analytic law of the constants at that gravity.
+    let law = ContactLaw::default();
+    let analytic = |kn_factor: f64, gamma_factor: f64| {
+        spring_dashpot_restitution(law.kn * kn_factor, law.gamma_n * gamma_factor, 0.5)
+    };
+    let collide = |scaling: &str, gravity: f64| {
+        let law = contact_of(&format!("scaling = \"{scaling}\""));
+        head_on_collision_at(&law, 1e-6, gravity).0
+    };
+    // weight_stiffness: 0.058 at Gamma = 1, 0.51 at 10.
+    let (s1, s10) = (
+        collide("weight_stiffness", 1.0),
+        collide("weight_stiffness", 10.0),
+    );
+    let want = analytic(10.0, 1.0);
+    assert!((want - 0.506).abs() < 1e-3, "{want}");
+    assert!(
+        (s1 - analytic(1.0, 1.0)).abs() < 0.01 * s1,
+        "weight_stiffness at 1: {s1}"
+    );
+    assert!(
+        (s10 - want).abs() < 0.01 * want,
+        "weight_stiffness at Gamma = 10: e = {s10}, analytic {want}"
+    );
+    // weight_damping: 0.058 at Gamma = 1, 0.51 at 0.1.
+    let (d1, d01) = (
+        collide("weight_damping", 1.0),
+        collide("weight_damping", 0.1),
+    );
+    let want = analytic(1.0, 0.1f64.sqrt());
+    assert!(
+        (d1 - analytic(1.0, 1.0)).abs() < 0.01 * d1,
+        "weight_damping at 1: {d1}"
+    );
+    assert!(
+        (d01 - want).abs() < 0.01 * want,
+        "weight_damping at Gamma = 0.1: e = {d01}, analytic {want}"
+    );
+    // The reference reading keeps 0.058 at both.
+    let r10 = collide("reference", 10.0);
+    assert!(
+        (r10 - analytic(1.0, 1.0)).abs() < 0.01 * r10,
+        "reference at 10: {r10}"
+    );
+}
+
+#[test]
+fn steps_per_contact_resolves_a_collision_in_as_many_steps_at_every_gravity() {
+    // docs/gravity.md: the source's schedule resolves a contact in 95 steps
+    // at Gamma = 0.1 and 568 at 10; `numerics.steps_per_contact = N` sets
+    // dt = t_c / N, so a head-on collision lasts N steps at both.
+    for gravity in [0.1, 10.0] {
+        let mut c = Config::default();
+        c.protocol.gravity = gravity;
+        let scheduled = head_on_collision_at(&c.contact, c.dt(), gravity).2;
+        c.numerics.steps_per_contact = Some(20.0);
+        c.validate().unwrap();
+        let steps = head_on_collision_at(&c.contact, c.dt(), gravity).2;
+        assert!(
+            (19..=21).contains(&steps),
+            "Gamma = {gravity}: the collision lasted {steps} steps, not 20"
+        );
+        let want = if gravity < 1.0 { 95 } else { 568 };
+        assert!(
+            scheduled.abs_diff(want) <= 1,
+            "Gamma = {gravity}: the schedule's collision lasted {scheduled} steps, not {want}"
+        );
+    }
+}
+
+/// The steps of `cfg`'s fill, from its first to its opening, and the run of
+/// steps at its end with a kinetic energy at or below `E_rest`.
+fn quiet_run_at_opening(cfg: &Config) -> (u64, f64) {
+    let mut r = Replica::new(cfg, 0, 1).unwrap();
+    let mut run = 0u64;
+    loop {
+        let event = r.advance().unwrap();
+        if r.state.silo.world.kinetic_energy() <= r.e_rest() {
+            run += 1;
+        } else {
+            run = 0;
+        }
+        if let Some(Event::Opened { .. }) = event {
+            return (run, r.silo.params.dt);
+        }
+    }
+}
+
+#[test]
+fn the_outlet_opens_after_the_pile_stays_quiet_for_the_window() {
+    // docs/model.md §4: the outlet opens once the kinetic energy has stayed
+    // at or below E_rest for the window. `protocol.clog_window` counts it
+    // in steps; `protocol.clog_window_time = T` in free-fall times
+    // sqrt(d / (Gamma g)), the same at every gravity.
+    let mut c = small_config(60);
+    c.protocol.clog_window = 2000;
+    let (run, _) = quiet_run_at_opening(&c);
+    assert_eq!(run, 2000, "protocol.clog_window = 2000");
+    for gravity in [1.0, 4.0] {
+        let mut c = small_config(60);
+        c.protocol.clog_window = Config::default().protocol.clog_window;
+        c.protocol.gravity = gravity;
+        c.protocol.clog_window_time = Some(0.5);
+        c.validate().unwrap();
+        let (run, dt) = quiet_run_at_opening(&c);
+        let free_fall = run as f64 * dt * gravity.sqrt();
+        assert!(
+            (free_fall - 0.5).abs() < 1.5 * dt * gravity.sqrt(),
+            "Gamma = {gravity}: quiet for {run} steps, {free_fall} free-fall times, not 0.5"
+        );
+    }
 }

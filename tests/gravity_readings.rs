@@ -191,7 +191,12 @@ fn steps_per_contact_sets_the_step_from_the_contact_time_at_every_gravity() {
     assert!(err.contains("numerics.steps_per_contact"), "{err}");
     c.numerics.dt = None;
     c.numerics.dt_scale = 0.5;
-    assert!(c.validate().is_err());
+    let err = c.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("numerics.steps_per_contact")
+            && err.contains("numerics.dt_scale both set the step"),
+        "{err}"
+    );
 }
 
 /// The clog and settle window as a time in units of `sqrt(d / (Gamma g))`:
@@ -207,15 +212,17 @@ fn a_window_in_free_fall_times_lasts_the_same_at_every_gravity() {
         c.validate().unwrap();
         let mut r = Replica::new(&c, 0, 1).unwrap();
         let mut longest = 0;
-        loop {
+        // The fill settles in about 13 free-fall times `sqrt(d / (Gamma g))`.
+        let limit = (50.0 / (gravity.sqrt() * c.dt())) as u64;
+        for _ in 0..limit {
             if let Phase::Settling { quiet, .. } = r.state.phase {
                 longest = longest.max(quiet);
             }
             if let Some(Event::Opened { .. }) = r.advance().unwrap() {
-                break;
+                return (longest + 1, c.window_steps(), c.dt());
             }
         }
-        (longest + 1, c.window_steps(), c.dt())
+        panic!("Gamma = {gravity}: the outlet did not open within {limit} steps")
     };
     for gravity in [0.25, 4.0] {
         let (quiet, window, dt) = quiet_steps_before_opening(gravity);

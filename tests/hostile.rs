@@ -871,7 +871,11 @@ fn the_analysis_of_an_absurd_but_exact_size_ends() {
 
 mod fuzz {
     use proptest::prelude::*;
+    use proptest::test_runner::TestRunner;
     use silo::config::Config;
+    use silo::series::protocol::{Event, ProtocolError, Replica};
+    use std::cell::RefCell;
+    use std::collections::BTreeMap;
 
     /// A TOML value of any type, weighted towards the troublesome ones;
     /// `names` are the strings some key accepts (any key may be given any).
@@ -904,51 +908,6 @@ mod fuzz {
             prop::sample::select(names).prop_map(|n| format!("\"{n}\"")),
         ]
     }
-
-    /// Every key of a configuration, by section (`every_key_of_the_configuration_is_fuzzed`
-    /// fails when the configuration has one this list lacks).
-    const KEYS: &[(&str, &str)] = &[
-        ("", "seed"),
-        ("", "avalanches"),
-        ("", "replicas"),
-        ("silo", "width"),
-        ("silo", "outlet"),
-        ("silo", "grains"),
-        ("silo", "base_spacing"),
-        ("silo", "fill_packing"),
-        ("silo", "reinjection_gap"),
-        ("silo", "relocate_below"),
-        ("silo", "outlet_convention"),
-        ("silo", "reinjection"),
-        ("silo", "reinjection_height"),
-        ("silo", "wall_friction"),
-        ("contact", "kn"),
-        ("contact", "kt"),
-        ("contact", "gamma_n"),
-        ("contact", "gamma_t"),
-        ("contact", "mu"),
-        ("contact", "damping"),
-        ("contact", "sliding_spring"),
-        ("contact", "clamp_normal"),
-        ("contact", "scaling"),
-        ("protocol", "gravity"),
-        ("protocol", "rest_energy_per_grain"),
-        ("protocol", "clog_window"),
-        ("protocol", "clog_window_time"),
-        ("protocol", "settle_max_tau"),
-        ("protocol", "avalanche_max_tau"),
-        ("protocol", "max_zero_run"),
-        ("protocol", "include_transient"),
-        ("protocol", "energy_every"),
-        ("protocol", "rest_energy"),
-        ("protocol", "removal"),
-        ("numerics", "dt"),
-        ("numerics", "dt_scale"),
-        ("numerics", "steps_per_contact"),
-        ("numerics", "schedule"),
-        ("numerics", "skin"),
-        ("numerics", "isa"),
-    ];
 
     /// `key = "?"` in its section.
     fn one_line(sec: &str, key: &str, value: &str) -> String {
@@ -985,7 +944,9 @@ mod fuzz {
             .collect()
     }
 
-    /// The keys of `Config::every_key()`, as `(section, key)`.
+    /// The keys the fuzz draws: those of `Config::every_key()`, as
+    /// `(section, key)` (`src/config.rs` pins that it lists every key the
+    /// parser knows, so that no key escapes the fuzz).
     fn every_key() -> Vec<(String, String)> {
         let mut out = vec![];
         for (k, v) in Config::every_key().as_table().expect("a table") {
@@ -995,38 +956,6 @@ mod fuzz {
             }
         }
         out
-    }
-
-    /// A future key is fuzzed only if it is listed: this fails when the
-    /// configuration has a key [`KEYS`] lacks (or [`KEYS`] one it has not).
-    #[test]
-    fn every_key_of_the_configuration_is_fuzzed() {
-        let keys = every_key();
-        assert!(keys.len() >= 30, "{keys:?}");
-        let missing: Vec<String> = keys
-            .iter()
-            .filter(|(s, k)| !KEYS.contains(&(s.as_str(), k.as_str())))
-            .map(|(s, k)| {
-                if s.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{s}.{k}")
-                }
-            })
-            .collect();
-        assert!(
-            missing.is_empty(),
-            "keys of Config::every_key() the fuzz does not draw (add them to KEYS in tests/hostile.rs): {missing:?}"
-        );
-        let unknown: Vec<String> = KEYS
-            .iter()
-            .filter(|&&(s, k)| !keys.iter().any(|(ks, kk)| ks == s && kk == k))
-            .map(|(s, k)| format!("{s}.{k}"))
-            .collect();
-        assert!(
-            unknown.is_empty(),
-            "KEYS in tests/hostile.rs lists keys the configuration does not have: {unknown:?}"
-        );
     }
 
     /// Every key whose value is a name has its names drawn: they are read
@@ -1078,19 +1007,24 @@ mod fuzz {
         }
     }
 
-    fn config_text() -> impl Strategy<Value = String> {
+    /// Configuration texts of 1 to `entries` keys, each given any value or,
+    /// half the time, one near its default (most of those accepted, so that
+    /// many configurations get as far as a run). `base` lines come after
+    /// the drawn ones; a drawn key replaces the base's line of that key.
+    fn config_text(
+        base: &'static [(&'static str, &'static str, &'static str)],
+        entries: usize,
+    ) -> impl Strategy<Value = String> {
+        let keys = every_key();
         let every = Config::every_key();
-        let names: Vec<Vec<String>> = KEYS.iter().map(|(s, k)| names_of(s, k)).collect();
+        let names: Vec<Vec<String>> = keys.iter().map(|(s, k)| names_of(s, k)).collect();
         let mut all: Vec<String> = names.iter().flatten().cloned().collect();
         all.sort();
         all.dedup();
-        // Each entry a key and a value: any value, or half the time one
-        // near the key's default (most of them accepted, so that many
-        // configurations get as far as a step).
-        let strategies: Vec<BoxedStrategy<String>> = KEYS
+        let strategies: Vec<BoxedStrategy<String>> = keys
             .iter()
             .zip(names)
-            .map(|(&(sec, key), names)| {
+            .map(|((sec, key), names)| {
                 let default = if sec.is_empty() {
                     every.get(key)
                 } else {
@@ -1103,100 +1037,256 @@ mod fuzz {
             })
             .collect();
         let entry =
-            (0..KEYS.len()).prop_flat_map(move |k| strategies[k].clone().prop_map(move |v| (k, v)));
-        prop::collection::vec(entry, 1..8).prop_map(|kv| {
-            let mut sections: std::collections::BTreeMap<&str, Vec<String>> = Default::default();
-            for (k, v) in kv {
-                let (sec, key) = KEYS[k];
+            (0..keys.len()).prop_flat_map(move |k| strategies[k].clone().prop_map(move |v| (k, v)));
+        prop::collection::vec(entry, 1..=entries).prop_map(move |kv| {
+            let mut sections: BTreeMap<&str, Vec<(&str, String)>> = BTreeMap::new();
+            let drawn = kv
+                .into_iter()
+                .map(|(k, v)| (keys[k].0.as_str(), keys[k].1.as_str(), v));
+            let base = base.iter().map(|&(sec, key, v)| (sec, key, v.to_string()));
+            for (sec, key, v) in drawn.chain(base) {
                 let lines = sections.entry(sec).or_default();
-                if !lines.iter().any(|l| l.starts_with(&format!("{key} ="))) {
-                    lines.push(format!("{key} = {v}"));
+                if !lines.iter().any(|(k, _)| *k == key) {
+                    lines.push((key, v));
                 }
             }
+            // The top level ("") sorts first, before any section header.
             let mut text = String::new();
             for (sec, lines) in sections {
                 if !sec.is_empty() {
                     text += &format!("[{sec}]\n");
                 }
-                text += &(lines.join("\n") + "\n");
+                for (key, v) in lines {
+                    text += &format!("{key} = {v}\n");
+                }
             }
             text
         })
     }
 
-    /// Configurations validation accepts that no run can finish (found by
-    /// the fuzz below, or of the same kind): each must be refused by
-    /// validation or settle, open its outlet and clog once.
+    /// A silo that clogs within a few hundred thousand steps: 30 grains in
+    /// a silo 6 wide, a quiet window of 2000 steps.
+    const TINY_SILO: &[(&str, &str, &str)] = &[
+        ("silo", "width", "6.0"),
+        ("silo", "grains", "30"),
+        ("silo", "outlet", "2.5"),
+        ("protocol", "clog_window", "2000"),
+    ];
+
+    /// Limits the fuzz found validation accepting that no run could get
+    /// past (or of the same kind): each is refused, naming its key; limits
+    /// that outlast the quiet window are accepted, and the run clogs.
     #[test]
-    fn what_validation_accepts_can_settle_and_clog() {
+    fn a_limit_shorter_than_the_quiet_window_is_refused_and_one_that_outlasts_it_clogs() {
         const SMALL: &str = "[silo]\nwidth = 8.0\ngrains = 60\n[protocol]\nclog_window = 3000\n";
-        let cases = [
-            // A settling limit below one step: refused at the first.
-            "[protocol]\nsettle_max_tau = 4.2771868038302884e-228\n".to_string(),
-            // A settling limit shorter than the quiet window (0.3 tau)
-            // that ends the settling.
-            format!("{SMALL}settle_max_tau = 0.2\n"),
-            // An avalanche limit shorter than the quiet window that ends
-            // an avalanche.
-            format!("{SMALL}avalanche_max_tau = 0.2\n"),
+        let refused = [
+            // A settling limit below one step.
+            (
+                "[protocol]\nsettle_max_tau = 4.2771868038302884e-228\n".to_string(),
+                "protocol.settle_max_tau",
+            ),
+            // Limits shorter than the quiet window (0.3 tau) that ends a
+            // settling or an avalanche.
+            (
+                format!("{SMALL}settle_max_tau = 0.2\n"),
+                "protocol.settle_max_tau",
+            ),
+            (
+                format!("{SMALL}avalanche_max_tau = 0.2\n"),
+                "protocol.avalanche_max_tau",
+            ),
         ];
-        let mut failures = vec![];
-        for text in &cases {
-            let cfg = Config::from_toml(text).unwrap();
-            if cfg.validate().is_err() {
-                continue;
-            }
-            let mut r = silo::series::protocol::Replica::new(&cfg.resolved(), 0, 1).unwrap();
-            let outcome = loop {
-                match r.advance() {
-                    Err(e) => break Err(e),
-                    Ok(Some(silo::series::protocol::Event::Avalanche(_))) => break Ok(()),
-                    Ok(_) => {}
-                }
-            };
-            if let Err(e) = outcome {
-                failures.push(format!("{text}-> {e}"));
+        for (text, key) in &refused {
+            let e = Config::from_toml(text)
+                .unwrap()
+                .validate()
+                .expect_err(text)
+                .to_string();
+            assert!(
+                e.contains(key) && e.contains("shorter than the quiet window"),
+                "{text}-> {e}"
+            );
+        }
+        let text = format!("{SMALL}settle_max_tau = 40.0\navalanche_max_tau = 40.0\n");
+        let cfg = Config::from_toml(&text).unwrap();
+        cfg.validate().unwrap();
+        let mut r = Replica::new(&cfg.resolved(), 0, 1).unwrap();
+        // The limits stop the run before this many steps (dt = 1e-4).
+        for _ in 0..1_000_000 {
+            if let Some(Event::Avalanche(_)) = r.advance().unwrap() {
+                return;
             }
         }
-        assert!(
-            failures.is_empty(),
-            "accepted by validation, refused by the run:\n{}",
-            failures.join("\n")
-        );
+        panic!("no clog in 100 tau:\n{text}");
     }
 
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
-        /// Parsing and validation never panic; whatever is accepted writes
-        /// its config.toml, and (if small enough to try) builds its
-        /// replica and runs a step without error: a configuration that
-        /// validation accepts and the run refuses is a validation bug.
-        #[test]
-        fn validation_never_panics_and_what_it_accepts_runs_a_step(text in config_text()) {
-            let Ok(cfg) = Config::from_toml(&text) else { return Ok(()) };
-            let Ok(_) = cfg.validate() else { return Ok(()) };
-            let resolved = cfg.resolved();
-            let written = resolved.to_toml();
-            prop_assert_eq!(Config::from_toml(&written).unwrap(), resolved.clone());
-            prop_assert!(resolved.validate().is_ok(), "the resolved configuration is refused:\n{}", written);
-            // Keep the step cheap: small silos only.
-            let m = cfg.memory_estimate();
-            if cfg.silo.grains > 5000 || m.fixed_grains > 100_000 || cfg.replicas > 4 || m.total() > 1 << 28 {
+    /// The steps a fuzzed run may take to its first clog: the tiny silo
+    /// clogs after 250 000 at its defaults (a fill, a settling, an
+    /// avalanche: about 0.3 s), and the fuzz moves most of that by less
+    /// than a factor 2.
+    const STEP_BUDGET: u64 = 500_000;
+
+    /// How the fuzzed configurations fared, counted so that a fuzz that
+    /// stops running them (every case refused, or too large) fails.
+    #[derive(Debug, Default)]
+    struct Tally {
+        /// Refused by the parser or by validation.
+        refused: u32,
+        /// Accepted, too large to run here.
+        large: u32,
+        /// Accepted and run: one step.
+        stepped: u32,
+        /// Accepted and run: to the first clog.
+        clogged: u32,
+        /// Accepted and run: still settling or flowing after [`STEP_BUDGET`] steps.
+        unfinished: u32,
+        /// Accepted and run: stopped by a limit the configuration sets
+        /// itself, or by a failure where validation warned.
+        stopped: u32,
+    }
+
+    /// Cases of a fuzz, failures saved beside this file as the `proptest!`
+    /// macro saves them.
+    fn runner(cases: u32) -> TestRunner {
+        TestRunner::new(ProptestConfig {
+            cases,
+            source_file: Some(file!()),
+            ..ProptestConfig::default()
+        })
+    }
+
+    /// Parsing and validation never panic; whatever is accepted writes a
+    /// `config.toml` that reads back to itself and validates. The accepted
+    /// configuration, resolved, and whether validation warned.
+    fn accepted(text: &str, t: &mut Tally) -> Result<Option<(Config, bool)>, TestCaseError> {
+        let Ok(cfg) = Config::from_toml(text) else {
+            t.refused += 1;
+            return Ok(None);
+        };
+        let Ok(warnings) = cfg.validate() else {
+            t.refused += 1;
+            return Ok(None);
+        };
+        let resolved = cfg.resolved();
+        let written = resolved.to_toml();
+        prop_assert_eq!(Config::from_toml(&written).unwrap(), resolved.clone());
+        prop_assert!(
+            resolved.validate().is_ok(),
+            "the resolved configuration is refused:\n{}",
+            written
+        );
+        Ok(Some((resolved, !warnings.is_empty())))
+    }
+
+    /// Whether one replica of `cfg` is cheap enough to build here.
+    fn small(cfg: &Config) -> bool {
+        let m = cfg.memory_estimate();
+        cfg.silo.grains <= 5000 && m.fixed_grains <= 100_000 && m.total() <= 1 << 28
+    }
+
+    /// Replica 0 of an accepted configuration (`text`); a refusal is a
+    /// validation bug.
+    fn replica(cfg: &Config, text: &str) -> Result<Replica, TestCaseError> {
+        Replica::new(cfg, 0, 1).map_err(|e| {
+            TestCaseError::fail(format!(
+                "validation accepts it but the replica cannot be built: {e}\n{text}"
+            ))
+        })
+    }
+
+    /// Runs an accepted configuration to its first clog, at most
+    /// [`STEP_BUDGET`] steps, and counts how it ended. A failure is a
+    /// validation bug unless the configuration's own limit
+    /// (`protocol.settle_max_tau`, `protocol.avalanche_max_tau`) stopped
+    /// it or validation warned.
+    fn run_to_first_clog(
+        cfg: &Config,
+        warned: bool,
+        text: &str,
+        t: &mut Tally,
+    ) -> Result<(), TestCaseError> {
+        let mut r = replica(cfg, text)?;
+        for _ in 0..STEP_BUDGET {
+            let e = match r.advance() {
+                Ok(Some(Event::Avalanche(_))) => {
+                    t.clogged += 1;
+                    return Ok(());
+                }
+                Ok(_) => continue,
+                Err(e) => e,
+            };
+            let own_limit = match e {
+                ProtocolError::NotSettled { .. } => cfg.protocol.settle_max_tau.is_some(),
+                ProtocolError::NoClog { .. } => cfg.protocol.avalanche_max_tau.is_some(),
+                _ => false,
+            };
+            if own_limit || warned {
+                t.stopped += 1;
                 return Ok(());
             }
-            let mut r = match silo::series::protocol::Replica::new(&resolved, 0, 1) {
-                Ok(r) => r,
-                Err(e) => {
-                    return Err(TestCaseError::fail(format!(
-                        "validation accepts it but the replica cannot be built: {e}\n{text}"
-                    )))
-                }
-            };
-            if let Err(e) = r.advance() {
-                return Err(TestCaseError::fail(format!(
-                    "validation accepts it but its first step fails: {e}\n{text}"
-                )));
-            }
+            return Err(TestCaseError::fail(format!(
+                "validation accepts it without a warning but the run fails at t = {:.3} tau: {e}\n{text}",
+                r.time()
+            )));
         }
+        t.unfinished += 1;
+        Ok(())
+    }
+
+    /// Any configuration: parsing and validation never panic, and whatever
+    /// is accepted writes its `config.toml` and, if small enough to try,
+    /// builds its replica and runs a step without error.
+    #[test]
+    fn validation_never_panics_and_what_it_accepts_runs_a_step() {
+        let tally = RefCell::new(Tally::default());
+        runner(1000)
+            .run(&config_text(&[], 7), |text| {
+                let t = &mut tally.borrow_mut();
+                let Some((cfg, _)) = accepted(&text, t)? else {
+                    return Ok(());
+                };
+                if !small(&cfg) {
+                    t.large += 1;
+                    return Ok(());
+                }
+                replica(&cfg, &text)?.advance().map_err(|e| {
+                    TestCaseError::fail(format!(
+                        "validation accepts it but its first step fails: {e}\n{text}"
+                    ))
+                })?;
+                t.stepped += 1;
+                Ok(())
+            })
+            .unwrap();
+        // About 120 of the 1000 get this far.
+        let t = tally.into_inner();
+        assert!(t.stepped >= 50, "too few configurations ran a step: {t:?}");
+    }
+
+    /// Configurations of a tiny silo, one to three keys drawn over it:
+    /// whatever validation accepts runs to its first clog, or without error
+    /// to [`STEP_BUDGET`] steps (see [`run_to_first_clog`]).
+    #[test]
+    fn what_validation_accepts_in_a_tiny_silo_runs_to_its_first_clog() {
+        let tally = RefCell::new(Tally::default());
+        runner(250)
+            .run(&config_text(TINY_SILO, 3), |text| {
+                let t = &mut tally.borrow_mut();
+                let Some((cfg, warned)) = accepted(&text, t)? else {
+                    return Ok(());
+                };
+                if !small(&cfg) || cfg.silo.grains > 200 {
+                    t.large += 1;
+                    return Ok(());
+                }
+                run_to_first_clog(&cfg, warned, &text, t)
+            })
+            .unwrap();
+        // About 45 of the 250 clog, 10 more are accepted.
+        let t = tally.into_inner();
+        assert!(
+            t.clogged >= 20,
+            "too few configurations ran to their first clog: {t:?}"
+        );
     }
 }

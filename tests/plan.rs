@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{silo, snapshot};
+use common::{output_within, silo, snapshot, WAIT};
 use silo::study::cost::{
     avalanches_needed, plan_cost, read_measured, CostModel, CostOptions, Targets,
 };
@@ -102,7 +102,7 @@ fn plan(cwd: &Path, args: &[&str]) -> (bool, String, String) {
     if !args.contains(&"--runs") {
         cmd.arg("--runs").arg(repo().join("runs"));
     }
-    let out = cmd.args(args).output().unwrap();
+    let out = output_within(cmd.args(args), WAIT, &format!("silo sweep --plan {args:?}"));
     let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
     (out.status.success(), text(&out.stdout), text(&out.stderr))
 }
@@ -185,12 +185,14 @@ fn a_plan_refuses_what_it_cannot_cost() {
         assert!(stderr.contains(why), "{extra:?}: {stderr}");
     }
     // The plan's flags need --plan.
-    let out = silo()
-        .args(["sweep", "--grid"])
-        .arg(repo().join("studies/paper.toml"))
-        .args(["--out", "x", "--target-error", "0.1"])
-        .output()
-        .unwrap();
+    let out = output_within(
+        silo()
+            .args(["sweep", "--grid"])
+            .arg(repo().join("studies/paper.toml"))
+            .args(["--out", "x", "--target-error", "0.1"]),
+        WAIT,
+        "silo sweep --target-error without --plan",
+    );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--plan"));
 }

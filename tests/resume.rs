@@ -5,8 +5,8 @@
 mod common;
 
 use common::{
-    assert_same_avalanches, finish, finish_within, kill_run_when, run_args, silo, tiny_config,
-    wait_within, WAIT,
+    assert_same_avalanches, finish, finish_within, kill_run_when, output_within, run_args, silo,
+    tiny_config, wait_within, WAIT,
 };
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -134,11 +134,12 @@ fn sigterm_checkpoints_and_says_how_to_resume() {
     } = beside_reference("terminated");
     let child = spawn(&run_args(&cfg, &run, &[]));
     std::thread::sleep(Duration::from_millis(400));
-    let status = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
+    let kill = output_within(
+        Command::new("kill").args(["-TERM", &child.id().to_string()]),
+        WAIT,
+        "kill -TERM",
+    );
+    assert!(kill.status.success());
     let out = finish_within(child, WAIT, "the run after SIGTERM");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");

@@ -909,12 +909,14 @@ fn analyze_partial_reads_a_running_series_so_far_and_marks_it_interim() {
     let first_size: f64 = lines[2].split(',').nth(2).unwrap().parse().unwrap();
 
     let analyze = |partial: bool| {
-        let out = common::silo()
-            .args(["analyze", "--no-figures"])
-            .arg(&dir)
-            .args(partial.then_some("--partial"))
-            .output()
-            .unwrap();
+        let out = common::output_within(
+            common::silo()
+                .args(["analyze", "--no-figures"])
+                .arg(&dir)
+                .args(partial.then_some("--partial")),
+            common::WAIT,
+            "silo analyze",
+        );
         let stdout = String::from_utf8_lossy(&out.stdout).to_string();
         assert!(
             out.status.success(),

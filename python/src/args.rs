@@ -1,115 +1,209 @@
-//! The flags of each command, parsed by clap as the `silo` binary parses
-//! them: the Python layer turns its keyword arguments into `--flag=value`
-//! strings, so a bad value gets the CLI's own message. The configuration
-//! flags are the CLI's own type ([`Overrides`], [`PlanArgs`]), and so are
-//! `silo analyze`'s ([`AnalyzeArgs`] wraps them); the others
-//! mirror `src/cli/*.rs` (names, types, defaults and value names, which
-//! appear in the messages); the checks the CLI makes on them are its own
-//! (`silo::cli::checks`); `python/tests/test_errors.py` compares the
-//! messages against the binary.
+//! Python's keyword arguments made into the flags of a `silo` command and
+//! parsed by the CLI's own clap types (`silo::cli::run::RunArgs`, ...), so
+//! that names, types and defaults are the CLI's and nothing is listed here.
+//! An argument left `None` gives no flag: the CLI's default holds. A value
+//! clap refuses is named as the user passed it (`avalanches=-5`), with the
+//! rule it breaks.
 
-use anyhow::Result;
-use clap::Parser;
+use anyhow::anyhow;
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{ArgAction, Args, Command, FromArgMatches};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyString};
 use silo::cli::Overrides;
-use silo::study::{number_list, PlanArgs};
-use std::path::PathBuf;
+use silo::config::{Config, ConfigError};
+use std::any::TypeId;
 
-/// `silo run`'s flags (`src/cli/run.rs`), less `--quiet` (the Python
-/// layer draws the progress itself).
-#[derive(Parser, Debug)]
-#[command(name = "silo run", no_binary_name = true)]
-pub struct RunArgs {
-    #[command(flatten)]
-    pub overrides: Overrides,
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    #[arg(long)]
-    pub overwrite: bool,
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub vtk_every: Option<u64>,
-    #[arg(long)]
-    pub snapshots: bool,
-    #[arg(long, value_name = "DIR")]
-    pub resume: Option<PathBuf>,
-    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
-    pub checkpoint_every: f64,
-    #[arg(long, value_name = "SECONDS")]
-    pub stall_after: Option<f64>,
+/// The keyword arguments of a call, by name, in order.
+pub type Keywords<'py> = Vec<(String, Bound<'py, PyAny>)>;
+
+/// One argument given: its flag and how the user wrote it.
+struct Given {
+    /// The flag's long name (`checkpoint-every`), or a positional's id.
+    long: String,
+    /// `name=repr(value)`, as the user passed it.
+    shown: String,
+    /// The text handed to clap.
+    text: String,
 }
 
-/// `silo sweep`'s flags for a sweep run here (`src/cli/sweep.rs`), less
-/// `--quiet` and the SLURM ones.
-#[derive(Parser, Debug)]
-#[command(name = "silo sweep", no_binary_name = true)]
-pub struct SweepArgs {
-    #[command(flatten)]
-    pub plan: PlanArgs,
-    #[arg(long, required = true)]
-    pub out: Option<PathBuf>,
-    #[arg(long, default_value_t = 0)]
-    pub jobs: usize,
-    #[arg(long)]
-    pub in_plan_order: bool,
-    #[arg(long, value_name = "VARIANT|SERIES|POINT")]
-    pub start_first: Vec<String>,
-    #[arg(long, value_name = "SECONDS")]
-    pub stall_after: Option<f64>,
+/// Parse the keyword arguments `kw` as the flags of `T`. Errors are
+/// `ValueError`s (bad input), or a `TypeError` for a name the command
+/// does not know (a bug of the package).
+pub fn parse<T: Args + FromArgMatches>(kw: &Keywords<'_>) -> PyResult<T> {
+    let mut cmd = T::augment_args(Command::new("silo").no_binary_name(true));
+    // Built, so that its arguments are complete (their number of values,
+    // their rendering in messages).
+    cmd.build();
+    let (mut argv, mut positional, mut given) = (vec![], vec![], vec![]);
+    for (name, v) in kw {
+        if v.is_none() {
+            continue;
+        }
+        let long = name.replace('_', "-");
+        let Some(arg) = cmd
+            .get_arguments()
+            .find(|a| a.get_long() == Some(&long) || (a.is_positional() && a.get_id() == name))
+        else {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "unexpected argument {name}"
+            )));
+        };
+        let shown = format!("{name}={}", v.repr()?);
+        let is_list = arg.get_value_parser().type_id() == TypeId::of::<Vec<f64>>();
+        let text = match arg.get_action() {
+            ArgAction::SetTrue | ArgAction::SetFalse => {
+                if v.is_truthy()? {
+                    argv.push(format!("--{long}"));
+                }
+                continue;
+            }
+            ArgAction::Append => {
+                for item in items(v)? {
+                    argv.push(format!("--{long}={}", text(&item)?));
+                }
+                continue;
+            }
+            _ if is_list => {
+                let items = items(v)?;
+                if items.is_empty() {
+                    return Err(crate::value_error(anyhow!(
+                        "invalid {shown}: at least one value is needed"
+                    )));
+                }
+                let texts: Vec<String> = items.iter().map(text).collect::<PyResult<_>>()?;
+                texts.join(",")
+            }
+            _ => text(v)?,
+        };
+        if arg.is_positional() {
+            positional.push(text.clone());
+        } else {
+            argv.push(format!("--{long}={text}"));
+        }
+        given.push(Given { long, shown, text });
+    }
+    // Positional values last, after `--`, so that one starting with `-`
+    // is not read as a flag.
+    if !positional.is_empty() {
+        argv.push("--".into());
+        argv.extend(positional);
+    }
+    let refused = |e: clap::Error| crate::value_error(refusal(&cmd, &e, &given));
+    let m = cmd.clone().try_get_matches_from(&argv).map_err(refused)?;
+    T::from_arg_matches(&m).map_err(refused)
 }
 
-/// `silo analyze`'s flags (`src/cli/analyze.rs`).
-#[derive(Parser, Debug)]
-#[command(name = "silo analyze", no_binary_name = true)]
-pub struct AnalyzeArgs {
-    #[command(flatten)]
-    pub cli: silo::cli::analyze::AnalyzeArgs,
+/// The items of a list argument: a string is one item (`"3,x"`), so is a
+/// value that is not iterable.
+fn items<'py>(v: &Bound<'py, PyAny>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    if v.is_instance_of::<PyString>() {
+        return Ok(vec![v.clone()]);
+    }
+    match v.try_iter() {
+        Ok(it) => it.collect(),
+        Err(_) => Ok(vec![v.clone()]),
+    }
 }
 
-/// `silo snapshot`'s flags (`src/cli/snapshot.rs`).
-#[derive(Parser, Debug)]
-#[command(name = "silo snapshot", no_binary_name = true)]
-pub struct SnapshotArgs {
-    #[arg(long, value_parser = number_list, default_value = "2.5,4.5")]
-    pub outlets: std::vec::Vec<f64>,
-    #[arg(long, default_value_t = 1.0)]
-    pub gravity: f64,
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    #[arg(long, default_value = "fig1_clogged_silos")]
-    pub out: PathBuf,
-    #[arg(long, default_value_t = 1600)]
-    pub width_px: u32,
-    #[arg(long, default_value_t = 1300)]
-    pub height_px: u32,
-    #[arg(long)]
-    pub linear: bool,
+/// A value as a flag takes it: a string as it is, a path by its
+/// `os.fspath`, a bool as TOML writes it, anything else by `str()`.
+fn text(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(s.to_string());
+    }
+    if let Ok(b) = v.cast::<PyBool>() {
+        return Ok(b.is_true().to_string());
+    }
+    if v.hasattr("__fspath__")? {
+        let p = v.py().import("os")?.call_method1("fspath", (v,))?;
+        return p.str().map(|s| s.to_string());
+    }
+    v.str().map(|s| s.to_string())
 }
 
-/// Parse `argv` (no program name) with `T`; the error is clap's first
-/// line without its `error: ` prefix, as the CLI prints it.
-pub fn parse<T: Parser>(argv: &[String]) -> Result<T> {
-    T::try_parse_from(argv).map_err(|e| {
+/// clap's refusal of an argument, in the words the user passed it.
+fn refusal(cmd: &Command, e: &clap::Error, given: &[Given]) -> anyhow::Error {
+    let first_line = || {
         let text = e.to_string();
-        let line = text.lines().next().unwrap_or_default();
-        anyhow::anyhow!("{}", line.strip_prefix("error: ").unwrap_or(line))
-    })
+        let line = text.lines().next().unwrap_or_default().to_string();
+        anyhow!("{}", line.strip_prefix("error: ").unwrap_or(&line))
+    };
+    let Some(ContextValue::String(rendered)) = e.get(ContextKind::InvalidArg) else {
+        return first_line();
+    };
+    let Some(arg) = cmd.get_arguments().find(|a| a.to_string() == *rendered) else {
+        return first_line();
+    };
+    let Some(g) = given
+        .iter()
+        .find(|g| arg.get_long() == Some(&g.long) || arg.get_id() == g.long.as_str())
+    else {
+        return first_line();
+    };
+    let rule = match (e.kind(), e.get(ContextKind::ValidValue)) {
+        (ErrorKind::InvalidValue, Some(ContextValue::Strings(valid))) => {
+            format!("must be one of {}", valid.join(", "))
+        }
+        (ErrorKind::ValueValidation, _) => rule(arg, g, e),
+        _ => return first_line(),
+    };
+    anyhow!("invalid {}: {rule}", g.shown)
 }
 
-// The checks of `src/cli/checks.rs`, the CLI's own.
-pub use silo::cli::checks::{
-    check_panels, check_parent, check_px, check_stall_after, check_threads,
-};
+/// The rule a value broke, by the argument's type: for a flag that sets a
+/// configuration key, the key's own range where the value is a whole
+/// number beyond the flag's type (`avalanches=-5`: at least one
+/// avalanche).
+fn rule(arg: &clap::Arg, g: &Given, e: &clap::Error) -> String {
+    let parser = arg.get_value_parser().type_id();
+    let clap_reason = || {
+        std::error::Error::source(e)
+            .map(|s| s.to_string())
+            .unwrap_or_else(|| e.kind().to_string())
+    };
+    let whole = |max: u128| -> String {
+        let fits = g.text.parse::<u128>().is_ok_and(|v| v <= max);
+        if fits {
+            // The value has the type: a range of the flag refused it.
+            return clap_reason();
+        }
+        if let Some(why) = key_rule(&g.long, &g.text, max) {
+            return why;
+        }
+        format!("must be a whole number from 0 to {max}")
+    };
+    if parser == TypeId::of::<u64>() {
+        whole(u64::MAX.into())
+    } else if parser == TypeId::of::<u32>() {
+        whole(u32::MAX.into())
+    } else if parser == TypeId::of::<usize>() {
+        whole(usize::MAX as u128)
+    } else if parser == TypeId::of::<f64>() {
+        "must be a number".into()
+    } else if parser == TypeId::of::<Vec<f64>>() {
+        "must be numbers, comma-separated".into()
+    } else {
+        clap_reason()
+    }
+}
 
-/// `silo run`'s check of `--checkpoint-every` (`src/cli/run.rs`), in its words.
-pub fn check_checkpoint_every(v: f64) -> Result<()> {
-    anyhow::ensure!(
-        v > 0.0 && v.is_finite(),
-        "invalid --checkpoint-every {v}: must be a number of seconds > 0"
-    );
-    Ok(())
+/// For the configuration flag `--long` given the whole number `text` that
+/// its type cannot hold: the refusal of the nearest value it can hold
+/// (below 0: 0; above `max`: `max`) by the configuration's check of its
+/// key, when that refuses it too.
+fn key_rule(long: &str, text: &str, max: u128) -> Option<String> {
+    let key = Overrides::key(long)?;
+    let v: i128 = text.trim().parse().ok()?;
+    let nearest = if v < 0 { 0 } else { max };
+    let cmd = Overrides::augment_args(Command::new("silo").no_binary_name(true));
+    let m = cmd
+        .try_get_matches_from([format!("--{long}={nearest}")])
+        .ok()?;
+    let mut cfg = Config::default();
+    Overrides::from_arg_matches(&m).ok()?.apply(&mut cfg);
+    match cfg.validate() {
+        Err(ConfigError::Invalid { key: k, why, .. }) if k == key => Some(why),
+        _ => None,
+    }
 }

@@ -1,14 +1,15 @@
 //! `silo._native`, the Rust half of the Python package `silo`: each
-//! function takes the CLI's flags as `--flag=value` strings (parsed with
-//! clap as the binary parses them, so bad input gets the binary's message)
-//! and dotted configuration keys, and calls the library functions the
-//! `silo` binary calls, so that results are the same bytes. It holds no
-//! physics. Long work runs on a thread of its own while the GIL is
-//! released (`watch`); Ctrl-C checkpoints and raises `KeyboardInterrupt`.
+//! function takes the Python call's keyword arguments as `(name, value)`
+//! pairs, parses them as the flags of the CLI's own clap types (`args`:
+//! `None` gives the CLI's default) and dotted configuration keys, and calls
+//! the library functions the `silo` binary calls (`silo::cli::run`, ...),
+//! so that results are the same bytes. It holds no physics and no copy of
+//! a CLI step. Long work runs on a thread of its own while the GIL is
+//! released (`watch`); Ctrl-C stops it and raises `KeyboardInterrupt`.
 //!
 //! Errors: bad input (anything refused before work starts) is a
-//! `ValueError`, a failure while running a `RuntimeError`, both with the
-//! CLI's message.
+//! `ValueError` naming the argument as the user passed it, a failure while
+//! running a `RuntimeError`.
 
 mod args;
 mod keys;
@@ -57,13 +58,14 @@ fn keys_of(keys: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<Vec<keys::Key>> {
         .collect()
 }
 
-/// Run one series as `silo run ARGV` would, with the dotted `keys` set on
-/// the configuration before the flags; returns its folder.
+/// Run one series as `silo run` would with the arguments `args`, with the
+/// dotted `keys` set on the configuration before the flags; returns its
+/// folder.
 #[pyfunction]
-#[pyo3(name = "run", signature = (argv, keys, progress=None, warn=None, native_bar=false))]
+#[pyo3(name = "run", signature = (args, keys, progress=None, warn=None, native_bar=false))]
 fn py_run(
     py: Python<'_>,
-    argv: Vec<String>,
+    args: args::Keywords<'_>,
     keys: Vec<(String, Bound<'_, PyAny>)>,
     progress: Option<Bound<'_, PyAny>>,
     warn: Option<Bound<'_, PyAny>>,
@@ -72,7 +74,7 @@ fn py_run(
     let keys = keys_of(keys)?;
     run::run(
         py,
-        &argv,
+        &args,
         &keys,
         progress.as_ref(),
         warn.as_ref(),
@@ -80,25 +82,25 @@ fn py_run(
     )
 }
 
-/// The resolved configuration `silo run ARGV` (with `keys`) would use, as
-/// TOML text, and its warnings; nothing is written.
+/// The resolved configuration `silo run` (with `keys`) would use with the
+/// arguments `args`, as TOML text, and its warnings; nothing is written.
 #[pyfunction]
 fn configuration(
-    argv: Vec<String>,
+    args: args::Keywords<'_>,
     keys: Vec<(String, Bound<'_, PyAny>)>,
 ) -> PyResult<(String, Vec<String>)> {
     let keys = keys_of(keys)?;
-    let (cfg, warnings) = run::configuration(&argv, &keys).map_err(value_error)?;
+    let (cfg, warnings) = run::configuration(&args, &keys)?;
     Ok((cfg.to_toml(), warnings))
 }
 
-/// Run a sweep as `silo sweep ARGV` would, with `keys` set on its base;
-/// returns its report as JSON text.
+/// Run a sweep as `silo sweep` would with the arguments `args`, with
+/// `keys` set on its base; returns its report as JSON text.
 #[pyfunction]
-#[pyo3(name = "sweep", signature = (argv, keys, progress=None, warn=None, native_bar=false))]
+#[pyo3(name = "sweep", signature = (args, keys, progress=None, warn=None, native_bar=false))]
 fn py_sweep(
     py: Python<'_>,
-    argv: Vec<String>,
+    args: args::Keywords<'_>,
     keys: Vec<(String, Bound<'_, PyAny>)>,
     progress: Option<Bound<'_, PyAny>>,
     warn: Option<Bound<'_, PyAny>>,
@@ -107,7 +109,7 @@ fn py_sweep(
     let keys = keys_of(keys)?;
     sweep::sweep(
         py,
-        &argv,
+        &args,
         &keys,
         progress.as_ref(),
         warn.as_ref(),
@@ -115,25 +117,26 @@ fn py_sweep(
     )
 }
 
-/// Analyse as `silo analyze ARGV` would; returns the report as JSON text
-/// and the terminal table.
+/// Analyse as `silo analyze` would with the arguments `args`; returns the
+/// report as JSON text and the terminal table.
 #[pyfunction]
-fn analyze(py: Python<'_>, argv: Vec<String>) -> PyResult<(String, String)> {
-    pictures::analyze(py, &argv)
+fn analyze(py: Python<'_>, args: args::Keywords<'_>) -> PyResult<(String, String)> {
+    pictures::analyze(py, &args)
 }
 
-/// Snapshots as `silo snapshot ARGV` would (with `keys` on the base
-/// configuration); returns the PNG's and the SVG's paths.
+/// Snapshots as `silo snapshot` would with the arguments `args` (with
+/// `keys` on the base configuration); returns the PNG's and the SVG's
+/// paths.
 #[pyfunction]
-#[pyo3(signature = (argv, keys, warn=None))]
+#[pyo3(signature = (args, keys, warn=None))]
 fn snapshot(
     py: Python<'_>,
-    argv: Vec<String>,
+    args: args::Keywords<'_>,
     keys: Vec<(String, Bound<'_, PyAny>)>,
     warn: Option<Bound<'_, PyAny>>,
 ) -> PyResult<(String, String)> {
     let keys = keys_of(keys)?;
-    pictures::snapshot(py, &argv, &keys, warn.as_ref())
+    pictures::snapshot(py, &args, &keys, warn.as_ref())
 }
 
 /// The terminal table of a `summary.json` (its text), as `silo run`

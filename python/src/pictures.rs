@@ -1,75 +1,49 @@
-//! `silo.analyze` (`src/cli/analyze.rs`) and `silo.snapshot`
-//! (`src/cli/snapshot.rs`).
+//! `silo.analyze` (`silo::cli::analyze`) and `silo.snapshot`
+//! (`silo::cli::snapshot`: its panels, checks and pictures), on a thread of
+//! their own so that Ctrl-C stops them.
 
-use crate::args::{check_panels, check_parent, check_px, parse, AnalyzeArgs, SnapshotArgs};
-use crate::keys::{self, Key};
+use crate::args::{parse, Keywords};
+use crate::keys::Key;
 use crate::watch::watched;
 use crate::{call_warn, interrupted, runtime_error, value_error};
 use anyhow::Result;
 use pyo3::prelude::*;
-use silo::cli::Overrides;
-use silo::config::Config;
-use silo::series::protocol::{Event, Replica};
-use silo_render::{Frame, RenderOptions};
-use std::sync::atomic::{AtomicBool, Ordering};
+use silo::cli::analyze::AnalyzeArgs;
+use silo::cli::checks::Spelling;
+use silo::cli::snapshot::{self as cli, SnapshotArgs};
+use std::sync::atomic::AtomicBool;
 
-/// Analyse the folder as `silo analyze` does, with the GIL released.
-/// Returns `analysis.json`'s report as JSON text and the terminal table.
-pub fn analyze(py: Python<'_>, argv: &[String]) -> PyResult<(String, String)> {
-    let a = parse::<AnalyzeArgs>(argv).map_err(value_error)?.cli;
+/// Analyse the folder as `silo analyze` does. Returns `analysis.json`'s
+/// report as JSON text and the terminal table. Ctrl-C stops it between
+/// two of its steps.
+pub fn analyze(py: Python<'_>, kw: &Keywords<'_>) -> PyResult<(String, String)> {
+    let a: AnalyzeArgs = parse(kw)?;
     let opts = a.options();
-    let report = py
-        .detach(|| silo_analysis::analyze(&a.dir, &opts))
+    let stop = AtomicBool::new(false);
+    let w = watched(
+        py,
+        &stop,
+        || Ok(()),
+        || silo_analysis::analyze_until(&a.path, &opts, &stop),
+    );
+    let folder = a.path.join("analysis");
+    let report = w
+        .outcome(py, |result| match result {
+            Ok(_) => format!(
+                "interrupted, but the analysis had finished: results in {}",
+                folder.display()
+            ),
+            Err(e) => match e.downcast_ref::<silo_analysis::Interrupted>() {
+                Some(i) if i.written => format!(
+                    "interrupted: {} holds part of this analysis (each file whole, the others an earlier analysis' or absent); silo.analyze again writes it all",
+                    folder.display()
+                ),
+                _ => "interrupted: nothing written".into(),
+            },
+        })?
         .map_err(value_error)?;
     let json = serde_json::to_string(&report).map_err(|e| runtime_error(e.into()))?;
     Ok((json, report.summary_table()))
-}
-
-/// The configurations of a snapshot's panels, checked as `silo snapshot`
-/// checks them, with their warnings.
-fn panels(a: &SnapshotArgs, keys: &[Key]) -> Result<(Vec<Config>, Vec<String>)> {
-    let mut base = match &a.config {
-        Some(p) => Config::from_file(p)?,
-        None => Config::default(),
-    };
-    if !keys.is_empty() {
-        base = keys::apply(&base, keys)?;
-    }
-    check_px(a.width_px, a.height_px)?;
-    check_panels("--outlets", a.outlets.len())?;
-    check_parent("--out", &a.out)?;
-    let (mut cfgs, mut warnings) = (vec![], vec![]);
-    for &d in &a.outlets {
-        let mut c = base.clone();
-        Overrides {
-            outlet: Some(d),
-            gravity: Some(a.gravity),
-            seed: Some(a.seed),
-            ..Overrides::default()
-        }
-        .apply(&mut c);
-        warnings.extend(c.validate()?);
-        cfgs.push(c);
-    }
-    Ok((cfgs, warnings))
-}
-
-/// `pictures::first_clog`, stopping when `interrupt` is raised: the
-/// replica of `cfg` run to its first clog, that moment's frame.
-fn first_clog(cfg: &Config, interrupt: &AtomicBool) -> Result<Option<Frame>> {
-    let mut r = Replica::new(cfg, 0, u64::MAX)?;
-    r.keep_clogs = true;
-    let mut steps = 0u64;
-    loop {
-        if let Some(Event::Avalanche(_)) = r.advance()? {
-            let c = r.last_clog.take().expect("kept at the clog");
-            return Ok(Some(silo::pictures::frame_at_clog(&r, &c)));
-        }
-        steps += 1;
-        if steps.is_multiple_of(1000) && interrupt.load(Ordering::Relaxed) {
-            return Ok(None);
-        }
-    }
 }
 
 /// Snapshots of clogged silos side by side, as `silo snapshot` writes
@@ -77,35 +51,28 @@ fn first_clog(cfg: &Config, interrupt: &AtomicBool) -> Result<Option<Frame>> {
 /// SVG's paths.
 pub fn snapshot(
     py: Python<'_>,
-    argv: &[String],
+    kw: &Keywords<'_>,
     keys: &[Key],
     warn: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, String)> {
-    let a: SnapshotArgs = parse(argv).map_err(value_error)?;
-    let (cfgs, warnings) = panels(&a, keys).map_err(value_error)?;
+    let mut a: SnapshotArgs = parse(kw)?;
+    a.spelling = Spelling::Keyword;
+    let (cfgs, warnings) = cli::panels(&a, keys).map_err(value_error)?;
     call_warn(warn, &warnings)?;
-    let interrupt = AtomicBool::new(false);
+    let stop = AtomicBool::new(false);
     let w = watched(
         py,
-        &interrupt,
+        &stop,
         || Ok(()),
         || -> Result<Option<_>> {
             let mut frames = vec![];
             for c in &cfgs {
-                match first_clog(c, &interrupt)? {
+                match silo::pictures::first_clog(c, &stop)? {
                     Some(f) => frames.push(f),
                     None => return Ok(None),
                 }
             }
-            let mut opts = if a.linear {
-                RenderOptions::sized(a.width_px, a.height_px)
-            } else {
-                RenderOptions::clogged(a.width_px, a.height_px)
-            };
-            opts.title = Some("Clogged silos: the blocking arch in red".into());
-            let (png, svg) = silo::pictures::write_snapshot(&frames, &opts, &a.out)?;
-            silo::pictures::write_frames_json(&frames, &a.out.with_extension("json"))?;
-            Ok(Some((png, svg)))
+            cli::write(&a, &frames).map(Some)
         },
     );
     let result = w.outcome(py, |_| "interrupted: no snapshot written".into())?;

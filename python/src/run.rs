@@ -1,56 +1,31 @@
-//! `silo.run`: `silo run` step for step (`src/cli/run.rs`): the
-//! configuration (file or defaults, then the dotted keys, then the flags),
-//! its validation and the flags' checks before anything is written, the
-//! folder, then `series::run_series_with` with the same outputs.
+//! `silo.run` and `silo.configuration`: `silo run`'s steps
+//! (`silo::cli::run`: the plan, the folder, the options and the picture
+//! outputs), with the dotted keys and Python's progress and Ctrl-C.
 
-use crate::args::{check_checkpoint_every, check_stall_after, check_threads, parse, RunArgs};
-use crate::keys::{self, Key};
+use crate::args::{parse, Keywords};
+use crate::keys::Key;
 use crate::watch::watched;
 use crate::{call_warn, runtime_error, value_error};
-use anyhow::{Context, Result};
 use pyo3::prelude::*;
+use silo::cli::checks::Spelling;
+use silo::cli::run::{self as cli, Planned, RunArgs};
 use silo::config::Config;
-use silo::series::{self, RunOptions};
-use std::path::{Path, PathBuf};
+use silo::series;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
-/// The configuration of a new run: the file's (or the defaults), with the
-/// dotted keys, then the flags applied; and its folder.
-pub fn fresh(args: &RunArgs, keys: &[Key]) -> Result<(Config, PathBuf)> {
-    let mut cfg = match &args.config {
-        Some(p) => Config::from_file(p)?,
-        None => Config::default(),
-    };
-    if !keys.is_empty() {
-        cfg = keys::apply(&cfg, keys)?;
-    }
-    args.overrides.apply(&mut cfg);
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| series::fresh_run_dir(&cfg));
-    Ok((cfg, out))
-}
-
-/// The configuration and folder of a resumed run: its own `config.toml`;
-/// any parameter given with `resume` is refused.
-fn resumed(args: &RunArgs, keys: &[Key], dir: &Path) -> Result<(Config, PathBuf)> {
-    let with_parameters =
-        args.overrides.any() || args.config.is_some() || args.out.is_some() || !keys.is_empty();
-    let cfg = silo::cli::checks::resume_config(dir, with_parameters)?;
-    Ok((cfg, dir.to_path_buf()))
+/// The arguments of `silo.run`, parsed as `silo run`'s flags.
+fn args(kw: &Keywords<'_>) -> PyResult<RunArgs> {
+    let mut args: RunArgs = parse(kw)?;
+    args.spelling = Spelling::Keyword;
+    Ok(args)
 }
 
 /// The configuration a run would use and its warnings, writing nothing.
-pub fn configuration(argv: &[String], keys: &[Key]) -> Result<(Config, Vec<String>)> {
-    let args: RunArgs = parse(argv)?;
-    let (cfg, _) = match &args.resume {
-        Some(dir) => resumed(&args, keys, dir)?,
-        None => fresh(&args, keys)?,
-    };
-    let warnings = cfg.validate()?;
-    Ok((cfg.resolved(), warnings))
+pub fn configuration(kw: &Keywords<'_>, keys: &[Key]) -> PyResult<(Config, Vec<String>)> {
+    let p = cli::plan(&args(kw)?, keys).map_err(value_error)?;
+    Ok((p.cfg.resolved(), p.warnings))
 }
 
 /// Avalanches that count already recorded in the checkpoints of `out`.
@@ -68,41 +43,27 @@ fn checkpointed(out: &Path, cfg: &Config) -> u64 {
         .sum()
 }
 
-/// Run a series as `silo run` with the flags `argv` would, plus `keys`.
-/// `progress(done, total)` is called on this thread whenever an avalanche
-/// is counted; `warn(message)` for each warning of the configuration.
-/// Returns the folder.
+/// Run a series as `silo run` would with the keyword arguments `kw`, plus
+/// `keys`. `progress(done, total)` is called on this thread whenever an
+/// avalanche is counted; `warn(message)` for each warning of the
+/// configuration. Returns the folder.
 pub fn run(
     py: Python<'_>,
-    argv: &[String],
+    kw: &Keywords<'_>,
     keys: &[Key],
     progress: Option<&Bound<'_, PyAny>>,
     warn: Option<&Bound<'_, PyAny>>,
     native_bar: bool,
 ) -> PyResult<String> {
-    let args: RunArgs = parse(argv).map_err(value_error)?;
-    let (cfg, out) = match &args.resume {
-        Some(dir) => resumed(&args, keys, dir),
-        None => fresh(&args, keys),
-    }
-    .map_err(value_error)?;
-    let warnings = cfg.validate().map_err(|e| value_error(e.into()))?;
+    let args = args(kw)?;
+    let Planned { cfg, out, warnings } = cli::plan(&args, keys).map_err(value_error)?;
     call_warn(warn, &warnings)?;
-    prepare(&args, &out).map_err(value_error)?;
+    cli::prepare(&args, &out).map_err(value_error)?;
 
     let interrupt = Arc::new(AtomicBool::new(false));
-    let opts = RunOptions {
-        progress: native_bar,
-        threads: args.threads,
-        resume: args.resume.is_some(),
-        checkpoint_every_s: args.checkpoint_every,
-        interrupt: Some(Arc::clone(&interrupt)),
-        stall_after_s: args.stall_after,
-    };
-    let vtk = args.vtk_every.map(silo::pictures::VtkFrames::every);
-    let snapshots = args.snapshots.then(silo::pictures::ClogSnapshots::maker);
-    let pictures: Vec<&series::outputs::MakeOutput> =
-        vtk.iter().chain(&snapshots).map(|m| &**m).collect();
+    let opts = cli::options(&args, native_bar, Arc::clone(&interrupt));
+    let pictures = cli::pictures(&args);
+    let pictures: Vec<&series::outputs::MakeOutput> = pictures.iter().map(|m| &**m).collect();
 
     let total = cfg.avalanches;
     let counted = AtomicU64::new(if opts.resume {
@@ -148,26 +109,4 @@ pub fn run(
         }
         Err(e) => Err(runtime_error(e)),
     }
-}
-
-/// The checks of the flags that are not configuration keys, then the
-/// folder made ready, as `silo run` does them.
-fn prepare(args: &RunArgs, out: &Path) -> Result<()> {
-    check_checkpoint_every(args.checkpoint_every)?;
-    check_stall_after(args.stall_after)?;
-    check_threads("--threads", args.threads)?;
-    if let Some(dir) = &args.resume {
-        if series::has_results(dir) {
-            anyhow::bail!(
-                "{} holds a finished series (summary.json exists): nothing to resume",
-                dir.display()
-            );
-        }
-    } else {
-        if args.out.is_none() {
-            std::fs::create_dir_all("runs").context("cannot create ./runs")?;
-        }
-        series::prepare_out_dir(out, args.overwrite)?;
-    }
-    Ok(())
 }

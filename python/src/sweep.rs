@@ -1,63 +1,44 @@
-//! `silo.sweep`: `silo sweep` run here (`src/cli/sweep.rs`): the plan from
-//! the grid file and the flags (plus dotted keys on its base), its checks
-//! and validation, then `study::run_sweep`.
+//! `silo.sweep`: `silo sweep` run here (`silo::cli::sweep`: the grid and
+//! its checks, the options), with the dotted keys on its base, then
+//! `study::run_sweep`.
 
-use crate::args::{check_stall_after, check_threads, parse, SweepArgs};
-use crate::keys::{self, Key, PER_SERIES_KEYS};
+use crate::args::{parse, Keywords};
+use crate::keys::Key;
 use crate::watch::watched;
 use crate::{call_warn, runtime_error, value_error};
-use anyhow::{bail, Result};
 use pyo3::prelude::*;
-use silo::study::{self, Outcome, SweepOptions, SweepPlan};
+use silo::cli::checks::Spelling;
+use silo::cli::sweep::{self as cli, SweepArgs};
+use silo::study::{self, Outcome};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-
-/// The plan `argv` and `keys` describe, validated, with its warnings.
-fn plan(args: &SweepArgs, keys: &[Key]) -> Result<(SweepPlan, Vec<String>)> {
-    let mut grid = args.plan.grid()?;
-    if !keys.is_empty() {
-        if let Some((k, _)) = keys
-            .iter()
-            .find(|(k, _)| PER_SERIES_KEYS.contains(&k.as_str()))
-        {
-            bail!("`{k}` is set per series by the sweep (outlets, gravities, avalanches, seed): it cannot be set on its base");
-        }
-        grid.plan.base = keys::apply(&grid.plan.base, keys)?;
-    }
-    check_threads("--jobs", args.jobs)?;
-    check_stall_after(args.stall_after)?;
-    let warnings = grid.plan.validate()?;
-    Ok((grid.plan, warnings))
-}
 
 /// Run the sweep; `progress(done, total)` counts finished series. Returns
 /// the report as JSON text.
 pub fn sweep(
     py: Python<'_>,
-    argv: &[String],
+    kw: &Keywords<'_>,
     keys: &[Key],
     progress: Option<&Bound<'_, PyAny>>,
     warn: Option<&Bound<'_, PyAny>>,
     native_bar: bool,
 ) -> PyResult<String> {
-    let args: SweepArgs = parse(argv).map_err(value_error)?;
+    let mut args: SweepArgs = parse(kw)?;
+    args.spelling = Spelling::Keyword;
     let out = args
         .out
         .clone()
         .ok_or_else(|| value_error(anyhow::anyhow!("a sweep needs an output folder (out)")))?;
-    let (plan, warnings) = plan(&args, keys).map_err(value_error)?;
+    let (grid, warnings) = cli::grid(&args, keys).map_err(value_error)?;
     call_warn(warn, &warnings)?;
+    let plan = grid.plan;
     let specs = plan.series().map_err(value_error)?;
+    // The folder checked (and made) before any work, so that a refusal of
+    // it is bad input; `run_sweep` checks it again, finding it ready.
+    study::prepare_dir(&plan, &out).map_err(value_error)?;
     let interrupt = Arc::new(AtomicBool::new(false));
-    let opts = SweepOptions {
-        jobs: args.jobs,
-        progress: native_bar,
-        in_plan_order: args.in_plan_order,
-        start_first: args.start_first.clone(),
-        interrupt: Some(Arc::clone(&interrupt)),
-        stall_after_s: args.stall_after,
-    };
+    let opts = cli::options(&args, native_bar, Arc::clone(&interrupt));
     let total = specs.len();
     let finished = |dir: &Path| {
         specs

@@ -1,8 +1,10 @@
 """Shared fixtures: the `silo` binary to compare with, a tiny silo, and
 one reference series that several tests read."""
 
+import inspect
 import json
 import os
+import re
 import subprocess
 from pathlib import Path
 
@@ -51,9 +53,14 @@ def cli():
     return path
 
 
+#: Seconds a call of the binary may take: a refusal is immediate, a tiny
+#: series or sweep takes seconds.
+CLI_TIMEOUT = 300
+
+
 def run_cli(cli, *args, cwd=None):
     """Run the binary; returns (exit code, stderr's error line or '')."""
-    p = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    p = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=CLI_TIMEOUT)
     errors = [l for l in p.stderr.splitlines() if l.startswith("error: ")]
     return p.returncode, errors[0][len("error: "):] if errors else ""
 
@@ -97,3 +104,23 @@ def same_results(a: Path, b: Path, other_build: bool = False):
         for f in WALL_TIME_FIELDS + (("git_commit",) if other_build else ()):
             s.pop(f)
     assert sa == sb
+
+
+def documented(f):
+    """The entries of a docstring's ``Args:`` section, by argument name
+    (``**keys`` for the keywords): each entry's text, its lines joined. An
+    entry may name several arguments (``outlet, gravity: ...``)."""
+    entries, current = {}, None
+    lines = inspect.getdoc(f).splitlines()
+    start = lines.index("Args:") + 1
+    for line in lines[start:]:
+        if line and not line.startswith(" "):
+            break  # the next section
+        m = re.match(r"^    ((?:\*\*)?\w+(?:, \w+)*): ?(.*)$", line)
+        if m:
+            current = [m.group(2)]
+            for name in m.group(1).split(", "):
+                entries[name] = current
+        elif current is not None and line.strip():
+            current.append(line.strip())
+    return {name: " ".join(text) for name, text in entries.items()}

@@ -61,6 +61,65 @@ def test_sigint_checkpoints_and_resume_gives_the_same_bytes(reference, tmp_path)
     same_results(silo.run(resume=out, progress=False).path, reference.path)
 
 
+def sigint_when(ready, timeout=120):
+    """A thread that sends SIGINT (Ctrl-C) to this process once `ready()`
+    holds, as a user at the keyboard would: from outside the call, while
+    it runs. Returns the thread and when the signal went (a list)."""
+    sent = []
+
+    def watch():
+        end = time.monotonic() + timeout
+        while not ready() and time.monotonic() < end:
+            time.sleep(0.01)
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    t = threading.Thread(target=watch, daemon=True)
+    t.start()
+    return t, sent
+
+
+def test_ctrl_c_without_a_progress_callback_checkpoints(reference, tmp_path):
+    """SIGINT from a timer, with no progress callback: the signal is seen
+    by the extension's own check of Python's signals while the run goes."""
+    out = tmp_path / "run"
+    log = out / "replicas" / "replica-000.csv"
+    # Once replica 0 has logged its first avalanche (the header, then a row).
+    t, sent = sigint_when(lambda: log.is_file() and len(log.read_text().splitlines()) >= 2)
+    with pytest.raises(KeyboardInterrupt, match="checkpoint written"):
+        silo.run(**REFERENCE, out=out, progress=False, **TINY_KEYS)
+    t.join()
+    assert sent and not (out / "summary.json").exists()
+    same_results(silo.run(resume=out, progress=False).path, reference.path)
+
+
+def test_ctrl_c_stops_an_analysis_promptly(tmp_path):
+    """An analysis (its figures take seconds) stops at Ctrl-C and says what
+    of it was written."""
+    import shutil
+
+    w = silo.sweep(
+        outlets=[2.5], gravities=[1, 3], avalanches=3, seed=2, out=tmp_path / "v",
+        vary={"silo.wall_friction": [0.3]}, progress=False, **TINY_KEYS,
+    )
+    # Many variants (copies of one), each analysed with its figures.
+    variant = w.path / "series" / "silo.wall_friction=0.3"
+    for k in range(40):
+        shutil.copytree(variant, variant.with_name(f"silo.wall_friction=0.{k + 40}"))
+    started = time.monotonic()
+    silo.analyze(w.path, min_avalanches=2)
+    whole = time.monotonic() - started
+    assert whole > 1.0, "an analysis long enough to interrupt"
+    fire_at = time.monotonic() + 0.3 * whole
+    t, sent = sigint_when(lambda: time.monotonic() > fire_at)
+    with pytest.raises(KeyboardInterrupt, match="^interrupted: ") as e:
+        silo.analyze(w.path, min_avalanches=2)
+    stopped = time.monotonic()
+    t.join()
+    assert stopped - sent[0] < 0.5 * whole, (stopped - sent[0], whole)
+    assert "holds part of this analysis" in str(e.value) or "nothing written" in str(e.value)
+
+
 def test_another_exception_from_the_callback_stops_the_run_and_is_raised(tmp_path):
     def fail(done, total):
         if done >= 1:

@@ -8,7 +8,8 @@ import math
 import pytest
 
 import silo
-from conftest import REFERENCE, SAME_BUILD, TINY_KEYS, WALL_TIME_FIELDS, commit, run_cli, same_results
+from conftest import REFERENCE, SAME_BUILD, TINY_KEYS, WALL_TIME_FIELDS, commit, documented, run_cli, same_results
+from silo._progress import Bar
 
 
 def test_run_writes_the_same_bytes_as_the_binary(cli, reference, tiny_toml, tmp_path):
@@ -106,24 +107,23 @@ def test_progress_is_reported_on_the_calling_thread(tmp_path):
 
 
 def test_every_argument_is_documented():
+    """Each argument has its own entry in the docstring's Args section, and
+    the section documents no argument the function lacks."""
     for f in (silo.run, silo.sweep, silo.analyze, silo.snapshot, silo.configuration):
-        doc = inspect.getdoc(f)
-        for name, p in inspect.signature(f).parameters.items():
-            if p.kind is p.VAR_KEYWORD:
-                name = "**" + name
-            assert name in doc, f"{f.__name__}: {name} undocumented"
-    stub = inspect.getfile(silo).replace("__init__.py", "_native.pyi")
-    assert open(stub).read().count("def ") >= 7
+        names = ["**" + n if p.kind is p.VAR_KEYWORD else n for n, p in inspect.signature(f).parameters.items()]
+        entries = documented(f)
+        assert sorted(entries) == sorted(names), f.__name__
+        assert all(entries.values()), f"{f.__name__}: an empty entry"
 
 
 def test_without_tqdm_the_progress_is_one_line_on_stderr(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "tqdm.auto", None)  # import fails
-    bar = silo._Bar(True, "avalanche", "silo run")
+    bar = Bar(True, "avalanche", "silo run")
     for done in range(4):
         bar(done, 3)
     bar.close()
     assert capsys.readouterr().err == "".join(f"\rsilo run: {d}/3 avalanches" for d in range(4)) + "\n"
-    quiet = silo._Bar(False, "avalanche", "silo run")
+    quiet = Bar(False, "avalanche", "silo run")
     quiet(1, 3)
     quiet.close()
     assert capsys.readouterr().err == ""

@@ -11,7 +11,7 @@ def test_snapshot_is_a_png_a_notebook_shows(tmp_path):
     assert snap.svg.lstrip().startswith("<") and "svg" in snap.svg[:200]
     assert snap.path is None
     assert snap.save(tmp_path / "a.png").read_bytes() == png
-    assert (tmp_path / "a.svg").name == snap.save(tmp_path / "a.svg").name
+    assert snap.save(tmp_path / "a.svg").read_text(encoding="utf-8") == snap.svg
     kept = silo.snapshot(outlets=[2.5], gravity=3, seed=2, width_px=160, height_px=200, out=tmp_path / "fig", **TINY_KEYS)
     assert kept.png == png, "the same silo, the same picture"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png", "a.svg", "fig.json", "fig.png", "fig.svg"]

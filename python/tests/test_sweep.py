@@ -122,7 +122,7 @@ def test_the_docs_table_script_reads_a_sensitivity_table(tmp_path):
     a = silo.analyze(w.path, min_avalanches=2, figures=False)
     script = Path(__file__).resolve().parents[2] / "scripts" / "sensitivity-table.py"
     out = subprocess.run(
-        [sys.executable, script, a.path / "sensitivity.csv"], capture_output=True, text=True, check=True
+        [sys.executable, script, a.path / "sensitivity.csv"], capture_output=True, text=True, check=True, timeout=120
     ).stdout
     rows = [l for l in out.splitlines() if l.startswith("| `")]
     assert [r.split("`")[1] for r in rows] == ["baseline", "silo.wall_friction=0.3"] * 2, out
@@ -166,7 +166,7 @@ def test_the_softness_table_script_sorts_finished_series_by_kappa(tmp_path):
     shutil.move(running, running.with_name("D2.5_G3.partial"))
     a = silo.analyze(w.path, min_avalanches=2, figures=False, partial=True)
     script = Path(__file__).resolve().parents[2] / "scripts" / "softness-table.py"
-    out = subprocess.run([sys.executable, script, a.path], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run([sys.executable, script, a.path], capture_output=True, text=True, check=True, timeout=120).stdout
     table, groups = out.split("Series alike")
     rows = [[c.strip() for c in l.split("|")[1:-1]] for l in table.splitlines() if l.startswith("| ") and "`kappa`" not in l]
     # kappa = 1e5 / Gamma under "reference", 1e5 at any Gamma under "weight".

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
     /// The sweep directory (series folders are found below it).
-    pub dir: PathBuf,
+    #[arg(value_name = "DIR")]
+    pub path: PathBuf,
     /// Count each replica's first (transient) avalanche.
     #[arg(long)]
     pub include_transients: bool,
@@ -48,8 +49,8 @@ impl AnalyzeArgs {
 }
 
 pub fn main(a: AnalyzeArgs) -> Result<()> {
-    let report = silo_analysis::analyze(&a.dir, &a.options())?;
+    let report = silo_analysis::analyze(&a.path, &a.options())?;
     print!("{}", report.summary_table());
-    println!("report: {}", a.dir.join("analysis/report.html").display());
+    println!("report: {}", a.path.join("analysis/report.html").display());
     Ok(())
 }

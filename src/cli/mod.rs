@@ -2,16 +2,16 @@
 //! flags, checking them and calling the library; nothing here computes a
 //! result. `src/main.rs` only calls [`main`].
 
+// Public: the Python package parses the same flags and runs each step
+// through the same functions.
 pub mod analyze;
 mod bench;
-/// The checks of flags shared by several subcommands (public: the Python
-/// package makes them with the same words).
 pub mod checks;
 mod movie;
 mod overrides;
-mod run;
-mod snapshot;
-mod sweep;
+pub mod run;
+pub mod snapshot;
+pub mod sweep;
 mod sweep_task;
 
 pub use overrides::Overrides;

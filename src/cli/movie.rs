@@ -1,6 +1,6 @@
 //! `silo movie`: silos discharging side by side on one clock of simulated time.
 
-use super::checks::{check_panels, check_parent, check_px};
+use super::checks::{check_panels, check_parent, check_px, Spelling};
 use super::overrides::{base_config, panels, Overrides};
 use crate::study::number_list;
 use anyhow::Result;
@@ -45,14 +45,15 @@ pub struct MovieArgs {
 
 pub fn main(a: MovieArgs) -> Result<()> {
     let base = base_config(a.config.as_deref())?;
-    check_px(a.width_px, a.height_px)?;
-    check_panels("--gravities", a.gravities.len())?;
+    let s = Spelling::Flag;
+    check_px(s, a.width_px, a.height_px)?;
+    check_panels(s, "gravities", a.gravities.len())?;
     check_times(&a)?;
-    check_parent("--out", &a.out)?;
+    check_parent(s, "out", &a.out)?;
     if let Some(p) = &a.mp4 {
-        check_parent("--mp4", p)?;
+        check_parent(s, "mp4", p)?;
     }
-    let cfgs = panels(
+    let (cfgs, warnings) = panels(
         &base,
         a.gravities.iter().map(|&g| Overrides {
             outlet: Some(a.outlet),
@@ -61,6 +62,9 @@ pub fn main(a: MovieArgs) -> Result<()> {
             ..Overrides::default()
         }),
     )?;
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
     let mut render = silo_render::RenderOptions::sized(a.width_px, a.height_px);
     render.title = Some(format!(
         "Discharge through D = {}: same clock of simulated time",

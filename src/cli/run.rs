@@ -1,81 +1,80 @@
 //! `silo run`: one clogging series, fresh or resumed from its checkpoints.
 
-use super::checks::{check_stall_after, check_threads, resume_config};
+use super::checks::{check_stall_after, check_threads, resume_config, Spelling};
 use super::overrides::{base_config, Overrides};
 use crate::config::Config;
 use crate::series::{self, RunOptions};
+use crate::study::keys::{with_keys, KeyValue};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
-#[derive(Args)]
+/// The flags of `silo run` (the Python package's `silo.run` parses the
+/// same).
+#[derive(Args, Debug)]
 pub struct RunArgs {
     #[command(flatten)]
-    overrides: Overrides,
+    pub overrides: Overrides,
     /// TOML file with any parameter of the configuration (see `config.toml` of a run).
     #[arg(long)]
-    config: Option<PathBuf>,
+    pub config: Option<PathBuf>,
     /// Output directory [default: a fresh one under ./runs/].
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub out: Option<PathBuf>,
     /// Write into a non-empty output directory.
     #[arg(long)]
-    overwrite: bool,
-    /// Worker threads [default: one per replica, up to the cores]; results do not depend on it.
+    pub overwrite: bool,
+    /// Worker threads, 0 for one per replica (up to the cores); results do not depend on it.
     #[arg(long, default_value_t = 0)]
-    threads: usize,
+    pub threads: usize,
     /// No progress bar.
     #[arg(long)]
-    quiet: bool,
+    pub quiet: bool,
     /// Write a ParaView frame (VTK PolyData) every N steps into DIR/vtk/, with a .pvd collection.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    vtk_every: Option<u64>,
+    pub vtk_every: Option<u64>,
     /// Write a PNG and SVG snapshot of each clog, arch highlighted, into DIR/snapshots/.
     #[arg(long)]
-    snapshots: bool,
+    pub snapshots: bool,
     /// Continue an interrupted run in DIR from its checkpoints (bitwise as if uninterrupted).
     #[arg(long, value_name = "DIR")]
-    resume: Option<PathBuf>,
+    pub resume: Option<PathBuf>,
     /// Seconds of wall time between checkpoints (one is also written at each avalanche's end).
     #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
-    checkpoint_every: f64,
+    pub checkpoint_every: f64,
     /// Stop with the checkpoints when a replica records no avalanche for this
     /// many seconds of wall time [default: never]; changes no result.
     #[arg(long, value_name = "SECONDS")]
-    stall_after: Option<f64>,
+    pub stall_after: Option<f64>,
+    /// How messages name the arguments.
+    #[arg(skip)]
+    pub spelling: Spelling,
+}
+
+/// A run as its arguments ask for it, checked; nothing is written yet.
+pub struct Planned {
+    /// The configuration (validated).
+    pub cfg: Config,
+    /// The folder.
+    pub out: PathBuf,
+    /// The configuration's warnings.
+    pub warnings: Vec<String>,
 }
 
 pub fn main(args: RunArgs) -> Result<()> {
-    let (cfg, out) = match &args.resume {
-        Some(dir) => resumed(&args, dir)?,
-        None => fresh(&args)?,
-    };
-    for w in cfg.validate()? {
+    let Planned { cfg, out, warnings } = plan(&args, &[])?;
+    for w in warnings {
         eprintln!("warning: {w}");
     }
-    check(&args)?;
-    if let Some(dir) = &args.resume {
-        if series::has_results(dir) {
-            anyhow::bail!(
-                "{} holds a finished series (summary.json exists): nothing to resume",
-                dir.display()
-            );
-        }
-    } else {
-        if args.out.is_none() {
-            std::fs::create_dir_all("runs").context("cannot create ./runs")?;
-        }
-        series::prepare_out_dir(&out, args.overwrite)?;
-    }
-    let opts = RunOptions {
-        progress: !args.quiet && std::io::stderr().is_terminal(),
-        threads: args.threads,
-        resume: args.resume.is_some(),
-        checkpoint_every_s: args.checkpoint_every,
-        interrupt: Some(super::interrupt_flag()?),
-        stall_after_s: args.stall_after,
-    };
+    prepare(&args, &out)?;
+    let opts = options(
+        &args,
+        !args.quiet && std::io::stderr().is_terminal(),
+        super::interrupt_flag()?,
+    );
     eprintln!(
         "silo run{}: D = {}, Gamma = {}, {} avalanches, {} replica(s), seed {} -> {}",
         if opts.resume { " (resumed)" } else { "" },
@@ -86,42 +85,82 @@ pub fn main(args: RunArgs) -> Result<()> {
         cfg.seed,
         out.display()
     );
-    // The picture outputs asked for, after the standard ones.
-    let vtk = args.vtk_every.map(crate::pictures::VtkFrames::every);
-    let snapshots = args.snapshots.then(crate::pictures::ClogSnapshots::maker);
-    let pictures: Vec<&series::outputs::MakeOutput> =
-        vtk.iter().chain(&snapshots).map(|m| &**m).collect();
+    let pictures = pictures(&args);
+    let pictures: Vec<&series::outputs::MakeOutput> = pictures.iter().map(|m| &**m).collect();
     run_series(&cfg, &out, &opts, &pictures)
 }
 
-/// The configuration and folder of a resumed run: its own `config.toml`;
-/// any parameter given with `--resume` is refused.
-fn resumed(args: &RunArgs, dir: &Path) -> Result<(Config, PathBuf)> {
-    let with_parameters = args.overrides.any() || args.config.is_some() || args.out.is_some();
-    Ok((resume_config(dir, with_parameters)?, dir.to_path_buf()))
-}
-
-/// The configuration and folder of a new run: the file's (or the defaults)
-/// with the flags applied, into `--out` or a fresh folder under ./runs/.
-fn fresh(args: &RunArgs) -> Result<(Config, PathBuf)> {
-    let mut cfg = base_config(args.config.as_deref())?;
-    args.overrides.apply(&mut cfg);
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| series::fresh_run_dir(&cfg));
-    Ok((cfg, out))
-}
-
-/// The flags that are not configuration keys.
-fn check(args: &RunArgs) -> Result<()> {
+/// The run `args` asks for: its configuration (`--resume`: the folder's
+/// own; else the file's or the defaults, then the dotted `keys`, then the
+/// flags), validated, and its folder; the other flags checked. Writes
+/// nothing.
+pub fn plan(args: &RunArgs, keys: &[(String, KeyValue)]) -> Result<Planned> {
+    let s = args.spelling;
+    let (cfg, out) = match &args.resume {
+        Some(dir) => {
+            let with_parameters = args.overrides.any()
+                || args.config.is_some()
+                || args.out.is_some()
+                || !keys.is_empty();
+            (resume_config(s, dir, with_parameters)?, dir.clone())
+        }
+        None => {
+            let mut cfg = with_keys(&base_config(args.config.as_deref())?, keys)?;
+            args.overrides.apply(&mut cfg);
+            let out = args
+                .out
+                .clone()
+                .unwrap_or_else(|| series::fresh_run_dir(&cfg));
+            (cfg, out)
+        }
+    };
+    let warnings = cfg.validate().map_err(|e| args.overrides.refusal(s, e))?;
     anyhow::ensure!(
         args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite(),
-        "invalid --checkpoint-every {}: must be a number of seconds > 0",
-        args.checkpoint_every
+        "invalid {}: must be a number of seconds > 0",
+        s.given("checkpoint-every", args.checkpoint_every)
     );
-    check_stall_after(args.stall_after)?;
-    check_threads("--threads", args.threads)
+    check_stall_after(s, args.stall_after)?;
+    check_threads(s, "threads", args.threads)?;
+    Ok(Planned { cfg, out, warnings })
+}
+
+/// Make the run's folder ready: a resumed run's must hold no finished
+/// series; a fresh run's is created (refused when not empty, unless
+/// `--overwrite`, which removes the old run's results).
+pub fn prepare(args: &RunArgs, out: &Path) -> Result<()> {
+    if let Some(dir) = &args.resume {
+        anyhow::ensure!(
+            !series::has_results(dir),
+            "{} holds a finished series (summary.json exists): nothing to resume",
+            dir.display()
+        );
+    } else {
+        if args.out.is_none() {
+            std::fs::create_dir_all("runs").context("cannot create ./runs")?;
+        }
+        series::prepare_out_dir(out, args.overwrite)?;
+    }
+    Ok(())
+}
+
+/// The run's options; `progress`: draw the progress bar.
+pub fn options(args: &RunArgs, progress: bool, interrupt: Arc<AtomicBool>) -> RunOptions {
+    RunOptions {
+        progress,
+        threads: args.threads,
+        resume: args.resume.is_some(),
+        checkpoint_every_s: args.checkpoint_every,
+        interrupt: Some(interrupt),
+        stall_after_s: args.stall_after,
+    }
+}
+
+/// The picture outputs asked for, to register after the standard ones.
+pub fn pictures(args: &RunArgs) -> Vec<Box<series::outputs::MakeOutput<'static>>> {
+    let vtk = args.vtk_every.map(crate::pictures::VtkFrames::every);
+    let snapshots = args.snapshots.then(crate::pictures::ClogSnapshots::maker);
+    vtk.into_iter().chain(snapshots).collect()
 }
 
 /// Run the series and print its summary; a stalled or interrupted run exits

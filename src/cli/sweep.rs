@@ -1,50 +1,58 @@
 //! `silo sweep`: a grid of series run here, or written (and submitted) as a
 //! SLURM job array; `silo sweep status DIR`.
 
-use super::checks::{check_stall_after, check_threads};
+use super::checks::{check_stall_after, check_threads, Spelling};
+use crate::study::keys::{with_keys, KeyValue, PER_SERIES_KEYS};
 use crate::study::slurm::{self, array_spec, SlurmOptions};
-use crate::study::{self, PlanArgs, SweepOptions, SweepPlan, PLAN_FILE};
+use crate::study::{self, Grid, PlanArgs, SweepOptions, SweepPlan, PLAN_FILE};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
+/// The flags of `silo sweep` (the Python package's `silo.sweep` parses the
+/// same, for a sweep run here).
 #[derive(Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct SweepArgs {
     #[command(subcommand)]
     action: Option<SweepAction>,
     #[command(flatten)]
-    plan: PlanArgs,
+    pub plan: PlanArgs,
     /// Sweep directory (results go to DIR/series/...).
     #[arg(long, required_unless_present = "plan")]
-    out: Option<PathBuf>,
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     cost: CostFlags,
-    /// Series run at once [default: one per core].
+    /// Series run at once, 0 for one per core.
     #[arg(long, default_value_t = 0)]
-    jobs: usize,
+    pub jobs: usize,
     /// No progress bar.
     #[arg(long)]
-    quiet: bool,
+    pub quiet: bool,
     /// Start series in plan order (variant by variant) rather than slowest
     /// first, so a long campaign finishes whole variants early.
     #[arg(long)]
-    in_plan_order: bool,
+    pub in_plan_order: bool,
     /// Start these series before all others but the
     /// interrupted ones, which always continue first (repeatable, in the
     /// order given). A variant (replicate=2, silo.grains=315), one series
     /// as `silo sweep status` lists it (series/silo.grains=315/D3_G3), or a
     /// point (D3_G3: its series in every variant). Changes no result.
     #[arg(long, value_name = "VARIANT|SERIES|POINT")]
-    start_first: Vec<String>,
+    pub start_first: Vec<String>,
     /// Stop a series (with its checkpoints; a re-run resumes it) when one of
     /// its replicas records no avalanche for this many seconds of wall time
     /// [default: never].
     #[arg(long, value_name = "SECONDS")]
-    stall_after: Option<f64>,
+    pub stall_after: Option<f64>,
     #[command(flatten)]
     slurm: SlurmFlags,
+    /// How messages name the arguments.
+    #[arg(skip)]
+    pub spelling: Spelling,
 }
 
 #[derive(Subcommand)]
@@ -117,14 +125,14 @@ pub fn main(a: SweepArgs) -> Result<()> {
         print!("{}", study::status(&s.dir)?.table());
         return Ok(());
     }
-    let grid = a.plan.grid()?;
-    check_threads("--jobs", a.jobs)?;
     if a.cost.plan {
+        let grid = a.plan.grid()?;
+        check_threads(a.spelling, "jobs", a.jobs)?;
         return plan_main(&a, &grid.plan);
     }
     let out = a.out.clone().expect("clap requires --out");
-    check_stall_after(a.stall_after)?;
-    for w in grid.plan.validate()? {
+    let (grid, warnings) = grid(&a, &[])?;
+    for w in warnings {
         eprintln!("warning: {w}");
     }
     if a.slurm.enabled() {
@@ -141,18 +149,47 @@ pub fn main(a: SweepArgs) -> Result<()> {
         let options = grid.slurm.overlaid(&a.slurm.options);
         return slurm_main(&grid.plan, &out, &options, a.slurm.submit);
     }
-    let opts = SweepOptions {
-        jobs: a.jobs,
-        progress: !a.quiet && std::io::stderr().is_terminal(),
-        in_plan_order: a.in_plan_order,
-        start_first: a.start_first.clone(),
-        interrupt: Some(super::interrupt_flag()?),
-        stall_after_s: a.stall_after,
-    };
+    let opts = options(
+        &a,
+        !a.quiet && std::io::stderr().is_terminal(),
+        super::interrupt_flag()?,
+    );
     let report = study::run_sweep(&grid.plan, &out, &opts)?;
     print!("{}", report.table());
     println!("analyse with: silo analyze {}", out.display());
     Ok(())
+}
+
+/// The grid of the sweep `a` asks for (the grid file's, or the defaults,
+/// with the flags), the dotted `keys` set on its base, its plan validated
+/// and the other flags checked; with its warnings. Writes nothing. The
+/// keys the grid sets per series cannot be set on the base.
+pub fn grid(a: &SweepArgs, keys: &[(String, KeyValue)]) -> Result<(Grid, Vec<String>)> {
+    let s = a.spelling;
+    let mut grid = a.plan.grid()?;
+    if let Some((k, _)) = keys
+        .iter()
+        .find(|(k, _)| PER_SERIES_KEYS.contains(&k.as_str()))
+    {
+        bail!("`{k}` is set per series by the sweep (outlets, gravities, avalanches, seed): it cannot be set on its base");
+    }
+    grid.plan.base = with_keys(&grid.plan.base, keys)?;
+    check_threads(s, "jobs", a.jobs)?;
+    check_stall_after(s, a.stall_after)?;
+    let warnings = grid.plan.validate()?;
+    Ok((grid, warnings))
+}
+
+/// The options of a sweep run here; `progress`: draw the progress bar.
+pub fn options(a: &SweepArgs, progress: bool, interrupt: Arc<AtomicBool>) -> SweepOptions {
+    SweepOptions {
+        jobs: a.jobs,
+        progress,
+        in_plan_order: a.in_plan_order,
+        start_first: a.start_first.clone(),
+        interrupt: Some(interrupt),
+        stall_after_s: a.stall_after,
+    }
 }
 
 /// `silo sweep ... --plan`: the cost of every series of `plan`, and the

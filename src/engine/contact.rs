@@ -339,15 +339,25 @@ pub struct ContactForce {
 }
 
 impl PairLaw {
+    /// Normal force of a contact with overlap `xi > 0` and normal relative
+    /// velocity `vn` (positive: separating). The one place the normal law
+    /// is written: pairs ([`PairLaw::force`]) and the walls share it.
+    #[inline(always)]
+    pub fn normal_force(&self, xi: f64, vn: f64) -> f64 {
+        let f = self.kn * xi - self.gn * vn;
+        if self.clamp_normal {
+            f.max(0.0)
+        } else {
+            f
+        }
+    }
+
     /// Force of a contact with overlap `xi > 0`, normal and tangential relative
     /// velocities `vn`, `vt`; advances the spring elongation `zeta` by one step
     /// `dt` and applies the Coulomb limit to it.
     #[inline(always)]
     pub fn force(&self, xi: f64, vn: f64, vt: f64, zeta: &mut f64, dt: f64) -> ContactForce {
-        let mut fnorm = self.kn * xi - self.gn * vn;
-        if self.clamp_normal {
-            fnorm = fnorm.max(0.0);
-        }
+        let fnorm = self.normal_force(xi, vn);
         let z = *zeta + vt * dt;
         let trial = -self.kt * z - self.gt * vt;
         let limit = self.mu * fnorm.abs();
@@ -446,5 +456,51 @@ mod tests {
         assert!((f.tangential.abs() - law.mu * f.normal).abs() < 1e-9);
         assert!((law.kt * zeta.abs() - law.mu * f.normal).abs() < 1e-9);
         assert!(f.tangential < 0.0, "friction opposes the slip");
+    }
+
+    /// A slip one way is the mirror image of the slip the other way under
+    /// every sliding rule (force and spring exactly negated), and
+    /// `spring_plus_dashpot` puts spring and dashpot together on the limit
+    /// with their signs, `-k_t zeta - gamma_t v_t = F_t`, for either slip.
+    #[test]
+    fn a_slip_either_way_slides_as_its_mirror_image_under_every_rule() {
+        let (xi, dt) = (1e-3, 1e-4);
+        for rule in [
+            SlidingSpring::Capped,
+            SlidingSpring::Limit,
+            SlidingSpring::SpringPlusDashpot,
+        ] {
+            let law = ContactLaw {
+                sliding_spring: rule,
+                ..ContactLaw::default()
+            }
+            .grain_fixed();
+            let limit = law.mu * law.kn * xi;
+            // The dashpot alone carries 40 % of the limit at |v_t| = 0.1.
+            let slide = |vt: f64| {
+                let mut zeta = 0.0;
+                let mut f = law.force(xi, 0.0, vt, &mut zeta, dt);
+                for _ in 0..4000 {
+                    f = law.force(xi, 0.0, vt, &mut zeta, dt);
+                }
+                (f.tangential, zeta)
+            };
+            let (ft, zeta) = slide(0.1);
+            assert!(
+                ft < 0.0 && (ft.abs() - limit).abs() < 1e-9 * limit,
+                "{rule:?}: F_t = {ft}, limit {limit}"
+            );
+            assert_eq!(slide(-0.1), (-ft, -zeta), "{rule:?}");
+            if rule == SlidingSpring::SpringPlusDashpot {
+                for vt in [0.1, -0.1] {
+                    let (ft, zeta) = slide(vt);
+                    let (spring, dashpot) = (-law.kt * zeta, -law.gt * vt);
+                    assert!(
+                        (spring + dashpot - ft).abs() < 1e-9 * limit,
+                        "v_t = {vt}: spring {spring} + dashpot {dashpot} vs F_t {ft}"
+                    );
+                }
+            }
+        }
     }
 }

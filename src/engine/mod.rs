@@ -661,23 +661,19 @@ fn wall_forces(
     }
 }
 
-/// Force of the smooth walls on a grain at `x` moving at `vx` (0 when clear).
+/// Force of the smooth walls on a grain at `x` moving at `vx` (0 when
+/// clear): the normal law of [`PairLaw::normal_force`], with no history.
 #[inline(always)]
 fn wall_force(law: &PairLaw, walls: Walls, x: f64, vx: f64) -> f64 {
     let (lo, hi) = (walls.left + RADIUS, walls.right - RADIUS);
-    let f = if x < lo {
+    if x < lo {
         // n = +x, v_n = v_x.
-        law.kn * (lo - x) - law.gn * vx
+        law.normal_force(lo - x, vx)
     } else if x > hi {
         // n = -x, v_n = -v_x; returned along +x.
-        -(law.kn * (x - hi) + law.gn * vx)
+        -law.normal_force(x - hi, -vx)
     } else {
-        return 0.0;
-    };
-    if law.clamp_normal && f * (lo - x) < 0.0 {
-        0.0 // a clamped wall only pushes
-    } else {
-        f
+        0.0
     }
 }
 
@@ -755,5 +751,47 @@ mod tests {
         );
         assert!((w.pos[0][0] - 1.0).abs() < 1e-12);
         assert!((w.vel[0][1] + 2.0).abs() < 1e-12);
+    }
+
+    /// With `contact.clamp_normal` a wall only pushes: a grain leaving
+    /// either wall faster than its spring pushes it out feels no pull, where
+    /// the unclamped dashpot pulls it back; a grain pressing in is pushed
+    /// the same either way.
+    #[test]
+    fn a_clamped_wall_only_pushes() {
+        let walls = Walls {
+            left: 0.0,
+            right: 10.0,
+        };
+        // Overlap 1e-3: the spring pushes 100; at speed 1 the dashpot 300.
+        let (left, right) = (RADIUS - 1e-3, 10.0 - RADIUS + 1e-3);
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        for clamp in [false, true] {
+            let law = PairLaw {
+                clamp_normal: clamp,
+                ..ContactLaw::default().grain_fixed()
+            };
+            let leaving = [
+                wall_force(&law, walls, left, 1.0),
+                wall_force(&law, walls, right, -1.0),
+            ];
+            if clamp {
+                assert_eq!(leaving, [0.0, 0.0]);
+            } else {
+                assert!(
+                    near(leaving[0], -200.0) && near(leaving[1], 200.0),
+                    "{leaving:?}"
+                );
+            }
+            let pressing = [
+                wall_force(&law, walls, left, -1.0),
+                wall_force(&law, walls, right, 1.0),
+            ];
+            assert!(
+                near(pressing[0], 400.0) && near(pressing[1], -400.0),
+                "{pressing:?}"
+            );
+            assert_eq!(wall_force(&law, walls, 5.0, 1.0), 0.0);
+        }
     }
 }

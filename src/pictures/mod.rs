@@ -16,6 +16,7 @@ use silo_render::{Frame, Grain, MovieOptions, MovieWriter, PvdWriter, RenderOpti
 use silo_results::io::write_atomic;
 use silo_results::layout::{SNAPSHOTS_DIR, VTK_DIR};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Contacts of each grain (grains, fixed grains and walls), counted from the
 /// positions: pictures need them rarely, so a plain cell-free count is fine.
@@ -78,16 +79,21 @@ pub fn frame_at_clog(r: &Replica, c: &ClogState) -> Frame {
     frame_of(r, c.time_tau, &c.pos, &c.vel, &c.omega, &c.arch)
 }
 
-/// Run a replica of `cfg` until its first clog and return that moment.
-pub fn first_clog(cfg: &Config) -> Result<Frame> {
+/// Run a replica of `cfg` until its first clog and return that moment;
+/// `None` when `stop` is raised first (it is read every 1000 steps).
+pub fn first_clog(cfg: &Config, stop: &AtomicBool) -> Result<Option<Frame>> {
     let mut r = Replica::new(cfg, 0, u64::MAX)?;
     r.keep_clogs = true;
-    loop {
+    for step in 1u64.. {
         if let Some(Event::Avalanche(_)) = r.advance()? {
             let c = r.last_clog.take().expect("kept at the clog");
-            return Ok(frame_at_clog(&r, &c));
+            return Ok(Some(frame_at_clog(&r, &c)));
+        }
+        if step.is_multiple_of(1000) && stop.load(Ordering::Relaxed) {
+            break;
         }
     }
+    Ok(None)
 }
 
 /// Render frames side by side as `stem.png` and `stem.svg`; returns both paths.

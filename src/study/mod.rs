@@ -41,7 +41,7 @@ pub mod bench;
 pub mod cost;
 mod folder;
 mod grid;
-mod keys;
+pub mod keys;
 mod lock;
 mod plan;
 mod report;

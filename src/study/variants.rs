@@ -3,7 +3,7 @@
 //! design that combines them (one factor at a time, or the full product)
 //! and the variants' names.
 
-use super::keys::{flatten, named_differences, value_name};
+use super::keys::{flatten, known, named_differences, set, typed_as, value_name, PER_SERIES_KEYS};
 use super::plan::SweepPlan;
 use crate::config::Config;
 use anyhow::{bail, Context, Result};
@@ -23,9 +23,6 @@ pub enum Design {
 /// Name of the variant that changes nothing (`silo_results::layout`, where
 /// the analysis reads it too).
 pub use silo_results::layout::BASELINE_VARIANT as BASELINE;
-
-/// Keys set per series by the grid: a variant may not set them.
-const PER_SERIES_KEYS: [&str; 4] = ["seed", "avalanches", "silo.outlet", "protocol.gravity"];
 
 /// One configuration of a sweep's base, with its name.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,28 +85,15 @@ pub fn parse_variant(arg: &str) -> Result<toml::Table> {
 /// Settings of dotted keys: `(key, value)` pairs.
 type KeySet = Vec<(String, toml::Value)>;
 
-/// `value` typed for the dotted `key`, checked against the defaults `known`:
+/// `value` typed for the dotted `key`, checked against the defaults `every`:
 /// unknown keys, keys the grid sets per series, tables and values naming a
 /// folder are refused by name; an integer typed for a real-valued key
 /// (`silo.width=30`) is that real.
-fn checked_value(known: &toml::Value, key: &str, value: &toml::Value) -> Result<toml::Value> {
+fn checked_value(every: &toml::Value, key: &str, value: &toml::Value) -> Result<toml::Value> {
     if PER_SERIES_KEYS.contains(&key) {
         bail!("`{key}` is set per series by the grid (outlets, gravities, avalanches, seed): it cannot be varied");
     }
-    let mut k = known;
-    for p in key.split('.') {
-        k = match k.as_table().and_then(|t| t.get(p)) {
-            Some(k) => k,
-            None => bail!("unknown configuration key `{key}` (see the config.toml a run writes for every key)"),
-        };
-    }
-    if k.is_table() {
-        bail!("`{key}` is a table, not a configuration key: name one of its keys (`{key}.<name>`)");
-    }
-    let v = match (k, value) {
-        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
-        _ => value.clone(),
-    };
+    let v = typed_as(known(every, key)?, value.clone());
     if let toml::Value::String(s) = &v {
         if s.contains('/') || s.contains('\\') {
             bail!("`{key}` = {s:?}: a value may not contain a path separator (it names a folder)");
@@ -118,26 +102,12 @@ fn checked_value(known: &toml::Value, key: &str, value: &toml::Value) -> Result<
     Ok(v)
 }
 
-/// Set the dotted `key` of the table `value` (creating its tables).
-fn set_key(value: &mut toml::Value, key: &str, v: toml::Value) {
-    let path: Vec<&str> = key.split('.').collect();
-    let mut t = value.as_table_mut().expect("a config is a table");
-    for p in &path[..path.len() - 1] {
-        t = t
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .expect("known keys have tables where the defaults do");
-    }
-    t.insert(path[path.len() - 1].to_string(), v);
-}
-
-/// `base` with the dotted keys of `set` replaced (see [`checked_value`]).
-fn apply(base: &Config, set: &[(String, toml::Value)]) -> Result<Config> {
-    let known = Config::every_key();
+/// `base` with the dotted keys of `set_keys` replaced (see [`checked_value`]).
+fn apply(base: &Config, set_keys: &[(String, toml::Value)]) -> Result<Config> {
+    let every = Config::every_key();
     let mut value = toml::Value::try_from(base).expect("a config serialises");
-    for (key, v) in set {
-        set_key(&mut value, key, checked_value(&known, key, v)?);
+    for (key, v) in set_keys {
+        set(&mut value, key, Some(checked_value(&every, key, v)?));
     }
     value
         .try_into::<Config>()

@@ -18,6 +18,49 @@ use crate::tables;
 use anyhow::{anyhow, bail, Context, Result};
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The analysis stopped when asked to, between two of its steps.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// Whether some of its files were written before it stopped (each
+    /// file is whole; the others are an earlier analysis' or absent).
+    pub written: bool,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.written {
+            true => write!(
+                f,
+                "interrupted: the analysis folder holds part of this analysis"
+            ),
+            false => write!(f, "interrupted: nothing written"),
+        }
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// Where an analysis stands: whether it is asked to stop, and whether it
+/// has written anything yet.
+struct Progress<'a> {
+    stop: &'a AtomicBool,
+    written: bool,
+}
+
+impl Progress<'_> {
+    /// Stop here if asked to.
+    fn check(&self) -> Result<()> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Err(Interrupted {
+                written: self.written,
+            }
+            .into());
+        }
+        Ok(())
+    }
+}
 
 /// The variant of a series folder (relative to the sweep directory):
 /// `series/<variant>/<series>`, or `<variant>/<series>` when the directory
@@ -86,8 +129,23 @@ fn count_partial(sweep_dir: &Path) -> usize {
 /// A sweep with variants is analysed per variant (see the crate's doc); the
 /// report returned is the baseline's, with [`AnalysisReport::sensitivity`].
 pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisReport> {
+    analyze_until(sweep_dir, opts, &AtomicBool::new(false))
+}
+
+/// [`analyze`], stopping with [`Interrupted`] between two of its steps
+/// (reading, each report's figures and tables) once `stop` is raised.
+pub fn analyze_until(
+    sweep_dir: &Path,
+    opts: &AnalysisOptions,
+    stop: &AtomicBool,
+) -> Result<AnalysisReport> {
+    let mut at = Progress {
+        stop,
+        written: false,
+    };
     let mut warnings = Vec::new();
     let data = input::load_sweep(sweep_dir, opts.unfinished, &mut warnings)?;
+    at.check()?;
     if data.is_empty() {
         bail!(
             "no usable series below {} (a series folder holds summary.json and avalanches.csv, at most {} levels down){}",
@@ -123,7 +181,7 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             );
         }
         let mut report = build_report(sweep_dir, &output_dir, &data, opts, warnings, None);
-        write_report(&mut report, opts)?;
+        write_report(&mut report, opts, &mut at)?;
         return Ok(report);
     }
 
@@ -186,6 +244,7 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             groups.insert(at, replicate_runs[0].clone());
         }
     }
+    at.check()?;
     remove_stale_variants(&output_dir.join("variants"), &groups)?;
     let mut results = Vec::new();
     let mut links = Vec::new();
@@ -199,7 +258,8 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
             Vec::new(),
             Some(name.clone()),
         );
-        write_report(&mut r, opts).with_context(|| format!("variant {name}"))?;
+        at.check()?;
+        write_report(&mut r, opts, &mut at).with_context(|| format!("variant {name}"))?;
         results.push(variant_result(name, &rel, &r));
         links.push(VariantLink {
             name: name.clone(),
@@ -284,7 +344,8 @@ pub fn analyze(sweep_dir: &Path, opts: &AnalysisOptions) -> Result<AnalysisRepor
     }
     report.variant_reports = links;
     report.sensitivity = Some(sens);
-    write_report(&mut report, opts)?;
+    at.check()?;
+    write_report(&mut report, opts, &mut at)?;
     Ok(report)
 }
 
@@ -362,12 +423,18 @@ fn build_report(
 
 /// Writes a report's tables, figures, `report.html` and `analysis.json`
 /// into its `output_dir`, and the sensitivity outputs if it has them.
-fn write_report(report: &mut AnalysisReport, opts: &AnalysisOptions) -> Result<()> {
+fn write_report(
+    report: &mut AnalysisReport,
+    opts: &AnalysisOptions,
+    at: &mut Progress,
+) -> Result<()> {
     let output_dir = report.output_dir.clone();
     fs::create_dir_all(&output_dir)
         .with_context(|| format!("cannot create {}", output_dir.display()))?;
+    at.written = true;
     let mut files = tables::write_tables(report, &output_dir)?;
     if opts.figures {
+        at.check()?;
         let (figs, fig_warnings) = figures::write_figures(report, &output_dir)?;
         files.extend(figs);
         report.warnings.extend(fig_warnings);
@@ -397,6 +464,7 @@ fn write_report(report: &mut AnalysisReport, opts: &AnalysisOptions) -> Result<(
             }
         }
     }
+    at.check()?;
     files.push("report.html".into());
     files.push("analysis.json".into());
     report.files = files;

@@ -7,11 +7,12 @@ use serde::{Deserialize, Serialize};
 ///
 /// Errors come from the covariance `(X^T W X)^-1` with `W = 1/sigma^2`
 /// ("absolute" errors, set by the data's own uncertainties). When
-/// `scaled` is true they were multiplied by `sqrt(chi2/dof)` (the convention
-/// of gnuplot and of scipy's `curve_fit` default), which accounts for scatter
-/// beyond the error bars. Without data uncertainties (unit weights) the
-/// scaling is always applied, since nothing else sets the scale; then two
-/// points give no error at all.
+/// `scaled` is true they were multiplied by `sqrt(chi2/dof)`, the Birge
+/// ratio, which accounts for scatter beyond the error bars; with error bars
+/// it only scales up (the Particle Data Group's rule), never below the
+/// bars' own errors. Without data uncertainties (unit weights) the scaling
+/// is always applied, since nothing else sets the scale; then two points
+/// give no error at all.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LinearFit {
     pub a: f64,
@@ -91,12 +92,16 @@ pub fn weighted_linear(
     let var_b = 1.0 / sxx;
     let var_a = 1.0 / sw + xm * xm * var_b;
     let cov = -xm * var_b;
+    // With error bars the Birge ratio only scales errors up (the Particle
+    // Data Group's rule): a fit that scatters less than its bars, as a
+    // 2-dof fit often does by chance, keeps the bars' errors.
     let factor = match (sigma.is_some(), scale_by_chi2, dof > 0) {
         (true, false, _) | (true, true, false) => Some(1.0),
-        (_, _, true) => Some(chi2 / dof as f64),
+        (true, true, true) => Some((chi2 / dof as f64).max(1.0)),
+        (false, _, true) => Some(chi2 / dof as f64),
         (false, _, false) => None,
     };
-    let scaled = factor.is_some() && (sigma.is_none() || (scale_by_chi2 && dof > 0));
+    let scaled = factor.is_some_and(|f| f != 1.0) || (sigma.is_none() && dof > 0);
     Some(LinearFit {
         a,
         b,

@@ -37,6 +37,6 @@ pub mod tables;
 
 mod analyze;
 
-pub use analyze::{analyze, variant_of};
+pub use analyze::{analyze, analyze_until, variant_of, Interrupted};
 pub use findings::{AnalysisReport, VariantLink};
 pub use options::{methods, AnalysisOptions, LimitMethod};

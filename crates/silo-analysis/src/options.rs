@@ -31,8 +31,9 @@ pub struct AnalysisOptions {
     /// default they are used, with a warning).
     pub exclude_sparse_from_fits: bool,
     pub limit_method: LimitMethod,
-    /// Multiply fit errors by `sqrt(chi2/dof)` when dof >= 1 (gnuplot's and
-    /// scipy's default); otherwise errors follow from the data's error bars.
+    /// Multiply fit errors by the Birge ratio `sqrt(chi2/dof)` where it
+    /// exceeds 1 (dof >= 1); otherwise errors follow from the data's error
+    /// bars alone.
     pub scale_fit_errors: bool,
     /// Log-spaced bins over the range of the trial variable (§6.3).
     pub collapse_bins: usize,
@@ -115,7 +116,7 @@ pub fn methods(opts: &AnalysisOptions) -> Vec<String> {
             "Fits are weighted least squares of straight lines with weights (sigma_y/y)^-2 on ln y; fit errors {}. \
              Errors on x are neglected.",
             if opts.scale_fit_errors {
-                "are scaled by sqrt(chi2/dof) when dof >= 1"
+                "are scaled by the Birge ratio sqrt(chi2/dof) where it exceeds 1 (dof >= 1)"
             } else {
                 "follow from the data's error bars alone"
             }

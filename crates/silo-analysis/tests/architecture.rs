@@ -1,7 +1,11 @@
 //! The crate reads top-down: `lib.rs` is its face (modules and re-exports
 //! only), and each module imports only the modules below it in `FLOORS`,
-//! so no module imports from the one that drives it. A `crate::` path that
-//! points up a floor fails here with its file and line.
+//! so no module imports from the one that drives it. A path (through
+//! `crate::` or `super::`) that points up a floor fails here with its file
+//! and line.
+
+#[path = "../../../tests/common/imports.rs"]
+mod imports;
 
 use std::path::{Path, PathBuf};
 
@@ -39,31 +43,6 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The top-level modules a line names through `crate::` (every first
-/// segment of a `crate::{a, b::c}` group too).
-fn crate_paths(line: &str) -> Vec<String> {
-    let word = |s: &str| -> String {
-        s.trim()
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect()
-    };
-    let mut out = vec![];
-    let mut rest = line;
-    while let Some(i) = rest.find("crate::") {
-        rest = &rest[i + "crate::".len()..];
-        match rest.strip_prefix('{') {
-            Some(group) => {
-                let end = group.find('}').unwrap_or(group.len());
-                out.extend(group[..end].split(',').map(word));
-            }
-            None => out.push(word(rest)),
-        }
-    }
-    out.retain(|w| !w.is_empty());
-    out
-}
-
 #[test]
 fn every_module_imports_only_the_floors_below_it() {
     let mut files = vec![];
@@ -87,16 +66,19 @@ fn every_module_imports_only_the_floors_below_it() {
             .position(|m| *m == top)
             .unwrap_or_else(|| panic!("{}: a module FLOORS does not place", rel.display()));
         seen.push(top.to_string());
-        for (n, line) in std::fs::read_to_string(f).unwrap().lines().enumerate() {
-            for m in crate_paths(line) {
-                match FLOORS.iter().position(|x| *x == m) {
-                    Some(k) if k <= floor => {}
-                    _ => up.push(format!(
-                        "{}:{}: {top} names crate::{m}",
-                        rel.display(),
-                        n + 1
-                    )),
-                }
+        // `sensitivity/compare.rs` is the module `sensitivity::compare`.
+        let module: Vec<String> = rel
+            .with_extension("")
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .filter(|c| c != "mod")
+            .collect();
+        let module: Vec<&str> = module.iter().map(String::as_str).collect();
+        let text = std::fs::read_to_string(f).unwrap();
+        for (n, m) in imports::named_modules(&module, &text) {
+            match FLOORS.iter().position(|x| *x == m) {
+                Some(k) if k <= floor => {}
+                _ => up.push(format!("{}:{n}: {top} names crate::{m}", rel.display())),
             }
         }
     }

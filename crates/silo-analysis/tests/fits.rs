@@ -63,6 +63,33 @@ fn straight_line_hand_case() {
     assert_eq!(two.sigma_b, None, "two points, no error bars: no error");
 }
 
+/// A fit that scatters less than its error bars (chi2/dof < 1, as two
+/// degrees of freedom give by chance a third of the time) keeps the bars'
+/// errors; one that scatters more is scaled up by the Birge ratio.
+#[test]
+fn the_birge_ratio_scales_fit_errors_up_only() {
+    let x = [0.0, 1.0, 2.0, 3.0];
+    let sig = [0.1; 4];
+    let bars = weighted_linear(&x, &[1.0, 2.0, 3.0, 4.0], Some(&sig), false).unwrap();
+    // On the line exactly: chi2 = 0.
+    let tight = weighted_linear(&x, &[1.0, 2.0, 3.0, 4.0], Some(&sig), true).unwrap();
+    assert!(tight.chi2 < 1e-20);
+    assert!(close(tight.sigma_b.unwrap(), bars.sigma_b.unwrap(), 1e-12));
+    assert!(close(tight.sigma_a.unwrap(), bars.sigma_a.unwrap(), 1e-12));
+    assert!(!tight.scaled);
+    // Scattered by 3 bars: the errors grow by sqrt(chi2/dof).
+    let y = [1.0, 2.3, 2.7, 4.0];
+    let loose = weighted_linear(&x, &y, Some(&sig), true).unwrap();
+    let ratio = (loose.chi2 / 2.0).sqrt();
+    assert!(ratio > 1.5, "{ratio}");
+    assert!(close(
+        loose.sigma_b.unwrap(),
+        ratio * bars.sigma_b.unwrap(),
+        1e-12
+    ));
+    assert!(loose.scaled);
+}
+
 #[test]
 fn weighted_fit_errors_are_calibrated() {
     // Pulls (b_fit - b)/sigma_b over many noisy data sets have unit spread.
