@@ -13,7 +13,10 @@
 //! recorded, transient included, looking at every step. It writes one CSV
 //! row per phase to stdout: the phase (`fill` or `avalanche`), the
 //! avalanche's index, the deepest overlap of the phase (d), with what
-//! (`grain` or `base`), when (tau), and the softness k_n d / (m Gamma g).
+//! (`grain` or `base`), when (tau), the softness k_n d / (m Gamma g), and
+//! the estimate of the phase's deepest overlap before the run
+//! (`Config::fill_impact` for the fill, `Config::reinjection_impact` for
+//! an avalanche under `silo.reinjection = "top"`; empty otherwise).
 //! If the guard stops the run, the rows so far are written, the last one
 //! the phase that failed, and the probe exits non-zero with the guard's
 //! error. A probe, not a series: nothing is written to disk.
@@ -59,17 +62,26 @@ fn run() -> Result<()> {
     let cfg = probe::config(config)?;
     let mut replica = Replica::new(&cfg, 0, avalanches)?;
     let softness = replica.silo.params.softness();
+    let fill_estimate = cfg.fill_impact().overlap.to_string();
+    let reinjection_estimate = cfg
+        .reinjection_impact()
+        .map_or(String::new(), |i| i.overlap.to_string());
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "phase,avalanche,deepest_overlap,partner,at_tau,softness"
+        "phase,avalanche,deepest_overlap,partner,at_tau,softness,estimated"
     )?;
     let (mut phase, mut index) = ("fill", 0);
     let mut deepest = Deepest::default();
     let row = |out: &mut std::io::StdoutLock, phase: &str, index: u32, d: &Deepest| {
+        let estimate = if phase == "fill" {
+            &fill_estimate
+        } else {
+            &reinjection_estimate
+        };
         writeln!(
             out,
-            "{phase},{index},{},{},{},{softness}",
+            "{phase},{index},{},{},{},{softness},{estimate}",
             d.depth, d.partner, d.tau
         )
         .and_then(|()| out.flush())

@@ -18,8 +18,15 @@ table's header) and puts the command's output below them. A path
 `runs/<folder>/analysis/...` is what `silo analyze runs/<folder>` writes: each
 folder named is copied into a temporary folder, less its unfinished series
 (`*.partial`), its analysis and its locks, and analysed there with figures
-off (`silo analyze DIR --no-figures`). Nothing under runs/ is written. Other
-paths are read from the checkout. Standard library only.
+off (`silo analyze DIR --no-figures`). `runs/<folder>/analysis-unpooled/...`
+is the same folder analysed with `--no-pool-replicates` (its variants
+against the first baseline alone). Nothing under runs/ is written. Other
+paths are read from the checkout.
+
+A `probe:` marker names a command that runs simulations (a probe of
+`examples/`, minutes each): it is run, and checked, only with
+`SILO_DOC_PROBES=1`; otherwise its block is left as it is. Standard library
+only.
 """
 
 import difflib
@@ -34,23 +41,31 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ["docs/gravity.md", "docs/sensitivity.md"]
-MARKER = re.compile(r"<!-- (table|rows): (.+?) -->\n(.*?)<!-- /table -->", re.S)
-ANALYSIS = re.compile(r"^runs/([^/]+)/analysis(/.*)?$")
+# A block indented (in a list item) keeps its indentation.
+MARKER = re.compile(r"^( *)<!-- (table|rows|probe): (.+?) -->\n(.*?)^\1<!-- /table -->", re.S | re.M)
+ANALYSIS = re.compile(r"^runs/([^/]+)/analysis(-unpooled)?(/.*)?$")
+PROBES = os.environ.get("SILO_DOC_PROBES") == "1"
 
 
 def blocks(text):
     return list(MARKER.finditer(text))
 
 
+def analysed_name(a):
+    """The folder, under the analysed one, of an ANALYSIS match."""
+    return a.group(1) + (".unpooled" if a.group(2) else "")
+
+
 def folders(texts):
-    """The runs/ folders whose analysis some table reads."""
+    """The runs/ folders whose analysis some table reads, as
+    (folder, unpooled) pairs."""
     found = []
     for text in texts:
         for m in blocks(text):
-            for word in shlex.split(m.group(2)):
+            for word in shlex.split(m.group(3)):
                 a = ANALYSIS.match(word)
-                if a and a.group(1) not in found:
-                    found.append(a.group(1))
+                if a and (a.group(1), bool(a.group(2))) not in found:
+                    found.append((a.group(1), bool(a.group(2))))
     return found
 
 
@@ -64,10 +79,11 @@ def copy_series(source, target):
 
 
 def analyse(names, silo, into):
-    for name in names:
-        copy_series(ROOT / "runs" / name, into / name)
+    for name, unpooled in names:
+        target = into / (name + (".unpooled" if unpooled else ""))
+        copy_series(ROOT / "runs" / name, target)
         subprocess.run(
-            [silo, "analyze", str(into / name), "--no-figures"],
+            [silo, "analyze", str(target), "--no-figures"] + (["--no-pool-replicates"] if unpooled else []),
             check=True,
             stdout=subprocess.DEVNULL,
         )
@@ -79,7 +95,7 @@ def run(command, analysed):
     for word in shlex.split(command):
         a = ANALYSIS.match(word)
         if a:
-            word = str(analysed / a.group(1) / "analysis") + (a.group(2) or "")
+            word = str(analysed / analysed_name(a) / "analysis") + (a.group(3) or "")
         elif word.startswith(("scripts/", "runs/")):
             word = str(ROOT / word)
         words.append(word)
@@ -93,12 +109,15 @@ def run(command, analysed):
 
 def regenerate(text, analysed):
     def put(m):
-        kind, command, old = m.group(1), m.group(2), m.group(3)
+        indent, kind, command, old = m.group(1), m.group(2), m.group(3), m.group(4)
+        if kind == "probe" and not PROBES:
+            return m.group(0)
         body = run(command, analysed)
         if kind == "rows":
-            header = [l for l in old.split("\n") if l.strip()][:2]
+            header = [l.strip() for l in old.split("\n") if l.strip()][:2]
             body = "\n".join(header) + "\n" + body
-        return f"<!-- {kind}: {command} -->\n\n{body}\n\n<!-- /table -->"
+        body = "\n".join(indent + l if l else l for l in body.split("\n"))
+        return f"{indent}<!-- {kind}: {command} -->\n\n{body}\n\n{indent}<!-- /table -->"
 
     return MARKER.sub(put, text)
 

@@ -19,6 +19,12 @@ analysis' verdict `moves`) is bold.
 
 `--largest`: per variant that moves nothing, its largest |z| and where.
 
+`--values Q1,Q2,... --variants V1,V2,...`: one table, a column per
+quantity and point, a row per variant named, in that order: each value ±
+its error, no comparison (`scripts/sensitivity-table.py --values '<s>,slope'
+--variants replicate=1,replicate=2,baseline FILE`: the seeds beside their
+pool).
+
 A value from a series not finished yet (`silo analyze --partial`) carries a
 `*`. Long numbers in a variant's name are shown to 4 significant digits (the
 grid file has them in full). Standard library only.
@@ -141,6 +147,35 @@ def changes(rows, quantities):
         print(f"| `{short(v)}` | " + " | ".join(cells) + " |")
 
 
+def values(rows, quantities, variants):
+    """The `--values` table: the variants' values of `quantities`."""
+    outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
+    points = []
+    for q in quantities:
+        found = sorted(
+            {(number(r["outlet"]), number(r["gravity"])) for r in rows if r["quantity"] == q},
+            key=lambda p: (p[0] if p[0] is not None else -1, p[1] if p[1] is not None else -1),
+        )
+        if not found:
+            sys.exit(f"no quantity {q!r} in the table")
+        points += [(q, d, g) for d, g in found]
+    print("| variant | " + " | ".join(point_name(q, d, g, outlets) for q, d, g in points) + " |")
+    print("|---" * (1 + len(points)) + "|")
+    for v in variants:
+        cells = []
+        for q, d, g in points:
+            r = next(
+                (r for r in rows if r["variant"] == v and r["quantity"] == q and number(r["outlet"]) == d and number(r["gravity"]) == g),
+                None,
+            )
+            if r is None:
+                cells.append("–")
+                continue
+            star = "*" if r["unfinished"] == "true" else ""
+            cells.append(typeset(fmt(number(r["value"]), number(r["err"]))) + star)
+        print(f"| `{short(v)}` | " + " | ".join(cells) + " |")
+
+
 def largest(rows):
     """The `--largest` table: each variant that moves nothing, its largest |z|."""
     variants = list(dict.fromkeys(r["variant"] for r in rows if r["verdict"] != "baseline"))
@@ -165,6 +200,8 @@ def main(path, mode=None, quantities=None):
         return changes(rows, quantities)
     if mode == "largest":
         return largest(rows)
+    if mode == "values":
+        return values(rows, quantities[0], quantities[1])
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
     gravities = sorted({number(r["gravity"]) for r in rows if r["gravity"]})
@@ -218,6 +255,8 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     if len(args) == 3 and args[0] == "--changes":
         main(args[2], "changes", args[1].split(","))
+    elif len(args) == 5 and args[0] == "--values" and args[2] == "--variants":
+        main(args[4], "values", (args[1].split(","), args[3].split(",")))
     elif len(args) == 2 and args[0] == "--largest":
         main(args[1], "largest")
     elif len(args) == 1 and not args[0].startswith("-"):

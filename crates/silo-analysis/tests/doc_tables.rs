@@ -4,7 +4,11 @@
 //! test analyses every campaign folder they read into a temporary folder
 //! (the finished series only, figures off), and has `scripts/doc-tables.py
 //! --check` compare. A series committed, or a table edited, without
-//! `scripts/doc-tables.py` fails here.
+//! `scripts/doc-tables.py` fails here. A `runs/<folder>/analysis-unpooled`
+//! is that folder analysed with its variants against the first baseline
+//! alone (`--no-pool-replicates`). The tables of the probes
+//! (`<!-- probe: ... -->`, simulations of minutes) are checked only with
+//! `SILO_DOC_PROBES=1`.
 
 use silo_analysis::{analyze, AnalysisOptions};
 use std::fs;
@@ -16,13 +20,16 @@ fn root() -> PathBuf {
 }
 
 /// The `runs/` folders whose analysis a marked table reads: each
-/// `runs/<folder>/analysis` in a marker's command.
-fn folders(doc: &str) -> Vec<String> {
+/// `runs/<folder>/analysis` (or `analysis-unpooled`, then `true`) in a
+/// marker's command.
+fn folders(doc: &str) -> Vec<(String, bool)> {
     let mut found = Vec::new();
     for line in doc.lines() {
+        let line = line.trim_start();
         let Some(command) = line
             .strip_prefix("<!-- table: ")
             .or_else(|| line.strip_prefix("<!-- rows: "))
+            .or_else(|| line.strip_prefix("<!-- probe: "))
         else {
             continue;
         };
@@ -31,8 +38,17 @@ fn folders(doc: &str) -> Vec<String> {
                 continue;
             };
             if let Some((name, tail)) = rest.split_once('/') {
-                if tail.starts_with("analysis") && !found.iter().any(|f| f == name) {
-                    found.push(name.to_string());
+                let Some(kind) = tail.split('/').next() else {
+                    continue;
+                };
+                let unpooled = match kind {
+                    "analysis" => false,
+                    "analysis-unpooled" => true,
+                    _ => continue,
+                };
+                let folder = (name.to_string(), unpooled);
+                if !found.contains(&folder) {
+                    found.push(folder);
                 }
             }
         }
@@ -76,22 +92,27 @@ fn the_docs_results_tables_are_what_their_commands_print_from_the_series_in_git(
     // The tables must not hang on the campaigns still growing.
     for growing in ["paper", "numerics"] {
         assert!(
-            !names.iter().any(|n| n == growing),
+            !names.iter().any(|(n, _)| n == growing),
             "a table of gravity.md or sensitivity.md reads runs/{growing}, which a campaign extends"
         );
     }
     let tmp = tempfile::tempdir().unwrap();
-    let opts = AnalysisOptions {
-        figures: false,
-        ..AnalysisOptions::default()
-    };
-    for name in &names {
+    for (name, unpooled) in &names {
         let from = root.join("runs").join(name);
         assert!(
             from.is_dir(),
             "runs/{name} is missing from the checkout: the docs' tables read it"
         );
-        let to = tmp.path().join(name);
+        let opts = AnalysisOptions {
+            figures: false,
+            pool_replicates: !unpooled,
+            ..AnalysisOptions::default()
+        };
+        let to = tmp.path().join(if *unpooled {
+            format!("{name}.unpooled")
+        } else {
+            name.clone()
+        });
         copy_tree(&from, &to);
         analyze(&to, &opts).unwrap_or_else(|e| panic!("runs/{name} does not analyse: {e}"));
     }
