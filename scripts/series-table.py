@@ -411,6 +411,48 @@ def along_height():
     table(["walls", "Γ = 0.1", "Γ = 3"], rows)
 
 
+def rest_height():
+    """The pile's rest after an avalanche's last passage at Γ = 3, up to the
+    clog's detection (`series.csv`'s `rest_tau`, the clog window included)."""
+    k = c(SCREEN)
+    rows = []
+    for walls, variants in (
+        ("smooth", ("silo.grains=315", "baseline", "silo.grains=1260")),
+        ("μ_wall = 0.5", ("silo.grains=315,silo.wall_friction=0.5", "silo.wall_friction=0.5", "silo.grains=1260,silo.wall_friction=0.5")),
+    ):
+        rows.append([walls] + [pm(k.s(sp(v, 3))["rest_tau"], k.s(sp(v, 3))["rest_tau_error"]) for v in variants])
+    table(["walls", "15 d", "30 d", "60 d"], rows)
+
+
+def rest_gravity():
+    """The rest after the last passage, the tall pile against the baseline
+    (its first seed) at both gravities."""
+    k = c(SCREEN)
+    rows = []
+    for g in (0.1, 3):
+        cells = [k.s(sp(v, g)) for v in ("baseline", "silo.grains=1260", "silo.grains=1260,silo.wall_friction=0.5")]
+        rows.append([f"{g:g}"] + [pm(s["rest_tau"], s["rest_tau_error"]) for s in cells])
+    table(["Γ", "baseline, smooth", "60 d, smooth", "60 d, μ_wall = 0.5"], rows)
+
+
+def sci(x):
+    """`5.5e-6`: two significant digits, the exponent unpadded."""
+    mantissa, exp = f"{x:.1e}".split("e")
+    return f"{mantissa}e{int(exp)}"
+
+
+def opening_threshold():
+    """The clog threshold under `rest_energy = "opening"` against the
+    default, `1e-6 N Γ` (`series.csv`'s `clog_threshold`)."""
+    k = c(SCREEN)
+    rows = []
+    for g in (0.1, 3):
+        opening = k.s(sp("protocol.rest_energy=opening", g))["clog_threshold"]
+        default = k.s(sp("baseline", g))["clog_threshold"]
+        rows.append([f"{g:g}", sci(opening), sci(default), f"{default / opening:.3g}"])
+    table(["Γ", '`"opening"` (m g d)', "`1e-6 N Γ` (m g d)", "ratio"], rows)
+
+
 def height_d4():
     k = c(D4)
     rows = []
@@ -573,6 +615,9 @@ TABLES = {
     "twice-height-low": twice_height_low,
     "twice-height-high": twice_height_high,
     "along-height": along_height,
+    "rest-gravity": rest_gravity,
+    "rest-height": rest_height,
+    "opening-threshold": opening_threshold,
     "height-d4": height_d4,
     "wide-screening": wide_screening,
     "wide-confirmation": wide_confirmation,

@@ -101,6 +101,20 @@ pub struct SeriesResult {
     pub arch_grains_sem: Option<f64>,
     #[serde(default)]
     pub arch_grains_error: Option<f64>,
+    /// The pile's mean rest after an avalanche's last passage, up to the
+    /// clog's detection (the quiet window included), tau: over the
+    /// avalanches with a passage, with its standard error within and
+    /// across fills.
+    #[serde(default)]
+    pub rest_tau: Option<f64>,
+    #[serde(default)]
+    pub rest_tau_sem: Option<f64>,
+    #[serde(default)]
+    pub rest_tau_error: Option<f64>,
+    /// The kinetic energy its clogs were detected against (m g d), the
+    /// mean over its replicas (`summary.json`'s `clog_threshold`).
+    #[serde(default)]
+    pub clog_threshold: Option<f64>,
     pub geometric: Option<GeometricCheck>,
     /// Filled in by the cross-series analysis (limit size of this D).
     pub s0: Option<f64>,
@@ -219,6 +233,13 @@ pub fn compute_series(
     let arches: Vec<f64> = arch_terms.iter().flatten().map(|t| t.0).collect();
     let arch = mean_sem(&arches);
     let fills_arch = fill_spread(&arch_terms, &fill_ranges);
+    let rest_terms: Vec<Option<(f64, f64)>> = used
+        .iter()
+        .map(|a| a.rest_tau().map(|r| (r, 1.0)))
+        .collect();
+    let rests: Vec<f64> = rest_terms.iter().flatten().map(|t| t.0).collect();
+    let rest = mean_sem(&rests);
+    let fills_rest = fill_spread(&rest_terms, &fill_ranges);
     let scale = |f: Option<FillSpread>| f.map_or(1.0, |f| f.scale());
     let across = |err: Option<f64>, f: Option<FillSpread>| err.map(|e| e * scale(f));
     let n_flowing = sizes.iter().filter(|&&s| s >= 2).count();
@@ -329,6 +350,10 @@ pub fn compute_series(
         arch_grains: arch.map(|a| a.0),
         arch_grains_sem: arch.and_then(|a| a.1),
         arch_grains_error: across(arch.and_then(|a| a.1), fills_arch),
+        rest_tau: rest.map(|r| r.0),
+        rest_tau_sem: rest.and_then(|r| r.1),
+        rest_tau_error: across(rest.and_then(|r| r.1), fills_rest),
+        clog_threshold: replica_mean(data.summary.clog_threshold.as_deref()),
         geometric,
         s0: None,
         s0_err: None,

@@ -103,6 +103,12 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             // still running (`--partial`), whose numbers are interim.
             "planned_avalanches",
             "warning",
+            // The pile's rest after the last passage (tau), within and
+            // across fills, and the clog threshold (m g d, replica mean).
+            "rest_tau",
+            "rest_tau_sem",
+            "rest_tau_error",
+            "clog_threshold",
         ],
     );
     for s in &r.series {
@@ -159,6 +165,10 @@ pub fn series_table(r: &AnalysisReport) -> Table {
             num(s.pile.weight_per_width),
             num(s.unfinished.map(|p| p as f64)),
             joined(&s.warnings),
+            num(s.rest_tau),
+            num(s.rest_tau_sem),
+            num(s.rest_tau_error),
+            num(s.clog_threshold),
         ]);
     }
     t

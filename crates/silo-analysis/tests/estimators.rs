@@ -225,6 +225,54 @@ fn series_statistics_leave_out_transients_by_default() {
     assert!(close(all.mean_size.unwrap(), 27.0, 1e-12));
 }
 
+/// A row of replica `replica`, index `index`, that clogged `rest` tau
+/// after its last passage (`None`: no grain passed).
+fn rest_row(replica: i64, index: i64, transient: bool, rest: Option<f64>) -> Avalanche {
+    Avalanche {
+        replica: Some(replica),
+        index: Some(index),
+        size: rest.map_or(0, |_| 5),
+        transient,
+        last_passage_tau: rest.map(|_| 50.0),
+        clog_tau: Some(50.0 + rest.unwrap_or(1.0)),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn the_rest_time_is_the_mean_over_the_avalanches_with_a_passage() {
+    let mut data = series(vec![
+        rest_row(0, 0, true, Some(100.0)),
+        rest_row(0, 1, false, Some(2.0)),
+        rest_row(0, 2, false, Some(4.0)),
+        rest_row(1, 1, false, Some(6.0)),
+        rest_row(1, 2, false, None),
+    ]);
+    data.summary.clog_threshold = Some(vec![1e-3, 3e-3]);
+    let s = compute_series(&data, false, 1);
+    // The transient and the avalanche without a passage are left out.
+    assert!(close(s.rest_tau.unwrap(), 4.0, 1e-12), "{:?}", s.rest_tau);
+    let sem = 2.0 / 3f64.sqrt();
+    assert!(
+        close(s.rest_tau_sem.unwrap(), sem, 1e-12),
+        "{:?}",
+        s.rest_tau_sem
+    );
+    // The two fills (3 against 6, residual spread sqrt(2)) disagree by
+    // more than their scatter: the error across fills is larger.
+    assert!(
+        s.rest_tau_error.unwrap() > 1.2 * sem,
+        "{:?}",
+        s.rest_tau_error
+    );
+    assert!(close(s.clog_threshold.unwrap(), 2e-3, 1e-15));
+    // With one fill the error is the standard error.
+    let one = compute_series(&series(data.avalanches[..3].to_vec()), false, 1);
+    assert!(close(one.rest_tau.unwrap(), 3.0, 1e-12));
+    assert_eq!(one.rest_tau_error, one.rest_tau_sem);
+    assert_eq!(one.clog_threshold, None);
+}
+
 #[test]
 fn sparse_series_is_flagged() {
     let data = series(vec![

@@ -91,10 +91,23 @@ pub struct Row {
     pub pile_energy_mm2_s2: Option<f64>,
     /// Grains of the arch that stopped the avalanche.
     pub arch_grains: Option<f64>,
+    /// When the last grain passed the outlet, and when the clog was
+    /// detected (tau): their difference is the pile's rest time.
+    pub last_passage_tau: Option<f64>,
+    pub clog_tau: Option<f64>,
+}
+
+impl Row {
+    /// The pile's rest after the avalanche's last passage, up to the clog's
+    /// detection (the quiet window included), tau; `None` without a
+    /// passage or without either time.
+    pub fn rest_tau(&self) -> Option<f64> {
+        Some(self.clog_tau? - self.last_passage_tau?)
+    }
 }
 
 /// The columns [`read_csv`] looks for (each is a column of [`columns`]).
-pub const READ_COLUMNS: [&str; 12] = [
+pub const READ_COLUMNS: [&str; 14] = [
     "replica",
     "index",
     "size",
@@ -107,6 +120,8 @@ pub const READ_COLUMNS: [&str; 12] = [
     "rotational_energy_mm2_s2",
     "pile_energy_mm2_s2",
     "arch_grains",
+    "last_passage_tau",
+    "clog_tau",
 ];
 
 /// Largest `size` read: 2^53, the last integer every size below which is
@@ -156,7 +171,7 @@ fn parse_csv(input: impl std::io::Read, path: &Path) -> Result<Vec<Row>> {
             .copied()
             .ok_or_else(|| anyhow!("{}: missing column `{name}`", path.display()))
     };
-    let [c_rep, c_idx, _, _, c_arch, c_dt, c_ds, c_ek, c_ekmm, c_rot, c_pile, c_grains] =
+    let [c_rep, c_idx, _, _, c_arch, c_dt, c_ds, c_ek, c_ekmm, c_rot, c_pile, c_grains, c_last, c_clog] =
         READ_COLUMNS.map(|name| col.get(name).copied());
     let c_size = need("size")?;
     let c_transient = need("transient")?;
@@ -225,6 +240,8 @@ fn parse_csv(input: impl std::io::Read, path: &Path) -> Result<Vec<Row>> {
             rotational_energy_mm2_s2: num(c_rot, "rotational_energy_mm2_s2")?,
             pile_energy_mm2_s2: num(c_pile, "pile_energy_mm2_s2")?,
             arch_grains: num(c_grains, "arch_grains")?,
+            last_passage_tau: num(c_last, "last_passage_tau")?,
+            clog_tau: num(c_clog, "clog_tau")?,
         };
         if a.duration_s.is_none() {
             a.duration_s = a.duration_tau.map(|t| t * crate::units::TAU_S);
@@ -281,5 +298,30 @@ mod tests {
         assert_eq!(r.duration_tau, Some(3.5));
         assert_eq!(r.kinetic_energy, Some(0.25));
         assert_eq!(r.kinetic_energy_mm2_s2, None);
+    }
+
+    #[test]
+    fn the_rest_time_is_the_clog_less_the_last_passage() {
+        let passed = Avalanche {
+            size: 5,
+            last_passage_tau: Some(100.25),
+            clog_tau: 107.5,
+            ..Avalanche::default()
+        };
+        let none = Avalanche {
+            index: 1,
+            clog_tau: 110.0,
+            ..Avalanche::default()
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.csv");
+        std::fs::write(&path, to_csv(&[passed, none]).unwrap()).unwrap();
+        let rows = read_csv(&path).unwrap();
+        assert_eq!(rows[0].last_passage_tau, Some(100.25));
+        assert_eq!(rows[0].clog_tau, Some(107.5));
+        assert_eq!(rows[0].rest_tau(), Some(7.25));
+        // No grain passed: no last passage, no rest time.
+        assert_eq!(rows[1].last_passage_tau, None);
+        assert_eq!(rows[1].rest_tau(), None);
     }
 }

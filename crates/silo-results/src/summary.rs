@@ -161,6 +161,8 @@ pub struct Brief {
     pub flow_rate_per_s: Option<f64>,
     pub kinetic_energy_mm2_s2: Option<f64>,
     pub e_rest: Option<f64>,
+    /// The threshold each replica's clogs were detected against (m g d).
+    pub clog_threshold: Option<Vec<f64>>,
     pub grain_steps: Option<u64>,
     pub wall_seconds: Option<f64>,
     /// What the cost model of `silo sweep --plan` is fitted to: the

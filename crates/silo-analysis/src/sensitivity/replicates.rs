@@ -80,6 +80,7 @@ pub fn pool(members: &[(String, Vec<SeriesData>)], warnings: &mut Vec<String>) -
             // Every run's replicas: the pool's means are over all of them.
             outlet_pressure: replicas(&|s| s.outlet_pressure.as_ref()),
             bottom_pressure: replicas(&|s| s.bottom_pressure.as_ref()),
+            clog_threshold: replicas(&|s| s.clog_threshold.as_ref()),
             weight_per_width: here.first().and_then(|h| h.1.summary.weight_per_width),
             // The runs differ in their seeds only: the same contact.
             contact: here.first().and_then(|h| h.1.summary.contact),
