@@ -97,10 +97,8 @@ def point_name(quantity, outlet, gravity, outlets):
     return name + (", " + ", ".join(at) if at else "")
 
 
-def changes(rows, quantities):
-    """The `--changes` table of `rows` over `quantities`."""
-    variants = list(dict.fromkeys(r["variant"] for r in rows))
-    outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
+def quantity_points(rows, quantities):
+    """Each (quantity, D, Gamma) of `rows`, quantity by quantity, in order."""
     points = []
     for q in quantities:
         found = sorted(
@@ -110,6 +108,14 @@ def changes(rows, quantities):
         if not found:
             sys.exit(f"no quantity {q!r} in the table")
         points += [(q, d, g) for d, g in found]
+    return points
+
+
+def changes(rows, quantities):
+    """The `--changes` table of `rows` over `quantities`."""
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
+    points = quantity_points(rows, quantities)
 
     def find(variant, q, d, g):
         for r in rows:
@@ -150,15 +156,7 @@ def changes(rows, quantities):
 def values(rows, quantities, variants):
     """The `--values` table: the variants' values of `quantities`."""
     outlets = sorted({number(r["outlet"]) for r in rows if r["outlet"]})
-    points = []
-    for q in quantities:
-        found = sorted(
-            {(number(r["outlet"]), number(r["gravity"])) for r in rows if r["quantity"] == q},
-            key=lambda p: (p[0] if p[0] is not None else -1, p[1] if p[1] is not None else -1),
-        )
-        if not found:
-            sys.exit(f"no quantity {q!r} in the table")
-        points += [(q, d, g) for d, g in found]
+    points = quantity_points(rows, quantities)
     print("| variant | " + " | ".join(point_name(q, d, g, outlets) for q, d, g in points) + " |")
     print("|---" * (1 + len(points)) + "|")
     for v in variants:
