@@ -10,6 +10,9 @@
 //! (`<!-- probe: ... -->`, simulations of minutes) are checked only with
 //! `SILO_DOC_PROBES=1`.
 
+mod common;
+
+use common::copy_tree;
 use silo_analysis::{analyze, AnalysisOptions};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -54,25 +57,6 @@ fn folders(doc: &str) -> Vec<(String, bool)> {
         }
     }
     found
-}
-
-/// Copies a campaign's folder, less its unfinished series (`*.partial`),
-/// its analysis and its locks.
-fn copy_tree(from: &Path, to: &Path) {
-    fs::create_dir_all(to).unwrap();
-    for e in fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let name = e.file_name().to_string_lossy().to_string();
-        if name.ends_with(".partial") || name == "analysis" || name == "tasks" {
-            continue;
-        }
-        let target = to.join(&name);
-        if e.path().is_dir() {
-            copy_tree(&e.path(), &target);
-        } else {
-            fs::copy(e.path(), &target).unwrap();
-        }
-    }
 }
 
 #[test]

@@ -2,6 +2,9 @@
 //! what `silo analyze runs/paper` makes of the series in git, byte for byte.
 //! A finished series committed without `scripts/results.sh` fails here.
 
+mod common;
+
+use common::copy_tree;
 use silo_analysis::{analyze, AnalysisOptions};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -24,23 +27,6 @@ fn tables(dir: &Path) -> Vec<String> {
         .collect();
     names.sort();
     names
-}
-
-/// Copies a folder of series, less the unfinished ones (`*.partial`).
-fn copy_tree(from: &Path, to: &Path) {
-    fs::create_dir_all(to).unwrap();
-    for e in fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let target = to.join(e.file_name());
-        if e.file_name().to_string_lossy().ends_with(".partial") {
-            continue;
-        }
-        if e.path().is_dir() {
-            copy_tree(&e.path(), &target);
-        } else {
-            fs::copy(e.path(), &target).unwrap();
-        }
-    }
 }
 
 #[test]

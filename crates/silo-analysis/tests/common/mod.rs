@@ -160,3 +160,22 @@ pub fn assert_warns(warnings: &[String], part: &str) {
         "no warning contains {part:?}: {warnings:#?}"
     );
 }
+
+/// Copies a campaign's folder, less its unfinished series (`*.partial`),
+/// its analysis and its locks.
+pub fn copy_tree(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.ends_with(".partial") || name == "analysis" || name == "tasks" {
+            continue;
+        }
+        let target = to.join(&name);
+        if e.path().is_dir() {
+            copy_tree(&e.path(), &target);
+        } else {
+            fs::copy(e.path(), &target).unwrap();
+        }
+    }
+}
