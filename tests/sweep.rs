@@ -332,6 +332,76 @@ fn an_interrupted_series_is_continued_before_new_ones_start() {
     );
 }
 
+#[test]
+fn a_held_series_is_left_untouched_and_a_later_run_finishes_it_identically() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let (_tmp, dir) = copy_of(shared());
+    let specs = plan().series().unwrap();
+    let spec = |folder: &str| specs.iter().find(|s| s.folder == folder).unwrap();
+    // One series interrupted (its checkpoints in its .partial folder), one not begun.
+    let (resumed, fresh) = (spec("series/D2.5_G1"), spec("series/D2.75_G0.5"));
+    for s in [resumed, fresh] {
+        std::fs::remove_dir_all(dir.join(&s.folder)).unwrap();
+    }
+    let partial = dir.join(format!("{}{}", resumed.folder, silo::study::PARTIAL_SUFFIX));
+    std::fs::create_dir_all(&partial).unwrap();
+    let stop = RunOptions {
+        interrupt: Some(Arc::new(AtomicBool::new(true))),
+        ..RunOptions::quiet(1)
+    };
+    assert!(series::run_series(&resumed.config, &partial, &stop).is_err());
+    let before = snapshot(&dir);
+
+    // A point and one series as `silo sweep status` names it; a finished
+    // series named by a hold is only skipped.
+    let hold = SweepOptions {
+        hold: vec![
+            "D2.5_G1".into(),
+            "series/D2.75_G0.5".into(),
+            "D2.5_G0.5".into(),
+        ],
+        ..opts(2)
+    };
+    let report = run_sweep(&plan(), &dir, &hold).unwrap();
+    assert_eq!(
+        (report.run, report.skipped, report.held),
+        (0, 2, 2),
+        "{}",
+        report.table()
+    );
+    assert!(report.table().contains("2 held"), "{}", report.table());
+    assert_eq!(snapshot(&dir), before, "a held series' files changed");
+
+    let both = SweepOptions {
+        start_first: vec!["D2.5_G1".into()],
+        ..hold.clone()
+    };
+    let e = format!("{:#}", run_sweep(&plan(), &dir, &both).unwrap_err());
+    assert!(e.contains("both --start-first and --hold"), "{e}");
+    let unknown = SweepOptions {
+        hold: vec!["D9_G1".into()],
+        ..opts(2)
+    };
+    let e = format!("{:#}", run_sweep(&plan(), &dir, &unknown).unwrap_err());
+    assert!(
+        e.contains("--hold D9_G1") && e.contains("no such series"),
+        "{e}"
+    );
+    assert_eq!(snapshot(&dir), before, "a refused sweep changed files");
+
+    let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
+    assert_eq!((report.run, report.held), (2, 0), "{}", report.table());
+    for s in [resumed, fresh] {
+        assert_eq!(
+            std::fs::read(dir.join(&s.folder).join("avalanches.csv")).unwrap(),
+            std::fs::read(shared().join(&s.folder).join("avalanches.csv")).unwrap(),
+            "{}: holding it changed its results",
+            s.folder
+        );
+    }
+}
+
 /// Runs [`plan`] into `dir` with one job, raising the interrupt flag (as
 /// SIGINT would) as soon as a series is under way (a `.partial` folder
 /// exists); returns the sweep's error.

@@ -181,6 +181,7 @@ def sweep(
     jobs: Optional[int] = None,
     in_plan_order: Optional[bool] = None,
     start_first: Optional[Sequence[str]] = None,
+    hold: Optional[Sequence[str]] = None,
     stall_after: Optional[float] = None,
     progress: Progress = None,
     **keys: Any,
@@ -211,6 +212,8 @@ def sweep(
         jobs: series run at once, 0 for one per core [default: 0].
         in_plan_order: start series in plan order, not slowest first.
         start_first: variants, series or points to start first.
+        hold: variants, series or points left for a later call: not
+            started, nor continued, their folders untouched.
         stall_after: stop a series whose replica records no avalanche for
             this many seconds (it resumes at the next call) [default: never].
         progress: as for :func:`run`, counting finished series.
@@ -236,7 +239,7 @@ def sweep(
         outlets=outlets, gravities=gravities, avalanches=avalanches, seed=seed, grid=grid,
         config=config_path, vary=vary_flags(vary), variant=variant_flags(variants), design=design,
         replicates=replicates, exclude=exclude_flags(exclude), out=out, jobs=jobs,
-        in_plan_order=in_plan_order, start_first=start_first, stall_after=stall_after,
+        in_plan_order=in_plan_order, start_first=start_first, hold=hold, stall_after=stall_after,
     )
     bar = Bar(progress, "series", "silo sweep")
     try:

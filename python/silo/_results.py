@@ -102,7 +102,8 @@ class Sweep:
         series: one row per series of the plan: ``variant``, ``outlet``,
             ``gravity``, ``folder`` (relative to ``path``), ``outcome``
             (``ran``, ``skipped``: finished before, ``failed``, ``busy``:
-            another sweep holds it), ``message``, and from its summary
+            another sweep holds it, ``held``: left by ``hold``),
+            ``message``, and from its summary
             ``avalanches``, ``mean_size``, ``mean_size_sem``,
             ``grain_steps``, ``wall_seconds``.
         table: the report as ``silo sweep`` prints it.
@@ -124,6 +125,7 @@ class Sweep:
         self.warnings: list[str] = report["warnings"]
         self.run: int = report["run"]
         self.skipped: int = report["skipped"]
+        self.held: int = report["held"]
         self.wall_seconds: float = report["wall_seconds"]
 
     def load(self, folder: str) -> Series:

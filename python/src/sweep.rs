@@ -78,6 +78,7 @@ pub fn sweep(
                 Outcome::Skipped => ("skipped", None),
                 Outcome::Failed(m) => ("failed", Some(m.clone())),
                 Outcome::Busy(m) => ("busy", Some(m.clone())),
+                Outcome::Held => ("held", None),
             };
             serde_json::json!({
                 "variant": s.variant,
@@ -99,6 +100,7 @@ pub fn sweep(
         "series": series,
         "run": report.run,
         "skipped": report.skipped,
+        "held": report.held,
         "wall_seconds": report.wall_seconds,
         "grain_steps": report.grain_steps,
         "warnings": report.warnings,

@@ -31,6 +31,17 @@ def test_sweep_runs_every_series_and_skips_them_the_second_time(swept):
     assert list(again.series["outcome"]) == ["skipped", "skipped"]
 
 
+def test_a_held_point_is_left_for_a_later_call(tmp_path):
+    out = tmp_path / "sweep"
+    args = dict(outlets=[2.5], gravities=[1, 3], avalanches=4, seed=2, out=out, progress=False, **TINY_KEYS)
+    w = silo.sweep(hold=["D2.5_G3"], **args)
+    assert list(w.series["outcome"]) == ["ran", "held"]
+    assert (w.run, w.held) == (1, 1)
+    assert not (out / "series" / "D2.5_G3").exists()
+    again = silo.sweep(**args)
+    assert list(again.series["outcome"]) == ["skipped", "ran"]
+
+
 def test_a_sweep_series_is_the_binary_s_run_of_its_config(swept, cli, tmp_path):
     w, _ = swept
     s = w.load("series/D2.5_G3")

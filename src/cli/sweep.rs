@@ -43,6 +43,11 @@ pub struct SweepArgs {
     /// point (D3_G3: its series in every variant). Changes no result.
     #[arg(long, value_name = "VARIANT|SERIES|POINT")]
     pub start_first: Vec<String>,
+    /// Leave these series for a later run of the same sweep (repeatable;
+    /// named as for --start-first): not started, nor continued when
+    /// interrupted, and their folders untouched. Changes no result.
+    #[arg(long, value_name = "VARIANT|SERIES|POINT")]
+    pub hold: Vec<String>,
     /// Stop a series (with its checkpoints; a re-run resumes it) when one of
     /// its replicas records no avalanche for this many seconds of wall time
     /// [default: never].
@@ -141,6 +146,7 @@ pub fn main(a: SweepArgs) -> Result<()> {
         for (flag, given) in [
             ("--in-plan-order", a.in_plan_order),
             ("--start-first", !a.start_first.is_empty()),
+            ("--hold", !a.hold.is_empty()),
         ] {
             if given {
                 bail!("{flag} orders the series run here and has no effect with --slurm: a job array's tasks start in the scheduler's order");
@@ -187,6 +193,7 @@ pub fn options(a: &SweepArgs, progress: bool, interrupt: Arc<AtomicBool>) -> Swe
         progress,
         in_plan_order: a.in_plan_order,
         start_first: a.start_first.clone(),
+        hold: a.hold.clone(),
         interrupt: Some(interrupt),
         stall_after_s: a.stall_after,
     }

@@ -17,6 +17,8 @@ pub enum Outcome {
     /// Not run here: another sweep holds its lock (the message names it).
     /// Not a failure of the series, but not finished by this sweep either.
     Busy(String),
+    /// Not run here: `--hold` left it for a later run (untouched).
+    Held,
 }
 
 /// One row of the report.
@@ -43,6 +45,8 @@ pub struct SweepReport {
     pub run: usize,
     /// Series already finished.
     pub skipped: usize,
+    /// Unfinished series left for a later run (`--hold`).
+    pub held: usize,
     pub wall_seconds: f64,
     /// Grain-steps simulated now (skipped series not counted).
     pub grain_steps: u64,
@@ -81,6 +85,7 @@ impl SweepReport {
         SweepReport {
             run: count(Outcome::Ran),
             skipped: count(Outcome::Skipped),
+            held: count(Outcome::Held),
             series,
             wall_seconds,
             grain_steps,
@@ -96,7 +101,7 @@ impl SweepReport {
             match &r.outcome {
                 Outcome::Failed(why) => failed.push(format!("{}: {why}", r.folder)),
                 Outcome::Busy(why) => busy.push(format!("{}: {why}", r.folder)),
-                Outcome::Ran | Outcome::Skipped => {}
+                Outcome::Ran | Outcome::Skipped | Outcome::Held => {}
             }
         }
         if failed.is_empty() && busy.is_empty() {
@@ -135,6 +140,7 @@ impl SweepReport {
                 Outcome::Skipped => "skipped",
                 Outcome::Failed(_) => "FAILED",
                 Outcome::Busy(_) => "busy",
+                Outcome::Held => "held",
             };
             let size = match (r.mean_size, r.mean_size_sem) {
                 (Some(m), Some(e)) => Some(format!("{m:.3} ± {e:.3}")),
@@ -158,9 +164,13 @@ impl SweepReport {
             .iter()
             .filter(|r| matches!(r.outcome, Outcome::Busy(_)))
             .count();
-        let failed = self.series.len() - self.run - self.skipped - busy;
+        let failed = self.series.len() - self.run - self.skipped - self.held - busy;
+        let held = match self.held {
+            0 => String::new(),
+            n => format!(", {n} held"),
+        };
         s += &format!(
-            "  {} series: {} run, {} skipped, {} busy, {} failed; {:.3e} grain-steps in {:.1} s\n",
+            "  {} series: {} run, {} skipped{held}, {} busy, {} failed; {:.3e} grain-steps in {:.1} s\n",
             self.series.len(),
             self.run,
             self.skipped,
@@ -173,8 +183,14 @@ impl SweepReport {
             match &r.outcome {
                 Outcome::Failed(why) => s += &format!("  {} failed: {why}\n", r.folder),
                 Outcome::Busy(why) => s += &format!("  {} busy: {why}\n", r.folder),
-                Outcome::Ran | Outcome::Skipped => {}
+                Outcome::Ran | Outcome::Skipped | Outcome::Held => {}
             }
+        }
+        if self.held > 0 {
+            s += &format!(
+                "  {} series held by --hold, untouched: run the sweep again without it to run them\n",
+                self.held
+            );
         }
         s
     }

@@ -36,6 +36,11 @@ pub struct SweepOptions {
     /// before all others but the interrupted ones, in this order; the rest
     /// follow in the order above. Changes no result.
     pub start_first: Vec<String>,
+    /// Variants, series or points (named as for `start_first`) left for a
+    /// later run of the same sweep: their unfinished series are neither
+    /// started nor continued here, and their folders are not touched.
+    /// Changes no result.
+    pub hold: Vec<String>,
     /// Set by a signal handler: every running series checkpoints and stops,
     /// no new one starts; running the sweep again continues them.
     pub interrupt: Option<Arc<AtomicBool>>,
@@ -67,13 +72,28 @@ fn estimated_cost(spec: &SeriesSpec) -> f64 {
 pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
     let started = Instant::now();
     let specs = plan.series()?;
-    let first = resolve_start_first(plan, &specs, &opts.start_first)?;
+    let first = resolve_names(plan, &specs, "--start-first", &opts.start_first)?;
+    let held = resolve_names(plan, &specs, "--hold", &opts.hold)?;
+    let held: Vec<bool> = specs
+        .iter()
+        .map(|s| held.iter().any(|h| h.matches(s)))
+        .collect();
+    if let Some(s) = specs
+        .iter()
+        .zip(&held)
+        .find(|(s, &h)| h && first.iter().any(|f| f.matches(s)))
+    {
+        bail!(
+            "{} is named by both --start-first and --hold: a series cannot start first and wait",
+            s.0.folder
+        );
+    }
     let warnings = prepare_dir(plan, dir)?;
     let Classified {
         mut outcomes,
         mut todo,
         resuming,
-    } = classify(&specs, dir, opts.in_plan_order)?;
+    } = classify(&specs, dir, opts.in_plan_order, &held)?;
     start_first(&specs, &mut todo, &first, &resuming);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {
@@ -114,12 +134,13 @@ fn interrupted_message(
     outcomes: &[Option<Outcome>],
     results: &[(usize, Result<Option<u64>>)],
 ) -> String {
-    let (mut stopped, mut finished, mut busy) = (0, 0, 0);
+    let (mut stopped, mut finished, mut busy, mut held) = (0, 0, 0, 0);
     let mut failed = vec![];
     for (i, o) in outcomes.iter().enumerate() {
         match o {
             Some(Outcome::Ran | Outcome::Skipped) => finished += 1,
             Some(Outcome::Busy(_)) => busy += 1,
+            Some(Outcome::Held) => held += 1,
             Some(Outcome::Failed(why)) => failed.push(format!("{}: {why}", specs[i].folder)),
             None => {}
         }
@@ -138,6 +159,9 @@ fn interrupted_message(
     );
     if busy > 0 {
         msg += &format!("; {busy} left to another sweep that holds its lock");
+    }
+    if held > 0 {
+        msg += &format!("; {held} held by --hold");
     }
     msg += ")";
     if !failed.is_empty() {
@@ -186,13 +210,23 @@ fn busy(dir: &Path, folder: &str) -> Busy {
 }
 
 /// Classify every series before running any, so a refusal costs nothing;
-/// the series to run are ordered slowest first unless `in_plan_order`.
-fn classify(specs: &[SeriesSpec], dir: &Path, in_plan_order: bool) -> Result<Classified> {
+/// the series to run are ordered slowest first unless `in_plan_order`. An
+/// unfinished series that `held` marks (by index) is left as it is.
+fn classify(
+    specs: &[SeriesSpec],
+    dir: &Path,
+    in_plan_order: bool,
+    held: &[bool],
+) -> Result<Classified> {
     let mut outcomes: Vec<Option<Outcome>> = vec![None; specs.len()];
     let mut resuming = vec![false; specs.len()];
     let mut todo = vec![];
     for (i, s) in specs.iter().enumerate() {
         let (folder, partial) = series_paths(dir, &s.folder);
+        if held[i] && !folder.join(SUMMARY_FILE).is_file() {
+            outcomes[i] = Some(Outcome::Held);
+            continue;
+        }
         // An unfinished series is prepared under its lock (another sweep may
         // be running it); a finished one is only read, and left untouched.
         let _lock = match folder.join(SUMMARY_FILE).is_file() {
@@ -253,23 +287,24 @@ fn parse_point(name: &str) -> Option<(f64, f64)> {
     Some((d.parse().ok()?, g.parse().ok()?))
 }
 
-/// Resolves each `--start-first` name against the plan, refusing (before
-/// anything is written) one that names nothing in it, with the plan's
-/// variants listed. A name is a variant (`silo.grains=315`), one series as
+/// Resolves each name given to `flag` (`--start-first`, `--hold`) against
+/// the plan, refusing (before anything is written) one that names nothing
+/// in it, with the plan's variants listed. A name is a variant (`silo.grains=315`), one series as
 /// `silo sweep status` lists it (`series/silo.grains=315/D3_G3`, the
 /// `series/` optional), or a point (`D3_G3`: its series in every variant).
 /// A variant is matched by its settings ([`SweepPlan::variant_named`]),
 /// whatever the order of its keys and the spelling of its numbers, and a
 /// point by its numbers.
-fn resolve_start_first(
+fn resolve_names(
     plan: &SweepPlan,
     specs: &[SeriesSpec],
+    flag: &str,
     names: &[String],
 ) -> Result<Vec<StartFirst>> {
     let no_variant = |n: &str| -> Result<StartFirst> {
         let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
         bail!(
-            "--start-first {n}: the plan has no such variant or series; its variants are: {} \
+            "{flag} {n}: the plan has no such variant or series; its variants are: {} \
              (name one, or one series as `silo sweep status` lists it, e.g. {}/D3_G3)",
             variants.join("; "),
             variants.first().map_or("baseline", String::as_str)
@@ -287,7 +322,7 @@ fn resolve_start_first(
             let variant = match variant {
                 Some(v) => match plan
                     .variant_named(v)
-                    .map_err(|e| anyhow!("--start-first {n}: {e:#}"))?
+                    .map_err(|e| anyhow!("{flag} {n}: {e:#}"))?
                 {
                     Some(v) => Some(v),
                     None => return no_variant(n),
@@ -298,7 +333,7 @@ fn resolve_start_first(
                 Some(p) => match parse_point(p) {
                     Some(p) => Some(p),
                     None => {
-                        bail!("--start-first {n}: {p:?} is not a point D<outlet>_G<gravity>, like D3_G0.1")
+                        bail!("{flag} {n}: {p:?} is not a point D<outlet>_G<gravity>, like D3_G0.1")
                     }
                 },
                 None => None,
@@ -313,7 +348,7 @@ fn resolve_start_first(
                     }
                 }
                 bail!(
-                    "--start-first {n}: the plan has no such series; its points are: {}",
+                    "{flag} {n}: the plan has no such series; its points are: {}",
                     points.join(", ")
                 );
             }
@@ -557,7 +592,7 @@ mod tests {
     /// `names` resolved against [`plan`] as `--start-first` resolves them.
     fn firsts(s: &[SeriesSpec], names: &[&str]) -> Vec<StartFirst> {
         let names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
-        resolve_start_first(&plan(), s, &names).unwrap()
+        resolve_names(&plan(), s, "--start-first", &names).unwrap()
     }
 
     /// The series of `todo` as "variant G<gravity>", in its order.
@@ -623,8 +658,8 @@ mod tests {
     fn start_first_refuses_a_name_that_is_no_variant_and_lists_them() {
         let p = plan();
         let s = p.series().unwrap();
-        assert!(resolve_start_first(&p, &s, &["replicate=2".into()]).is_ok());
-        let e = resolve_start_first(&p, &s, &["protocol.removal=random".into()])
+        assert!(resolve_names(&p, &s, "--start-first", &["replicate=2".into()]).is_ok());
+        let e = resolve_names(&p, &s, "--start-first", &["protocol.removal=random".into()])
             .unwrap_err()
             .to_string();
         assert!(
@@ -647,7 +682,7 @@ mod tests {
         let s = p.series().unwrap();
         let names = |given: &[&str]| {
             let given: Vec<String> = given.iter().map(|g| g.to_string()).collect();
-            resolve_start_first(&p, &s, &given).map(|f| {
+            resolve_names(&p, &s, "--start-first", &given).map(|f| {
                 f.into_iter()
                     .map(|f| f.variant.unwrap())
                     .collect::<Vec<_>>()
@@ -723,7 +758,7 @@ mod tests {
             "baseline/G1_D3",
             "nonsense/D3_G1",
         ] {
-            let e = resolve_start_first(&p, &s, &[bad.to_string()])
+            let e = resolve_names(&p, &s, "--start-first", &[bad.to_string()])
                 .unwrap_err()
                 .to_string();
             assert!(e.contains(&format!("--start-first {bad}")), "{bad}: {e}");
