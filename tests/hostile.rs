@@ -1292,3 +1292,64 @@ mod fuzz {
         );
     }
 }
+
+/// Regression: Ctrl-C killed `silo analyze` on the spot, with no word of
+/// what it had written. Now it stops between two steps of the analysis,
+/// exits 130 and says so.
+#[test]
+fn ctrl_c_stops_the_analysis_between_its_steps_and_says_what_it_left() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (_tmp, dir) = common::copy_of(&root.join("runs/sensitivity-screening"));
+    std::fs::remove_dir_all(dir.join("analysis")).unwrap();
+    // Forty more variants: an analysis of seconds, long enough to interrupt.
+    let variant = dir.join("series/contact.damping=reduced_mass");
+    for k in 0..40 {
+        // A copy in a temporary folder beside this one, moved into place.
+        let (_copied, copy) = common::copy_of(&variant);
+        let to = dir.join(format!("series/silo.wall_friction=0.{}", k + 40));
+        std::fs::rename(copy, to).unwrap();
+    }
+    let args = ["analyze".to_string(), dir.display().to_string()];
+    let started = Instant::now();
+    let whole = silo_in(&dir, &args, WAIT);
+    let whole_s = started.elapsed();
+    assert_eq!(whole.code, Some(0), "{}", whole.stderr);
+    assert!(
+        whole_s > Duration::from_millis(500),
+        "{whole_s:?}: too short to interrupt"
+    );
+
+    let child = Command::new(env!("CARGO_BIN_EXE_silo"))
+        .args(&args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(whole_s.mul_f64(0.3));
+    let sent = Instant::now();
+    let kill = common::output_within(
+        Command::new("kill").args(["-INT", &child.id().to_string()]),
+        WAIT,
+        "kill -INT",
+    );
+    assert!(kill.status.success());
+    let o = finish_within(child, WAIT, "the analysis after SIGINT");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted: the analysis folder holds part of this analysis")
+            || err.contains("interrupted: nothing written"),
+        "{err}"
+    );
+    assert!(err.contains("run `silo analyze"), "{err}");
+    assert!(
+        sent.elapsed() < whole_s.mul_f64(0.7),
+        "stopped {:?} after the signal, the whole analysis takes {whole_s:?}",
+        sent.elapsed()
+    );
+    assert!(
+        !String::from_utf8_lossy(&o.stdout).contains("report:"),
+        "it claims a report"
+    );
+}

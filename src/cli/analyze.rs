@@ -1,8 +1,10 @@
 //! `silo analyze DIR`: the across-series analysis of a sweep.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// The flags of `silo analyze` (the Python package parses the same).
 #[derive(Args, Debug)]
@@ -48,8 +50,30 @@ impl AnalyzeArgs {
     }
 }
 
+/// Analyse; Ctrl-C (or SIGTERM) stops between two steps of the analysis
+/// with exit status 130 and what it left written; a second one ends it at once.
 pub fn main(a: AnalyzeArgs) -> Result<()> {
-    let report = silo_analysis::analyze(&a.path, &a.options())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // The shutdown first: it exits only once the flag is raised, that
+        // is on the second signal, the first having raised it.
+        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))
+            .and_then(|_| signal_hook::flag::register(signal, Arc::clone(&stop)))
+            .context("cannot install signal handlers")?;
+    }
+    let report = match silo_analysis::analyze_until(&a.path, &a.options(), &stop) {
+        Ok(report) => report,
+        Err(e) => match e.downcast_ref::<silo_analysis::Interrupted>() {
+            Some(stopped) => {
+                eprintln!(
+                    "{stopped}; run `silo analyze {}` again for the whole analysis",
+                    a.path.display()
+                );
+                std::process::exit(130);
+            }
+            None => return Err(e),
+        },
+    };
     print!("{}", report.summary_table());
     println!("report: {}", a.path.join("analysis/report.html").display());
     Ok(())
