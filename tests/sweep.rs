@@ -294,20 +294,16 @@ fn an_interrupted_series_continues_from_its_checkpoints() {
     assert_eq!(runs.len(), 2, "continued, not started over");
 }
 
-/// Regression: a resumed sweep started new series first (slowest first)
-/// while the interrupted ones, whose checkpoints hold work already paid
-/// for, waited behind them; now they are continued before any new one.
-#[test]
-fn an_interrupted_series_is_continued_before_new_ones_start() {
+/// In `dir`, a copy of the shared sweep: its fastest series (started last
+/// when the slowest go first) interrupted at its start, checkpointed in its
+/// `.partial` folder, and its slowest not begun. Returns the two.
+fn one_interrupted_one_not_begun(dir: &Path) -> (silo::study::SeriesSpec, silo::study::SeriesSpec) {
     use std::sync::atomic::AtomicBool;
     use std::sync::Arc;
-    let (_tmp, dir) = copy_of(shared());
     let specs = plan().series().unwrap();
-    let spec = |folder: &str| specs.iter().find(|s| s.folder == folder).unwrap();
-    // The fastest series (started last when slowest go first) interrupted,
-    // the slowest one not begun.
+    let spec = |folder: &str| specs.iter().find(|s| s.folder == folder).unwrap().clone();
     let (resumed, fresh) = (spec("series/D2.5_G1"), spec("series/D2.75_G0.5"));
-    for s in [resumed, fresh] {
+    for s in [&resumed, &fresh] {
         std::fs::remove_dir_all(dir.join(&s.folder)).unwrap();
     }
     let partial = dir.join(format!("{}{}", resumed.folder, silo::study::PARTIAL_SUFFIX));
@@ -317,6 +313,17 @@ fn an_interrupted_series_is_continued_before_new_ones_start() {
         ..RunOptions::quiet(1)
     };
     assert!(series::run_series(&resumed.config, &partial, &stop).is_err());
+    (resumed, fresh)
+}
+
+/// Regression: a resumed sweep started new series first (slowest first)
+/// while the interrupted ones, whose checkpoints hold work already paid
+/// for, waited behind them; now they are continued before any new one.
+#[test]
+fn an_interrupted_series_is_continued_before_new_ones_start() {
+    let (_tmp, dir) = copy_of(shared());
+    let (resumed, fresh) = one_interrupted_one_not_begun(&dir);
+    let (resumed, fresh) = (&resumed, &fresh);
 
     let report = run_sweep(&plan(), &dir, &opts(1)).unwrap();
     assert_eq!((report.run, report.skipped), (2, 2));
@@ -334,23 +341,8 @@ fn an_interrupted_series_is_continued_before_new_ones_start() {
 
 #[test]
 fn a_held_series_is_left_untouched_and_a_later_run_finishes_it_identically() {
-    use std::sync::atomic::AtomicBool;
-    use std::sync::Arc;
     let (_tmp, dir) = copy_of(shared());
-    let specs = plan().series().unwrap();
-    let spec = |folder: &str| specs.iter().find(|s| s.folder == folder).unwrap();
-    // One series interrupted (its checkpoints in its .partial folder), one not begun.
-    let (resumed, fresh) = (spec("series/D2.5_G1"), spec("series/D2.75_G0.5"));
-    for s in [resumed, fresh] {
-        std::fs::remove_dir_all(dir.join(&s.folder)).unwrap();
-    }
-    let partial = dir.join(format!("{}{}", resumed.folder, silo::study::PARTIAL_SUFFIX));
-    std::fs::create_dir_all(&partial).unwrap();
-    let stop = RunOptions {
-        interrupt: Some(Arc::new(AtomicBool::new(true))),
-        ..RunOptions::quiet(1)
-    };
-    assert!(series::run_series(&resumed.config, &partial, &stop).is_err());
+    let (resumed, fresh) = one_interrupted_one_not_begun(&dir);
     let before = snapshot(&dir);
 
     // A point and one series as `silo sweep status` names it; a finished
@@ -392,7 +384,7 @@ fn a_held_series_is_left_untouched_and_a_later_run_finishes_it_identically() {
 
     let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
     assert_eq!((report.run, report.held), (2, 0), "{}", report.table());
-    for s in [resumed, fresh] {
+    for s in [&resumed, &fresh] {
         assert_eq!(
             std::fs::read(dir.join(&s.folder).join("avalanches.csv")).unwrap(),
             std::fs::read(shared().join(&s.folder).join("avalanches.csv")).unwrap(),
