@@ -263,6 +263,8 @@ const CASES: &[Case] = &[
     case("sweep --outlets 3 --gravities 1 --slurm --start-first baseline --out {OUT}", 1, "--start-first"),
     case("sweep --outlets 3 --gravities 1 --slurm --hold D3_G1 --out {OUT}", 1, "--hold"),
     case("sweep --outlets 3 --gravities 1 --hold D4_G1 --out {OUT}", 1, "no such series"),
+    case("sweep --outlets 3 --gravities 1 --hold D3_G1 --start-first D3 --out {OUT}", 1, "--start-first D3"),
+    case("sweep --outlets 3 --gravities 1 --hold D3_G1 --start-first D3_G1 --out {OUT}", 1, "both --start-first and --hold"),
     case("sweep --outlets 3 --gravities 1 --slurm --in-plan-order --out {OUT}", 1, "--in-plan-order"),
     case("sweep --outlets 3 --gravities 1 --exclude 4:1 --out {OUT}", 1, "no point of the grid"),
     case("sweep --outlets 3 --gravities 1 --exclude 3:1 --out {OUT}", 1, "every point"),

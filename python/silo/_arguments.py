@@ -62,6 +62,9 @@ def vary_flags(vary: Any) -> Optional[list[str]]:
         return None
     if not isinstance(vary, Mapping):
         raise ValueError(f"invalid vary={vary!r}: a dict of configuration keys, each with its values")
+    for key, values in vary.items():
+        if not isinstance(key, str) or not key or (_is_list(values) and not list(values)):
+            raise ValueError(f"invalid vary={vary!r}: each key a dotted configuration key, with at least one value")
     return [f"{key}=" + ",".join(_text(v) for v in (values if _is_list(values) else [values])) for key, values in vary.items()]
 
 
@@ -71,6 +74,8 @@ def variant_flags(variants: Any) -> Optional[list[str]]:
         return None
     if not _is_list(variants) or not all(isinstance(v, Mapping) for v in variants):
         raise ValueError(f"invalid variants={variants!r}: a list of dicts of configuration keys")
+    if any(not v for v in variants):
+        raise ValueError(f"invalid variants={variants!r}: each variant sets at least one key")
     return [" ".join(f"{k}={_text(v)}" for k, v in flatten(variant)) for variant in variants]
 
 

@@ -183,6 +183,16 @@ pub fn grid(a: &SweepArgs, keys: &[(String, KeyValue)]) -> Result<(Grid, Vec<Str
     check_threads(s, "jobs", a.jobs)?;
     check_stall_after(s, a.stall_after)?;
     let warnings = grid.plan.validate()?;
+    let order = SweepOptions {
+        start_first: a.start_first.clone(),
+        hold: a.hold.clone(),
+        ..Default::default()
+    };
+    study::check_order(
+        &grid.plan,
+        &order,
+        [&s.given("start-first", ""), &s.given("hold", "")],
+    )?;
     Ok((grid, warnings))
 }
 

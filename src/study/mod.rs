@@ -55,7 +55,7 @@ pub use plan::{
     series_folder, series_seed, SeriesSpec, SweepPlan, PARTIAL_SUFFIX, PLAN_FILE, SERIES_DIR,
 };
 pub use report::{Outcome, SeriesReport, SweepReport};
-pub use run::{prepare_dir, run_series_at, run_sweep, SweepOptions};
+pub use run::{check_order, prepare_dir, run_series_at, run_sweep, SweepOptions};
 pub use status::{status, Partial, SeriesStatus, Status, TaskState};
 pub use variants::{parse_value, parse_variant, parse_vary, Design, Variant, BASELINE};
 

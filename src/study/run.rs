@@ -72,22 +72,7 @@ fn estimated_cost(spec: &SeriesSpec) -> f64 {
 pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<SweepReport> {
     let started = Instant::now();
     let specs = plan.series()?;
-    let first = resolve_names(plan, &specs, "--start-first", &opts.start_first)?;
-    let held = resolve_names(plan, &specs, "--hold", &opts.hold)?;
-    let held: Vec<bool> = specs
-        .iter()
-        .map(|s| held.iter().any(|h| h.matches(s)))
-        .collect();
-    if let Some(s) = specs
-        .iter()
-        .zip(&held)
-        .find(|(s, &h)| h && first.iter().any(|f| f.matches(s)))
-    {
-        bail!(
-            "{} is named by both --start-first and --hold: a series cannot start first and wait",
-            s.0.folder
-        );
-    }
+    let (first, held) = resolve_order(plan, &specs, opts, ["--start-first ", "--hold "])?;
     let warnings = prepare_dir(plan, dir)?;
     let Classified {
         mut outcomes,
@@ -287,8 +272,45 @@ fn parse_point(name: &str) -> Option<(f64, f64)> {
     Some((d.parse().ok()?, g.parse().ok()?))
 }
 
-/// Resolves each name given to `flag` (`--start-first`, `--hold`) against
-/// the plan, refusing (before anything is written) one that names nothing
+/// Checks the `start_first` and `hold` of `opts` against `plan` (a name that
+/// names nothing in it, a series named by both), as [`run_sweep`] does
+/// before writing anything. `given_as` spells the two arguments before a
+/// name (`["--start-first ", "--hold "]`, or `["start_first=", "hold="]`).
+pub fn check_order(plan: &SweepPlan, opts: &SweepOptions, given_as: [&str; 2]) -> Result<()> {
+    resolve_order(plan, &plan.series()?, opts, given_as).map(|_| ())
+}
+
+/// The series to start first, and which series (by index into `specs`)
+/// are held; see [`check_order`].
+fn resolve_order(
+    plan: &SweepPlan,
+    specs: &[SeriesSpec],
+    opts: &SweepOptions,
+    given_as: [&str; 2],
+) -> Result<(Vec<StartFirst>, Vec<bool>)> {
+    let first = resolve_names(plan, specs, given_as[0], &opts.start_first)?;
+    let held = resolve_names(plan, specs, given_as[1], &opts.hold)?;
+    let held: Vec<bool> = specs
+        .iter()
+        .map(|s| held.iter().any(|h| h.matches(s)))
+        .collect();
+    if let Some((s, _)) = specs
+        .iter()
+        .zip(&held)
+        .find(|(s, &h)| h && first.iter().any(|f| f.matches(s)))
+    {
+        bail!(
+            "{} is named by both {} and {}: a series cannot start first and wait",
+            s.folder,
+            given_as[0].trim_end_matches([' ', '=']),
+            given_as[1].trim_end_matches([' ', '=']),
+        );
+    }
+    Ok((first, held))
+}
+
+/// Resolves each name given to an argument (spelled `given_as` before a
+/// name: `--start-first `, `hold=`) against the plan, refusing (before anything is written) one that names nothing
 /// in it, with the plan's variants listed. A name is a variant (`silo.grains=315`), one series as
 /// `silo sweep status` lists it (`series/silo.grains=315/D3_G3`, the
 /// `series/` optional), or a point (`D3_G3`: its series in every variant).
@@ -298,13 +320,13 @@ fn parse_point(name: &str) -> Option<(f64, f64)> {
 fn resolve_names(
     plan: &SweepPlan,
     specs: &[SeriesSpec],
-    flag: &str,
+    given_as: &str,
     names: &[String],
 ) -> Result<Vec<StartFirst>> {
     let no_variant = |n: &str| -> Result<StartFirst> {
         let variants: Vec<String> = plan.variants()?.into_iter().map(|v| v.name).collect();
         bail!(
-            "{flag} {n}: the plan has no such variant or series; its variants are: {} \
+            "{given_as}{n}: the plan has no such variant or series; its variants are: {} \
              (name one, or one series as `silo sweep status` lists it, e.g. {}/D3_G3)",
             variants.join("; "),
             variants.first().map_or("baseline", String::as_str)
@@ -322,7 +344,7 @@ fn resolve_names(
             let variant = match variant {
                 Some(v) => match plan
                     .variant_named(v)
-                    .map_err(|e| anyhow!("{flag} {n}: {e:#}"))?
+                    .map_err(|e| anyhow!("{given_as}{n}: {e:#}"))?
                 {
                     Some(v) => Some(v),
                     None => return no_variant(n),
@@ -333,7 +355,7 @@ fn resolve_names(
                 Some(p) => match parse_point(p) {
                     Some(p) => Some(p),
                     None => {
-                        bail!("{flag} {n}: {p:?} is not a point D<outlet>_G<gravity>, like D3_G0.1")
+                        bail!("{given_as}{n}: {p:?} is not a point D<outlet>_G<gravity>, like D3_G0.1")
                     }
                 },
                 None => None,
@@ -348,7 +370,7 @@ fn resolve_names(
                     }
                 }
                 bail!(
-                    "{flag} {n}: the plan has no such series; its points are: {}",
+                    "{given_as}{n}: the plan has no such series; its points are: {}",
                     points.join(", ")
                 );
             }
@@ -592,7 +614,7 @@ mod tests {
     /// `names` resolved against [`plan`] as `--start-first` resolves them.
     fn firsts(s: &[SeriesSpec], names: &[&str]) -> Vec<StartFirst> {
         let names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
-        resolve_names(&plan(), s, "--start-first", &names).unwrap()
+        resolve_names(&plan(), s, "--start-first ", &names).unwrap()
     }
 
     /// The series of `todo` as "variant G<gravity>", in its order.
@@ -658,10 +680,15 @@ mod tests {
     fn start_first_refuses_a_name_that_is_no_variant_and_lists_them() {
         let p = plan();
         let s = p.series().unwrap();
-        assert!(resolve_names(&p, &s, "--start-first", &["replicate=2".into()]).is_ok());
-        let e = resolve_names(&p, &s, "--start-first", &["protocol.removal=random".into()])
-            .unwrap_err()
-            .to_string();
+        assert!(resolve_names(&p, &s, "--start-first ", &["replicate=2".into()]).is_ok());
+        let e = resolve_names(
+            &p,
+            &s,
+            "--start-first ",
+            &["protocol.removal=random".into()],
+        )
+        .unwrap_err()
+        .to_string();
         assert!(
             e.contains("--start-first protocol.removal=random")
                 && e.contains("no such variant")
@@ -682,7 +709,7 @@ mod tests {
         let s = p.series().unwrap();
         let names = |given: &[&str]| {
             let given: Vec<String> = given.iter().map(|g| g.to_string()).collect();
-            resolve_names(&p, &s, "--start-first", &given).map(|f| {
+            resolve_names(&p, &s, "--start-first ", &given).map(|f| {
                 f.into_iter()
                     .map(|f| f.variant.unwrap())
                     .collect::<Vec<_>>()
@@ -758,7 +785,7 @@ mod tests {
             "baseline/G1_D3",
             "nonsense/D3_G1",
         ] {
-            let e = resolve_names(&p, &s, "--start-first", &[bad.to_string()])
+            let e = resolve_names(&p, &s, "--start-first ", &[bad.to_string()])
                 .unwrap_err()
                 .to_string();
             assert!(e.contains(&format!("--start-first {bad}")), "{bad}: {e}");
