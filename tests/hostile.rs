@@ -1302,7 +1302,8 @@ mod fuzz {
 fn ctrl_c_stops_the_analysis_between_its_steps_and_says_what_it_left() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let (_tmp, dir) = common::copy_of(&root.join("runs/sensitivity-screening"));
-    std::fs::remove_dir_all(dir.join("analysis")).unwrap();
+    // A checkout's own analysis, if any (git holds none), is not the point.
+    let _ = std::fs::remove_dir_all(dir.join("analysis"));
     // Forty more variants: an analysis of seconds, long enough to interrupt.
     let variant = dir.join("series/contact.damping=reduced_mass");
     for k in 0..40 {
