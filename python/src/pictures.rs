@@ -18,7 +18,10 @@ use std::sync::atomic::AtomicBool;
 /// two of its steps.
 pub fn analyze(py: Python<'_>, kw: &Keywords<'_>) -> PyResult<(String, String)> {
     let a: AnalyzeArgs = parse(kw)?;
-    let opts = a.options();
+    let opts = silo_analysis::AnalysisOptions {
+        baseline_given_as: "baseline=",
+        ..a.options()
+    };
     let stop = AtomicBool::new(false);
     let w = watched(
         py,

@@ -27,8 +27,17 @@ def place(tmp_path):
         "broken_csv": {"summary.json": "{}", "avalanches.csv": "replica,index\n0,x\n"},
         "broken_toml": {"summary.json": "{}", "config.toml": "seed = \n"},
         "broken_provenance": {"summary.json": "{}", "provenance.json": '{"a": 1}'},
+        # Finished series of two gravities in one variant folder, and of none.
+        **{
+            f"{sweep}/series/{variant}D3_G{g}": {
+                "summary.json": f'{{"outlet": 3, "gravity": {g}}}',
+                "avalanches.csv": "size,transient\n" + "".join(f"{10 + k},false\n" for k in range(30)),
+            }
+            for sweep, variant in [("variants", "baseline/"), ("no_variants", "")]
+            for g in (1, 3)
+        },
     }.items():
-        (tmp_path / name).mkdir()
+        (tmp_path / name).mkdir(parents=True)
         for f, text in files.items():
             p = tmp_path / name / f
             p.write_bytes(text) if isinstance(text, bytes) else p.write_text(text)
@@ -100,6 +109,8 @@ CASES = [
     ("analyze", dict(path="{p}/list_summary"), ValueError, ["list_summary"]),
     ("analyze", dict(path=3), ValueError, ["path=3"]),
     ("analyze", dict(path="{p}/empty", min_avalanches=-1), ValueError, ["min_avalanches=-1", "whole number"]),
+    ("analyze", dict(path="{p}/variants", baseline="nope", figures=False), ValueError, ["baseline=nope", "no variant of that name"]),
+    ("analyze", dict(path="{p}/no_variants", baseline="nope", figures=False), ValueError, ["baseline=nope", "without variants"]),
     # silo.sweep
     ("sweep", dict(outlets=[], gravities=[1]), ValueError, ["outlets=[]", "at least one value"]),
     ("sweep", dict(outlets=[3], gravities=()), ValueError, ["gravities=()", "at least one value"]),

@@ -175,7 +175,8 @@ pub fn analyze_until(
     {
         if named {
             bail!(
-                "--baseline {}: {} is a sweep without variants, so there is nothing to compare with it",
+                "{}{}: {} is a sweep without variants, so there is nothing to compare with it",
+                opts.baseline_given_as,
                 opts.baseline,
                 sweep_dir.display()
             );
@@ -210,7 +211,8 @@ pub fn analyze_until(
     };
     if named && !groups.iter().any(|g| g.0 == baseline) && !series_dir.join(&baseline).is_dir() {
         bail!(
-            "--baseline {baseline}: no variant of that name in {} (its variants: {})",
+            "{}{baseline}: no variant of that name in {} (its variants: {})",
+            opts.baseline_given_as,
             series_dir.display(),
             groups
                 .iter()

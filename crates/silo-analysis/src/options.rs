@@ -59,6 +59,10 @@ pub struct AnalysisOptions {
     /// far: an interim analysis. Their results are marked unfinished.
     #[serde(default)]
     pub unfinished: bool,
+    /// How messages name the baseline as the caller gave it, before its
+    /// name: `--baseline ` (the CLI, the default) or `baseline=` (Python).
+    #[serde(skip)]
+    pub baseline_given_as: &'static str,
 }
 
 fn is_default_baseline(b: &str) -> bool {
@@ -82,6 +86,7 @@ impl Default for AnalysisOptions {
             baseline: BASELINE.into(),
             pool_replicates: true,
             unfinished: false,
+            baseline_given_as: "--baseline ",
         }
     }
 }
