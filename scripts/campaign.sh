@@ -40,6 +40,7 @@ start)
     binary
     setsid nohup nice -n 19 "$BIN" sweep --grid "$grid" --out "runs/$name" \
         --jobs "$JOBS" --quiet "$@" >> "runs/$name.log" 2>&1 < /dev/null &
+    lowest_priority $!
     echo "started runs/$name (log: runs/$name.log)"
     ;;
 stop)

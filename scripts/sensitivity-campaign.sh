@@ -36,6 +36,7 @@ start() {
     setsid nohup nice -n 19 "$BIN" sweep --grid "studies/sensitivity-$name.toml" \
         --out "runs/sensitivity-$name" --jobs "$JOBS" --quiet "$@" \
         >> "runs/sensitivity-$name.log" 2>&1 < /dev/null &
+    lowest_priority $!
     echo "started the $name (log: runs/sensitivity-$name.log)"
 }
 
