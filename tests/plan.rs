@@ -31,6 +31,7 @@ fn the_cost_model_fits_every_series_in_runs_within_a_factor_of_1_5() {
                 && c.silo.wall_friction == default.silo.wall_friction
                 && c.silo.outlet_convention == default.silo.outlet_convention
                 && c.silo.base_spacing == default.silo.base_spacing
+                && c.silo.reinjection == default.silo.reinjection
                 && c.protocol.rest_energy_per_grain == default.protocol.rest_energy_per_grain
         })
         .collect();

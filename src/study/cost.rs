@@ -150,13 +150,14 @@ fn physics(c: &Config) -> Config {
 
 /// [`physics`] with the protocol's readings that move `<s>` but not the
 /// cost per simulated time reset too (the clog threshold, the removed
-/// grains, where relocated grains go): the series one cost model fits.
+/// grains): the series one cost model fits. Where relocated grains go is
+/// kept: grains put back at the top fall for `sqrt(2 h / Gamma)`, and at
+/// `Gamma = 1e-3` that fall made a series cost 1.5 times the model's.
 fn cost_physics(c: &Config) -> Config {
     let mut c = physics(c);
     let p = ProtocolConfig::default();
     c.protocol.rest_energy = p.rest_energy;
     c.protocol.removal = p.removal;
-    c.silo.reinjection = Config::default().silo.reinjection;
     c
 }
 
