@@ -208,13 +208,14 @@ fn classify(
     let mut todo = vec![];
     for (i, s) in specs.iter().enumerate() {
         let (folder, partial) = series_paths(dir, &s.folder);
-        if held[i] && !folder.join(SUMMARY_FILE).is_file() {
+        let finished = folder.join(SUMMARY_FILE).is_file();
+        if held[i] && !finished {
             outcomes[i] = Some(Outcome::Held);
             continue;
         }
         // An unfinished series is prepared under its lock (another sweep may
         // be running it); a finished one is only read, and left untouched.
-        let _lock = match folder.join(SUMMARY_FILE).is_file() {
+        let _lock = match finished {
             true => None,
             false => match lock::take(dir, &s.folder, "silo sweep")? {
                 Some(l) => Some(l),
