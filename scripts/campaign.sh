@@ -47,8 +47,10 @@ stop)
     pkill -INT -f "$pattern" || echo "runs/$name is not running"
     ;;
 status)
-    binary
-    "$BIN" sweep status "runs/$name"
+    # Status reads files only: the checkout's build, whose line "left"
+    # may be newer than the campaign binary's.
+    cargo build --release --bin silo --quiet
+    target/release/silo sweep status "runs/$name"
     ;;
 *)
     usage

@@ -281,6 +281,11 @@ const CASES: &[Case] = &[
     ),
     case("sweep status {IN}/no-such-sweep", 1, "no-such-sweep"),
     case(
+        "sweep status {IN}/empty --runs {IN}/no-such-runs",
+        1,
+        "--runs",
+    ),
+    case(
         "sweep-task {IN}/no-such-sweep --index 0",
         1,
         "no-such-sweep",

@@ -474,6 +474,31 @@ fn a_signal_checkpoints_the_running_series_and_a_rerun_finishes_them_identically
         matches!(spent[..], [Some(w)] if w > 0.0),
         "the interrupted series' time spent: {spent:?}"
     );
+    // What is left, costed on the finished sweep: every unfinished series,
+    // the interrupted one less what its checkpoints hold.
+    let cost = silo::study::cost::plan_cost(
+        &plan(),
+        &silo::study::cost::CostOptions {
+            targets: silo::study::cost::Targets::parse(&[]).unwrap(),
+            results: shared().to_path_buf(),
+            rate: None,
+            spread: None,
+        },
+    )
+    .unwrap();
+    let left = st.left(&cost);
+    let unfinished: Vec<_> = st
+        .series
+        .iter()
+        .zip(&cost.points)
+        .filter(|(s, _)| !matches!(s.state, silo::study::TaskState::Done { .. }))
+        .map(|(_, p)| p.core_hours.unwrap())
+        .collect();
+    assert_eq!(left.series, unfinished.len(), "{left:?}");
+    assert!(
+        left.core_hours > 0.0 && left.core_hours <= unfinished.iter().sum::<f64>(),
+        "{left:?} against {unfinished:?}"
+    );
     let report = run_sweep(&plan(), &dir, &opts(2)).unwrap();
     assert_eq!(report.run + report.skipped, 4);
     for (folder, _, _) in FOLDERS {

@@ -71,6 +71,10 @@ enum SweepAction {
 struct StatusArgs {
     /// The sweep folder.
     dir: PathBuf,
+    /// The results folder whose finished series the cost model of the line
+    /// "left" is fitted to [default: the sweep folder's parent].
+    #[arg(long, value_name = "DIR")]
+    runs: Option<PathBuf>,
 }
 
 /// The flags of `silo sweep --plan`.
@@ -127,7 +131,12 @@ impl SlurmFlags {
 
 pub fn main(a: SweepArgs) -> Result<()> {
     if let Some(SweepAction::Status(s)) = &a.action {
-        print!("{}", study::status(&s.dir)?.table());
+        if let Some(r) = s.runs.as_ref().filter(|r| !r.is_dir()) {
+            bail!("--runs {}: results folder not found", r.display());
+        }
+        let status = study::status(&s.dir)?;
+        print!("{}", status.table());
+        print!("{}", left(&status, s.runs.as_deref()));
         return Ok(());
     }
     if a.cost.plan {
@@ -283,4 +292,28 @@ fn slurm_main(plan: &SweepPlan, out: &Path, options: &SlurmOptions, submit: bool
         }
     }
     Ok(())
+}
+
+/// The line "left" of `silo sweep status`: what the unfinished series still
+/// cost, by the model fitted to the finished series of `runs` (default: the
+/// sweep folder's parent). Empty where nothing is left or nothing can be
+/// costed: the status itself never fails for it.
+fn left(status: &study::Status, runs: Option<&Path>) -> String {
+    let results = runs.map_or_else(
+        || status.dir.parent().unwrap_or(&status.dir).to_path_buf(),
+        Path::to_path_buf,
+    );
+    let cost = SweepPlan::from_toml_file(&status.dir.join(PLAN_FILE)).and_then(|(plan, _)| {
+        let opts = study::cost::CostOptions {
+            targets: study::cost::Targets::parse(&[])?,
+            results,
+            rate: None,
+            spread: None,
+        };
+        study::cost::plan_cost(&plan, &opts)
+    });
+    match cost {
+        Ok(cost) if cost.model.is_some() => status.left(&cost).line(),
+        _ => String::new(),
+    }
 }

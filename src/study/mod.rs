@@ -56,7 +56,7 @@ pub use plan::{
 };
 pub use report::{Outcome, SeriesReport, SweepReport};
 pub use run::{check_order, prepare_dir, run_series_at, run_sweep, SweepOptions};
-pub use status::{status, Partial, SeriesStatus, Status, TaskState};
+pub use status::{status, Left, Partial, SeriesStatus, Status, TaskState};
 pub use variants::{parse_value, parse_variant, parse_vary, Design, Variant, BASELINE};
 
 // What the study takes from the layers below, in one place.

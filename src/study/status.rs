@@ -2,6 +2,7 @@
 //! running, failed with the log to read, to do), for a SLURM sweep or a
 //! local one.
 
+use super::cost::CostPlan;
 use super::lock::{self, lock_path};
 use super::plan::{SeriesSpec, SweepPlan, PARTIAL_SUFFIX, PLAN_FILE};
 use super::slurm::{
@@ -234,6 +235,84 @@ impl Status {
     }
 }
 
+/// What the unfinished series of a sweep still cost, by a [`CostPlan`] of
+/// the sweep's own plan (its avalanches and fills as they are).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Left {
+    /// Core-hours in all: each unfinished series' planned cost, less the
+    /// share of its avalanches already recorded.
+    pub core_hours: f64,
+    /// The unfinished series the model could cost.
+    pub series: usize,
+    /// The unfinished series it could not (no expected size).
+    pub uncosted: usize,
+    /// The unfinished series that costs most, and its core-hours: on one
+    /// core, the least wall time the sweep still needs.
+    pub longest: Option<(String, f64)>,
+    /// Series the model was fitted to.
+    pub fitted: usize,
+    pub results: PathBuf,
+}
+
+impl Left {
+    /// One line for the end of the status table.
+    pub fn line(&self) -> String {
+        if self.series + self.uncosted == 0 {
+            return String::new();
+        }
+        let mut s = format!(
+            "left, by the cost model ({} finished series of {}): about {:.1} core-hours over {} series",
+            self.fitted,
+            self.results.display(),
+            self.core_hours,
+            self.series
+        );
+        if let Some((folder, h)) = &self.longest {
+            s += &format!("; the costliest: {folder}, {h:.1} core-hours");
+        }
+        if self.uncosted > 0 {
+            s += &format!("; {} more it cannot cost", self.uncosted);
+        }
+        s + "\n"
+    }
+}
+
+impl Status {
+    /// What the unfinished series still cost, by `cost`: the cost plan of
+    /// this sweep's plan, in the same order (`plan_cost` of its
+    /// `sweep.toml` without targets).
+    pub fn left(&self, cost: &CostPlan) -> Left {
+        let mut left = Left {
+            core_hours: 0.0,
+            series: 0,
+            uncosted: 0,
+            longest: None,
+            fitted: cost.model.map_or(0, |m| m.series),
+            results: cost.results.clone(),
+        };
+        for (st, point) in self.series.iter().zip(&cost.points) {
+            let partial = match &st.state {
+                TaskState::Done { .. } => continue,
+                TaskState::Running { partial, .. } | TaskState::ToDo { partial, .. } => partial,
+                TaskState::Failed { .. } => &None,
+            };
+            let Some(full) = point.core_hours else {
+                left.uncosted += 1;
+                continue;
+            };
+            let recorded = partial.as_ref().map_or(0, |p| p.recorded);
+            let share = 1.0 - (recorded as f64 / st.avalanches.max(1) as f64).min(1.0);
+            let h = full * share;
+            left.core_hours += h;
+            left.series += 1;
+            if left.longest.as_ref().is_none_or(|(_, m)| h > *m) {
+                left.longest = Some((st.folder.clone(), h));
+            }
+        }
+        left
+    }
+}
+
 /// Whether the attempt `r` of task `index` still runs: its lock is held, or
 /// (where locks do not reach across nodes) squeue says its job runs.
 fn still_running(dir: &Path, folder: &str, r: &TaskRecord) -> bool {
@@ -424,6 +503,112 @@ mod tests {
                 "7 of 100 avalanches recorded"
             );
         }
+    }
+
+    #[test]
+    fn what_is_left_is_the_unfinished_series_cost_less_what_their_checkpoints_hold() {
+        use crate::study::cost::{CostModel, PlannedPoint, SizeSource};
+        let partial = |recorded| {
+            Some(Partial {
+                recorded,
+                wall_seconds: None,
+            })
+        };
+        let states = [
+            TaskState::Done {
+                job: None,
+                host: None,
+            },
+            TaskState::ToDo {
+                queued: None,
+                partial: partial(25),
+            },
+            TaskState::Running {
+                job: None,
+                host: "here".into(),
+                since: 0,
+                partial: partial(90),
+            },
+            TaskState::ToDo {
+                queued: None,
+                partial: None,
+            },
+            TaskState::Failed {
+                why: "killed".into(),
+                job: None,
+                log: None,
+            },
+            TaskState::ToDo {
+                queued: None,
+                partial: None,
+            },
+        ];
+        let hours = [Some(5.0), Some(2.0), Some(10.0), Some(1.5), Some(0.5), None];
+        let folder = |i: usize| format!("series/D{i}_G1");
+        let status = Status {
+            dir: PathBuf::from("sweep"),
+            series: states
+                .into_iter()
+                .enumerate()
+                .map(|(index, state)| SeriesStatus {
+                    index,
+                    folder: folder(index),
+                    outlet: index as f64,
+                    gravity: 1.0,
+                    avalanches: 100,
+                    replicas: 4,
+                    state,
+                })
+                .collect(),
+        };
+        let point = |i: usize, core_hours| PlannedPoint {
+            folder: folder(i),
+            outlet: i as f64,
+            gravity: 1.0,
+            dt: 1e-4,
+            steps_per_contact: 20.0,
+            mean_size: None,
+            source: SizeSource::Pilot,
+            grain_steps_per_avalanche: None,
+            core_seconds_per_avalanche: None,
+            target: None,
+            avalanches: Some(100),
+            fills: Some(4),
+            core_hours,
+        };
+        let cost = CostPlan {
+            points: hours
+                .iter()
+                .enumerate()
+                .map(|(i, h)| point(i, *h))
+                .collect(),
+            model: Some(CostModel {
+                per_fall: 1.0,
+                per_avalanche: 1.0,
+                per_grain: 1.0,
+                rate: 1e7,
+                series: 7,
+            }),
+            spread: (0.1, 0),
+            results: PathBuf::from("runs"),
+            measured: 7,
+        };
+        let left = status.left(&cost);
+        // Done: nothing. A quarter and nine tenths recorded: the rest of
+        // theirs. Not begun, or failed (to be run again): all of it.
+        let expected = 2.0 * 0.75 + 10.0 * 0.1 + 1.5 + 0.5;
+        assert!((left.core_hours - expected).abs() < 1e-12, "{left:?}");
+        assert_eq!((left.series, left.uncosted), (4, 1));
+        assert_eq!(
+            left.longest,
+            Some((folder(1), 1.5)),
+            "the first of the largest"
+        );
+        assert_eq!(
+            left.line(),
+            "left, by the cost model (7 finished series of runs): about 4.5 core-hours over 4 series; \
+             the costliest: series/D1_G1, 1.5 core-hours; 1 more it cannot cost\n"
+        );
     }
 
     #[test]
