@@ -197,3 +197,88 @@ fn a_plan_refuses_what_it_cannot_cost() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--plan"));
 }
+
+/// The README's text between `<!-- NAME -->` and `<!-- /NAME -->`.
+fn readme_block(name: &str) -> String {
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let (start, end) = (format!("<!-- {name} -->\n"), format!("<!-- /{name} -->"));
+    let i = readme
+        .find(&start)
+        .unwrap_or_else(|| panic!("README.md has no {start:?}"))
+        + start.len();
+    let j = readme[i..].find(&end).expect("the block's end") + i;
+    readme[i..j].to_string()
+}
+
+#[test]
+fn the_readme_plan_of_the_study_is_that_of_the_series_in_git() {
+    let stale = "run scripts/results.sh and commit what it changes";
+    let targets = [
+        "--target-error",
+        "0.1",
+        "--target-error",
+        "4.5:0.15",
+        "--target-error",
+        "5:0.25",
+    ];
+    let (ok, out, err) = plan(
+        repo(),
+        &[&["--jobs", "2", "--runs", "runs"], &targets[..]].concat(),
+    );
+    assert!(ok, "{err}");
+    let printed: Vec<&str> = out.lines().collect();
+    let block = readme_block("plan");
+    let shown: Vec<&str> = block
+        .lines()
+        .filter(|l| !l.starts_with("```") && *l != "...")
+        .collect();
+    assert!(shown.len() > 10, "{block}");
+    for line in &shown {
+        assert!(
+            printed.contains(line),
+            "README.md's plan shows {line:?}, which the plan no longer prints: {stale}\n{out}"
+        );
+    }
+    for total in printed
+        .iter()
+        .filter(|l| !l.is_empty() && !l.starts_with("series"))
+    {
+        assert!(
+            shown.contains(total),
+            "README.md's plan lacks {total:?}: {stale}"
+        );
+    }
+    // The study at 1000 avalanches a point.
+    let (ok, out, err) = plan(
+        repo(),
+        &["--avalanches", "1000", "--jobs", "64", "--runs", "runs"],
+    );
+    assert!(ok, "{err}");
+    let hours = |folder: &str| -> f64 {
+        let row = rows(&out)
+            .into_iter()
+            .find(|r| r.split_whitespace().next() == Some(folder))
+            .unwrap_or_else(|| panic!("no {folder} in\n{out}"));
+        row.split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let total: f64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("total: 36 series, "))
+        .and_then(|l| l.strip_suffix(" core-hours"))
+        .expect("the total")
+        .parse()
+        .unwrap();
+    let text = readme_block("plan-1000");
+    let a = hours("series/D5_G0.001");
+    for said in [
+        format!("{total:.0} core-hours"),
+        format!("({a:.0} core-hours)"),
+        format!("({:.0})", hours("series/D5_G0.01")),
+        format!("{:.0} hours", a / 4.0),
+    ] {
+        assert!(
+            text.contains(&said),
+            "README.md's 1000-avalanche plan lacks {said:?}: {stale}\n{text}"
+        );
+    }
+}
