@@ -43,9 +43,12 @@ pub struct NeighbourList {
 pub struct GridScratch {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
+    cell_points: Vec<[f64; 2]>,
     fixed_start: Vec<u32>,
     fixed_items: Vec<u32>,
+    fixed_points: Vec<[f64; 2]>,
     cell_of: Vec<u32>,
+    fill: Vec<u32>,
     candidates: Vec<u32>,
     new_pairs: Vec<Pair>,
     new_anchored: Vec<Pair>,
@@ -99,13 +102,17 @@ impl Grid {
     }
 }
 
-/// Counting sort of points into cells: `start[c]..start[c+1]` indexes `items`.
+/// Counting sort of points into cells: `start[c]..start[c+1]` indexes
+/// `items` (the points' indices) and `sorted` (their positions, so that a
+/// scan of neighbouring cells reads memory in order).
 fn bin(
     grid: &Grid,
     points: &[[f64; 2]],
     cell_of: &mut Vec<u32>,
+    fill: &mut Vec<u32>,
     start: &mut Vec<u32>,
     items: &mut Vec<u32>,
+    sorted: &mut Vec<[f64; 2]>,
 ) {
     let ncell = grid.nx * grid.ny;
     start.clear();
@@ -122,13 +129,42 @@ fn bin(
     }
     items.clear();
     items.resize(points.len(), 0);
+    sorted.clear();
+    sorted.resize(points.len(), [0.0; 2]);
     // Stable: within a cell, grains stay in index order.
-    let mut fill = start[..ncell].to_vec();
+    fill.clear();
+    fill.extend_from_slice(&start[..ncell]);
     for (k, &c) in cell_of.iter().enumerate() {
         let slot = &mut fill[c as usize];
         items[*slot as usize] = k as u32;
+        sorted[*slot as usize] = points[k];
         *slot += 1;
     }
+}
+
+/// Appends to `out` the indices `items[k]` above `above` (all of them for
+/// `None`) whose `sorted[k]` lies within `sqrt(reach2)` of `p`, over `k` in
+/// `range`. Branch-free: each candidate is written, and kept by advancing
+/// the end only where it counts.
+#[inline(always)]
+fn within(
+    p: [f64; 2],
+    items: &[u32],
+    sorted: &[[f64; 2]],
+    reach2: f64,
+    above: Option<u32>,
+    out: &mut Vec<u32>,
+) {
+    let floor = above.map_or(0, |i| i as u64 + 1);
+    let mut n = out.len();
+    out.resize(n + items.len(), 0);
+    for (&j, q) in items.iter().zip(sorted) {
+        let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+        let keep = (dx * dx + dy * dy < reach2) & (j as u64 >= floor);
+        out[n] = j;
+        n += keep as usize;
+    }
+    out.truncate(n);
 }
 
 impl NeighbourList {
@@ -147,42 +183,70 @@ impl NeighbourList {
         let GridScratch {
             cell_start,
             cell_items,
+            cell_points,
             fixed_start,
             fixed_items,
+            fixed_points,
             cell_of,
+            fill,
             candidates,
             new_pairs,
             new_anchored,
         } = s;
-        bin(&grid, fixed, cell_of, fixed_start, fixed_items);
-        bin(&grid, mobile, cell_of, cell_start, cell_items);
+        bin(
+            &grid,
+            fixed,
+            cell_of,
+            fill,
+            fixed_start,
+            fixed_items,
+            fixed_points,
+        );
+        bin(
+            &grid,
+            mobile,
+            cell_of,
+            fill,
+            cell_start,
+            cell_items,
+            cell_points,
+        );
         new_pairs.clear();
         new_anchored.clear();
 
         for (i, &pi) in mobile.iter().enumerate() {
             let (cx, cy) = grid.coords(pi);
-            let xs = cx.saturating_sub(1)..=(cx + 1).min(grid.nx - 1);
+            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(grid.nx - 1));
             let ys = cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1);
-            for (start, items, out, only_above) in [
-                (&*cell_start, &*cell_items, &mut *new_pairs, true),
-                (&*fixed_start, &*fixed_items, &mut *new_anchored, false),
+            for (start, items, sorted, out, above) in [
+                (
+                    &*cell_start,
+                    &*cell_items,
+                    &*cell_points,
+                    &mut *new_pairs,
+                    Some(i as u32),
+                ),
+                (
+                    &*fixed_start,
+                    &*fixed_items,
+                    &*fixed_points,
+                    &mut *new_anchored,
+                    None,
+                ),
             ] {
-                let others: &[[f64; 2]] = if only_above { mobile } else { fixed };
                 candidates.clear();
+                // The cells x0..=x1 of a row are one run of the binned order.
                 for y in ys.clone() {
-                    for x in xs.clone() {
-                        let c = y * grid.nx + x;
-                        for &j in &items[start[c] as usize..start[c + 1] as usize] {
-                            if only_above && j as usize <= i {
-                                continue;
-                            }
-                            let pj = others[j as usize];
-                            let (dx, dy) = (pi[0] - pj[0], pi[1] - pj[1]);
-                            if dx * dx + dy * dy < reach2 {
-                                candidates.push(j);
-                            }
-                        }
-                    }
+                    let run =
+                        start[y * grid.nx + x0] as usize..start[y * grid.nx + x1 + 1] as usize;
+                    within(
+                        pi,
+                        &items[run.clone()],
+                        &sorted[run],
+                        reach2,
+                        above,
+                        candidates,
+                    );
                 }
                 candidates.sort_unstable();
                 out.extend(candidates.iter().map(|&j| Pair {
