@@ -334,4 +334,32 @@ mod tests {
             "a rebuild at the same positions keeps every history"
         );
     }
+
+    #[test]
+    fn finds_exactly_the_fixed_grains_within_reach_of_each_mobile_one() {
+        // A base row under a scattered cloud, some grains past its ends.
+        let mobile: Vec<[f64; 2]> = (0..200)
+            .map(|k| {
+                let a = k as f64 * 0.618_033_988_75;
+                [a.fract() * 14.0 - 1.0, (a * 5.77).fract() * 4.0 - 0.5]
+            })
+            .collect();
+        let fixed: Vec<[f64; 2]> = (0..12).map(|k| [k as f64, -0.4]).collect();
+        let mut list = NeighbourList::default();
+        list.rebuild(&mobile, &fixed, 0.2, &mut GridScratch::default());
+        let mut want = vec![];
+        for (i, p) in mobile.iter().enumerate() {
+            for (j, q) in fixed.iter().enumerate() {
+                let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                if dx * dx + dy * dy < 1.2 * 1.2 {
+                    want.push((i as u32, j as u32));
+                }
+            }
+        }
+        let got: Vec<(u32, u32)> = list.anchored.iter().map(|p| (p.i, p.j)).collect();
+        assert!(!want.is_empty());
+        assert_eq!(got, want);
+        let pairs: Vec<(u32, u32)> = list.pairs.iter().map(|p| (p.i, p.j)).collect();
+        assert_eq!(pairs, brute(&mobile, 1.2));
+    }
 }
