@@ -26,7 +26,7 @@ use crate::study::{same, LimitSize};
 use anyhow::Result;
 use parts::{
     exp_line, grouped_panel, no_lines, power_line, pts, samples, x_span, Per, Study, D_MINUS_1,
-    ENERGY, FLOW, GRAVITY, MEAN, NORMALISED, OUTLET, PB, SQRT_E, SQRT_G,
+    D_SQUARED, ENERGY, FLOW, GRAVITY, MEAN, NORMALISED, OUTLET, PB, SQRT_E, SQRT_G,
 };
 use plotters::style::BLACK;
 use std::path::Path;
@@ -276,7 +276,7 @@ fn collapse_scans(study: &Study) -> Drawn {
     }
 }
 
-/// Figure 6: `<s>` against `D` per gravity with the fits `k1 exp(k2 D²)`,
+/// Figure 6: `<s>` against `D²` per gravity with the fits `k1 exp(k2 D²)`,
 /// and in black `<s0>(D)` with its fit `p1 exp(p2 D²)` (dashed).
 fn size_vs_outlet(study: &Study) -> Drawn {
     let r = study.r;
@@ -284,9 +284,9 @@ fn size_vs_outlet(study: &Study) -> Drawn {
     let mut p = grouped_panel(
         study,
         Per::Gravity,
-        ("D (grain diameters)", "<s> (grains)"),
+        ("D² (grain diameters squared)", "<s> (grains)"),
         (false, true),
-        (OUTLET, MEAN),
+        (D_SQUARED, MEAN),
         |g, pts| {
             let law = r
                 .k_fits
@@ -306,7 +306,7 @@ fn size_vs_outlet(study: &Study) -> Drawn {
         .iter()
         .filter_map(|l| {
             l.s0.filter(|v| *v > 0.0).map(|v| Pt {
-                x: l.outlet,
+                x: l.outlet * l.outlet,
                 y: v,
                 xerr: None,
                 yerr: l.s0_err,
@@ -319,7 +319,7 @@ fn size_vs_outlet(study: &Study) -> Drawn {
         figure: figure(
             "fig06_s_vs_d",
             "Mean avalanche size vs outlet size",
-            "<s> vs D per Γ with weighted fits <s> = k1 exp(k2 D²); black: <s0>(D) with p1 exp(p2 D²) (dashed).",
+            "<s> vs D² per Γ with weighted fits <s> = k1 exp(k2 D²), straight on these axes; black: <s0>(D) with p1 exp(p2 D²) (dashed).",
             vec![p],
         ),
         hidden,

@@ -116,6 +116,7 @@ pub const SQRT_G: Get = |s| (Some(s.gravity.sqrt()), None);
 pub const GRAVITY: Get = |s| (Some(s.gravity), None);
 pub const OUTLET: Get = |s| (Some(s.outlet), None);
 pub const D_MINUS_1: Get = |s| (Some(s.outlet - 1.0), None);
+pub const D_SQUARED: Get = |s| (Some(s.outlet * s.outlet), None);
 /// `<s>/<s0>` with both relative errors in quadrature.
 pub const NORMALISED: Get = |s| match (s.mean_size, s.s0) {
     (Some(m), Some(s0)) if s0 > 0.0 => {
@@ -189,14 +190,12 @@ pub fn power_line(r: &AnalysisReport, relation: &str, group: &str, points: &[Pt]
     }
 }
 
-/// `k exp(rate D^2)` drawn over the D range of its points.
+/// `k exp(rate D^2)` drawn over the range of its points, whose x is `D²`:
+/// a straight line on a log y axis, so its two ends are enough.
 pub fn exp_line(law: Option<ExpLaw>, points: &[Pt], dashed: bool) -> Vec<Line> {
     match (law, x_span(points)) {
         (Some(l), Some((a, b))) => vec![Line {
-            pts: samples(a, b, 40)
-                .into_iter()
-                .map(|d| (d, l.eval(d * d)))
-                .collect(),
+            pts: [a, b].into_iter().map(|d2| (d2, l.eval(d2))).collect(),
             dashed,
         }],
         _ => Vec::new(),
