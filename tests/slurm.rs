@@ -460,7 +460,8 @@ fn status_tells_done_running_failed_and_to_do_and_a_killed_task_is_redone() {
         states[2],
         TaskState::ToDo {
             queued: None,
-            partial: None
+            partial: None,
+            held: false
         }
     ));
     let st = ok(&["sweep", "status", s(&dir)]);

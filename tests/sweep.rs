@@ -363,7 +363,11 @@ fn a_held_series_is_left_untouched_and_a_later_run_finishes_it_identically() {
         report.table()
     );
     assert!(report.table().contains("2 held"), "{}", report.table());
-    assert_eq!(snapshot(&dir), before, "a held series' files changed");
+    // Besides the marks that tell `silo sweep status` of the hold.
+    let mut after = snapshot(&dir);
+    after.retain(|p, _| !p.starts_with("tasks/holds"));
+    assert_eq!(after, before, "a held series' files changed");
+    let before = snapshot(&dir);
 
     let both = SweepOptions {
         start_first: vec!["D2.5_G1".into()],
@@ -392,6 +396,70 @@ fn a_held_series_is_left_untouched_and_a_later_run_finishes_it_identically() {
             s.folder
         );
     }
+}
+
+/// Regression: `silo sweep status` said of a series held back by a running
+/// sweep that no sweep held it ("interrupted ... running the sweep again
+/// continues it"); it now says a running sweep holds it, and no longer once
+/// that sweep has ended.
+#[test]
+fn status_tells_a_series_held_by_a_running_sweep() {
+    let (_tmp, dir) = copy_of(shared());
+    let (resumed, fresh) = one_interrupted_one_not_begun(&dir);
+    let index = |folder: &str| {
+        plan()
+            .series()
+            .unwrap()
+            .iter()
+            .position(|s| s.folder == folder)
+    };
+    let (held_at, fresh_at) = (
+        index(&resumed.folder).unwrap(),
+        index(&fresh.folder).unwrap(),
+    );
+    let held = |st: &silo::study::Status, i: usize| {
+        matches!(
+            st.series[i].state,
+            silo::study::TaskState::ToDo { held: true, .. }
+        )
+    };
+    let hold = SweepOptions {
+        hold: vec![resumed.folder.clone()],
+        ..opts(1)
+    };
+    let run = {
+        let dir = dir.clone();
+        std::thread::spawn(move || run_sweep(&plan(), &dir, &hold))
+    };
+    let mut seen = None;
+    while !run.is_finished() {
+        let st = silo::study::status(&dir).unwrap();
+        if held(&st, held_at) {
+            assert!(
+                !held(&st, fresh_at),
+                "the series the sweep runs is not held"
+            );
+            seen = Some(st.table());
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let report = run.join().unwrap().unwrap();
+    assert_eq!((report.run, report.held), (1, 1), "{}", report.table());
+    let table = seen.expect("the held series was never shown held while the sweep ran");
+    assert!(
+        table.contains("held back by a running sweep (--hold)"),
+        "{table}"
+    );
+    let after = silo::study::status(&dir).unwrap();
+    assert!(!held(&after, held_at), "still held after the sweep ended");
+    assert!(
+        after
+            .table()
+            .contains("interrupted (no sweep holds its lock)"),
+        "{}",
+        after.table()
+    );
 }
 
 /// Runs [`plan`] into `dir` with one job, raising the interrupt flag (as

@@ -115,6 +115,43 @@ pub(crate) fn holder(dir: &Path, folder: &str) -> Option<Holder> {
     })
 }
 
+/// The mark of a series that a running sweep holds back with `--hold`,
+/// `DIR/tasks/holds/<series>.hold`: a shared lock, so that several sweeps
+/// may hold one series, and `silo sweep status` can tell a held series
+/// from one no sweep wants. Released when dropped.
+#[must_use = "the mark is released when this is dropped"]
+pub(crate) struct HoldMark(#[allow(dead_code)] File);
+
+fn hold_path(dir: &Path, folder: &str) -> PathBuf {
+    dir.join(TASKS_DIR)
+        .join("holds")
+        .join(format!("{folder}.hold"))
+}
+
+/// Marks the series in `folder` as held back by this process. Best effort
+/// (`None` where the filesystem cannot lock): the mark only informs status.
+pub(crate) fn mark_held(dir: &Path, folder: &str) -> Option<HoldMark> {
+    let path = hold_path(dir, folder);
+    std::fs::create_dir_all(path.parent()?).ok()?;
+    let file = File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .ok()?;
+    // Blocking: status holds the lock exclusively for an instant only.
+    file.lock_shared().ok()?;
+    Some(HoldMark(file))
+}
+
+/// Whether a running sweep holds the series in `folder` back.
+pub(crate) fn is_held(dir: &Path, folder: &str) -> bool {
+    match File::open(hold_path(dir, folder)) {
+        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
+        Err(_) => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -145,5 +182,23 @@ mod tests {
             take(dir, "series/a/D3_G1", "test").unwrap().is_some(),
             "free again"
         );
+    }
+
+    #[test]
+    fn a_series_is_held_while_any_sweep_marks_it_and_no_longer_after() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        assert!(!is_held(dir, "series/D3_G1"), "no mark yet");
+        let one = mark_held(dir, "series/D3_G1").expect("marked");
+        let two = mark_held(dir, "series/D3_G1").expect("two sweeps may hold one series");
+        assert!(is_held(dir, "series/D3_G1"));
+        assert!(!is_held(dir, "series/D4_G1"), "another series");
+        drop(one);
+        assert!(
+            is_held(dir, "series/D3_G1"),
+            "the other sweep still holds it"
+        );
+        drop(two);
+        assert!(!is_held(dir, "series/D3_G1"), "released");
     }
 }

@@ -9,6 +9,7 @@
 //! DIR/series/D3_G0.1.partial/ a series being run (renamed when finished)
 //! DIR/series/<variant>/D3_G0.1/  the same, in a plan with variants
 //! DIR/tasks/locks/series/D3_G0.1.lock  held while a process prepares or runs that series
+//! DIR/tasks/holds/series/D3_G0.1.hold  held (shared) while a running sweep leaves it for later (--hold)
 //! ```
 //!
 //! - `plan.rs`: the plan ([`SweepPlan`]) with its one set of defaults, its

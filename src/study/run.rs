@@ -79,6 +79,13 @@ pub fn run_sweep(plan: &SweepPlan, dir: &Path, opts: &SweepOptions) -> Result<Sw
         mut todo,
         resuming,
     } = classify(&specs, dir, opts.in_plan_order, &held)?;
+    // So that `silo sweep status` tells the held series from forgotten ones.
+    let _marks: Vec<_> = specs
+        .iter()
+        .zip(&held)
+        .filter(|(_, h)| **h)
+        .filter_map(|(s, _)| lock::mark_held(dir, &s.folder))
+        .collect();
     start_first(&specs, &mut todo, &first, &resuming);
     let results = run_queue(&specs, &todo, dir, opts);
     if opts.interrupted() {

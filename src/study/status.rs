@@ -42,10 +42,11 @@ pub enum TaskState {
     },
     /// Not run yet (or a local sweep's unfinished `.partial` folder is there:
     /// `partial` says how far its replicas have come); `queued`: the job it
-    /// waits in.
+    /// waits in; `held`: a running sweep leaves it for later (`--hold`).
     ToDo {
         queued: Option<String>,
         partial: Option<Partial>,
+        held: bool,
     },
 }
 
@@ -152,16 +153,26 @@ impl SeriesStatus {
                     None => why.clone(),
                 },
             ),
-            TaskState::ToDo { queued, partial } => (
+            TaskState::ToDo {
+                queued,
+                partial,
+                held,
+            } => (
                 "to do",
-                match (queued, partial) {
-                    (Some(j), _) => format!("queued in job {j}"),
-                    (None, Some(p)) => format!(
+                match (queued, partial, held) {
+                    (Some(j), _, _) => format!("queued in job {j}"),
+                    (None, Some(p), true) => format!(
+                        "{}{PARTIAL_SUFFIX}: {}; held back by a running sweep (--hold): a run without the hold continues it",
+                        self.folder,
+                        p.describe(self.avalanches, self.replicas)
+                    ),
+                    (None, Some(p), false) => format!(
                         "{}{PARTIAL_SUFFIX}: {}; interrupted (no sweep holds its lock): running the sweep again continues it",
                         self.folder,
                         p.describe(self.avalanches, self.replicas)
                     ),
-                    (None, None) => String::new(),
+                    (None, None, true) => "held back by a running sweep (--hold)".into(),
+                    (None, None, false) => String::new(),
                 },
             ),
         }
@@ -382,6 +393,7 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
     let to_do = || TaskState::ToDo {
         queued: queued.cloned(),
         partial: progress(),
+        held: lock::is_held(dir, folder),
     };
     if dir.join(folder).join(SUMMARY_FILE).is_file() {
         return TaskState::Done {
@@ -522,6 +534,7 @@ mod tests {
             TaskState::ToDo {
                 queued: None,
                 partial: partial(25),
+                held: false,
             },
             TaskState::Running {
                 job: None,
@@ -532,6 +545,7 @@ mod tests {
             TaskState::ToDo {
                 queued: None,
                 partial: None,
+                held: false,
             },
             TaskState::Failed {
                 why: "killed".into(),
@@ -541,6 +555,7 @@ mod tests {
             TaskState::ToDo {
                 queued: None,
                 partial: None,
+                held: false,
             },
         ];
         let hours = [Some(5.0), Some(2.0), Some(10.0), Some(1.5), Some(0.5), None];
