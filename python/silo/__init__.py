@@ -9,6 +9,8 @@ as pandas DataFrames.
 - :func:`run` one series (``silo run``), returns a :class:`Series`;
 - :func:`load` a finished series folder;
 - :func:`sweep` a grid of series (``silo sweep``), returns a :class:`Sweep`;
+- :func:`status` where a sweep stands (``silo sweep status``), returns a
+  :class:`SweepStatus`;
 - :func:`analyze` a sweep or any folder of series (``silo analyze``),
   returns an :class:`Analysis` with its tables as DataFrames;
 - :func:`snapshot` clogged silos side by side (``silo snapshot``), returns
@@ -36,9 +38,9 @@ classes the calls return).
 """
 
 from . import _native
-from ._commands import SiloWarning, analyze, configuration, load, run, snapshot, sweep
+from ._commands import SiloWarning, analyze, configuration, load, run, snapshot, status, sweep
 from ._progress import Progress
-from ._results import Analysis, Series, Snapshot, Sweep
+from ._results import Analysis, Series, Snapshot, Sweep, SweepStatus
 from ._tables import AVALANCHE_COLUMNS, read_avalanches
 
 __version__: str = _native.__version__
@@ -50,12 +52,14 @@ __all__ = [
     "run",
     "load",
     "sweep",
+    "status",
     "analyze",
     "snapshot",
     "configuration",
     "read_avalanches",
     "Series",
     "Sweep",
+    "SweepStatus",
     "Analysis",
     "Snapshot",
     "SiloWarning",

@@ -1,5 +1,5 @@
 """The calls: :func:`run`, :func:`configuration`, :func:`load`,
-:func:`sweep`, :func:`analyze` and :func:`snapshot`. Each hands its
+:func:`sweep`, :func:`status`, :func:`analyze` and :func:`snapshot`. Each hands its
 arguments by name to the extension, which parses them as the CLI's flags:
 an argument left ``None`` is not given, so the CLI's default holds (each
 docstring states it, as ``silo <command> --help`` does)."""
@@ -17,7 +17,7 @@ from typing import Any, Mapping, Optional, Sequence, Union
 from . import _native
 from ._arguments import PathLike, config_and_keys, exclude_flags, variant_flags, vary_flags
 from ._progress import Bar, Progress
-from ._results import Analysis, Series, Snapshot, Sweep, folder
+from ._results import Analysis, Series, Snapshot, Sweep, SweepStatus, folder
 
 Config = Union[PathLike, Mapping[str, Any], None]
 
@@ -247,6 +247,24 @@ def sweep(
     finally:
         bar.close()
     return Sweep(json.loads(report))
+
+
+def status(path: PathLike, *, runs: Optional[PathLike] = None) -> SweepStatus:
+    """Where the sweep in ``path`` stands, as ``silo sweep status`` says
+    it: each series done, running, failed or to do, with the avalanches
+    its checkpoints hold, and what the unfinished series still cost. It
+    reads files only: safe while the sweep runs.
+
+    Args:
+        path: the sweep folder (a local sweep's or a SLURM one's).
+        runs: the results folder whose finished series the cost model is
+            fitted to [default: the sweep folder's parent].
+
+    Raises:
+        ValueError: ``path`` is no sweep folder, or ``runs`` no folder.
+    """
+    report = _native.status(folder("path", path), None if runs is None else folder("runs", runs))
+    return SweepStatus(json.loads(report))
 
 
 def analyze(

@@ -14,6 +14,7 @@ __all__ = [
     "sweep",
     "analyze",
     "snapshot",
+    "status",
     "summary_table",
     "avalanche_columns",
     "__version__",
@@ -53,6 +54,9 @@ def snapshot(
     warn: Optional[Callable[[str], Any]] = None,
 ) -> tuple[str, str]:
     """Snapshots as ``silo snapshot``; returns the PNG's and the SVG's paths."""
+
+def status(path: Any, runs: Optional[Any] = None) -> str:
+    """Where a sweep stands, as ``silo sweep status``; returns JSON text."""
 
 def summary_table(text: str) -> Optional[str]:
     """The table ``silo run`` prints for a ``summary.json`` text."""

@@ -151,6 +151,54 @@ class Sweep:
         return f"silo.Sweep('{self.path}'): {len(self.series)} series, {self.run} run, {self.skipped} already finished"
 
 
+class SweepStatus:
+    """Where a sweep stands, after :func:`status`.
+
+    Attributes:
+        path: the sweep folder.
+        series: one row per series of the plan: ``task``, ``folder``,
+            ``outlet``, ``gravity``, ``state`` (``done``, ``running``,
+            ``FAILED``, ``to do``), ``held`` (a running sweep leaves it
+            for later), ``avalanches`` (when finished), ``replicas``,
+            ``recorded`` (avalanches so far; ``None``: not begun),
+            ``wall_seconds`` (spent by its checkpoints), ``detail``.
+        table: the status as ``silo sweep status`` prints it.
+        left_core_hours: what the unfinished series still cost, by the
+            plan's cost model; ``None`` where it cannot say.
+        costliest: the unfinished series that costs most (its folder), or
+            ``None``.
+        left: that estimate in full (``core_hours``, ``series``,
+            ``uncosted``, ``costliest``, ``costliest_core_hours``,
+            ``fitted``, ``results``), or ``None``.
+    """
+
+    def __init__(self, report: dict[str, Any]):
+        import pandas as pd
+
+        self.path = Path(report["path"])
+        self.series: "pandas.DataFrame" = pd.DataFrame(
+            report["series"],
+            columns=[
+                "task", "folder", "outlet", "gravity", "state", "held", "avalanches",
+                "replicas", "recorded", "wall_seconds", "detail",
+            ],
+        )
+        self.table: str = report["table"]
+        self.left: Optional[dict[str, Any]] = report["left"]
+        self.left_core_hours: Optional[float] = None if self.left is None else self.left["core_hours"]
+        self.costliest: Optional[str] = None if self.left is None else self.left["costliest"]
+
+    @property
+    def finished(self) -> bool:
+        """Every series of the plan is done."""
+        return bool((self.series["state"] == "done").all())
+
+    def __repr__(self) -> str:
+        counts = self.series["state"].value_counts()
+        parts = ", ".join(f"{counts.get(k, 0)} {k}" for k in ("done", "running", "FAILED", "to do"))
+        return f"silo.SweepStatus('{self.path}'): {len(self.series)} series: {parts}"
+
+
 class Analysis:
     """What :func:`analyze` wrote in ``DIR/analysis/``.
 

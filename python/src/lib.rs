@@ -139,6 +139,68 @@ fn snapshot(
     pictures::snapshot(py, &args, &keys, warn.as_ref())
 }
 
+/// Where the sweep in `path` stands, as `silo sweep status` says it, with
+/// what is left (the cost model fitted to `runs`, default the folder's
+/// parent); returns JSON text.
+#[pyfunction]
+#[pyo3(signature = (path, runs=None))]
+fn status(path: std::path::PathBuf, runs: Option<std::path::PathBuf>) -> PyResult<String> {
+    use silo::cli::checks::Spelling;
+    use silo::study::TaskState;
+    let (st, left) = silo::cli::sweep::status_and_left(&path, runs.as_deref(), Spelling::Keyword)
+        .map_err(value_error)?;
+    let series: Vec<serde_json::Value> = st
+        .series
+        .iter()
+        .map(|s| {
+            let (state, detail) = s.state_and_detail_now();
+            let (partial, held) = match &s.state {
+                TaskState::Running { partial, .. } => (partial.as_ref(), false),
+                TaskState::ToDo { partial, held, .. } => (partial.as_ref(), *held),
+                _ => (None, false),
+            };
+            serde_json::json!({
+                "task": s.index,
+                "folder": s.folder,
+                "outlet": s.outlet,
+                "gravity": s.gravity,
+                "state": state,
+                "held": held,
+                "avalanches": s.avalanches,
+                "replicas": s.replicas,
+                "recorded": match s.state {
+                    TaskState::Done { .. } => Some(s.avalanches),
+                    _ => partial.map(|p| p.recorded),
+                },
+                "wall_seconds": partial.and_then(|p| p.wall_seconds),
+                "detail": detail,
+            })
+        })
+        .collect();
+    let mut table = st.table();
+    if let Some(l) = &left {
+        table += &l.line();
+    }
+    let left = left.map(|l| {
+        serde_json::json!({
+            "core_hours": l.core_hours,
+            "series": l.series,
+            "uncosted": l.uncosted,
+            "costliest": l.longest.as_ref().map(|x| &x.0),
+            "costliest_core_hours": l.longest.as_ref().map(|x| x.1),
+            "fitted": l.fitted,
+            "results": l.results,
+        })
+    });
+    Ok(serde_json::json!({
+        "path": st.dir,
+        "series": series,
+        "table": table,
+        "left": left,
+    })
+    .to_string())
+}
+
 /// The terminal table of a `summary.json` (its text), as `silo run`
 /// prints it; `None` when the text is not a summary of this version.
 #[pyfunction]
@@ -173,6 +235,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(snapshot, m)?)?;
+    m.add_function(wrap_pyfunction!(status, m)?)?;
     m.add_function(wrap_pyfunction!(summary_table, m)?)?;
     m.add_function(wrap_pyfunction!(avalanche_columns, m)?)?;
     m.add("__version__", silo::series::PROVENANCE.version)?;

@@ -111,6 +111,10 @@ CASES = [
     ("analyze", dict(path="{p}/empty", min_avalanches=-1), ValueError, ["min_avalanches=-1", "whole number"]),
     ("analyze", dict(path="{p}/variants", baseline="nope", figures=False), ValueError, ["baseline=nope", "no variant of that name"]),
     ("analyze", dict(path="{p}/no_variants", baseline="nope", figures=False), ValueError, ["baseline=nope", "without variants"]),
+    # silo.status
+    ("status", dict(path="{p}/no-such-sweep"), ValueError, ["no-such-sweep"]),
+    ("status", dict(path=3), ValueError, ["path=3"]),
+    ("status", dict(path="{p}", runs="{p}/no-such-runs"), ValueError, ["runs={p}/no-such-runs", "not found"]),
     # silo.sweep
     ("sweep", dict(outlets=[], gravities=[1]), ValueError, ["outlets=[]", "at least one value"]),
     ("sweep", dict(outlets=[3], gravities=()), ValueError, ["gravities=()", "at least one value"]),
@@ -171,6 +175,8 @@ def call(what, kwargs, p):
         return silo.sweep(progress=False, **kwargs)
     if what == "snapshot":
         return silo.snapshot(**kwargs, **TINY_KEYS)
+    if what == "status":
+        return silo.status(**kwargs)
     raise AssertionError(what)
 
 

@@ -31,6 +31,31 @@ def test_sweep_runs_every_series_and_skips_them_the_second_time(swept):
     assert list(again.series["outcome"]) == ["skipped", "skipped"]
 
 
+def test_status_tells_each_series_and_what_is_left(tmp_path):
+    import shutil
+
+    args = dict(outlets=[2.5], gravities=[1, 2, 3], avalanches=4, seed=2, progress=False, **TINY_KEYS)
+    w = silo.sweep(out=tmp_path / "sweep", **args)
+    st = silo.status(w.path)
+    assert list(st.series["folder"]) == ["series/D2.5_G1", "series/D2.5_G2", "series/D2.5_G3"]
+    assert list(st.series["state"]) == ["done"] * 3
+    assert list(st.series["recorded"]) == [4] * 3
+    assert st.finished and not st.series["held"].any()
+    assert "3 done, 0 running, 0 failed, 0 to do" in st.table
+    # A series removed is to do again, costed by the model of the three.
+    copy = tmp_path / "copy"
+    shutil.copytree(w.path, copy)
+    shutil.rmtree(copy / "series" / "D2.5_G3")
+    st = silo.status(copy, runs=w.path)
+    assert list(st.series["state"]) == ["done", "done", "to do"]
+    assert not st.finished
+    assert st.series["recorded"].isna().tolist() == [False, False, True]
+    assert st.costliest == "series/D2.5_G3", st.left
+    assert st.left_core_hours > 0 and st.left["series"] == 1 and st.left["fitted"] == 3
+    assert "left, by the cost model" in st.table
+    assert "1 to do" in repr(st)
+
+
 def test_a_held_point_is_left_for_a_later_call(tmp_path):
     out = tmp_path / "sweep"
     args = dict(outlets=[2.5], gravities=[1, 3], avalanches=4, seed=2, out=out, progress=False, **TINY_KEYS)

@@ -131,12 +131,9 @@ impl SlurmFlags {
 
 pub fn main(a: SweepArgs) -> Result<()> {
     if let Some(SweepAction::Status(s)) = &a.action {
-        if let Some(r) = s.runs.as_ref().filter(|r| !r.is_dir()) {
-            bail!("--runs {}: results folder not found", r.display());
-        }
-        let status = study::status(&s.dir)?;
+        let (status, left) = status_and_left(&s.dir, s.runs.as_deref(), a.spelling)?;
         print!("{}", status.table());
-        print!("{}", left(&status, s.runs.as_deref()));
+        print!("{}", left.map_or(String::new(), |l| l.line()));
         return Ok(());
     }
     if a.cost.plan {
@@ -294,26 +291,41 @@ fn slurm_main(plan: &SweepPlan, out: &Path, options: &SlurmOptions, submit: bool
     Ok(())
 }
 
-/// The line "left" of `silo sweep status`: what the unfinished series still
-/// cost, by the model fitted to the finished series of `runs` (default: the
-/// sweep folder's parent). Empty where nothing is left or nothing can be
-/// costed: the status itself never fails for it.
-fn left(status: &study::Status, runs: Option<&Path>) -> String {
+/// `silo sweep status DIR [--runs RUNS]`: where the sweep in `dir` stands,
+/// and what is left of it (see [`left`]); a `runs` that is not a folder is
+/// refused, named as `spelling` spells it.
+pub fn status_and_left(
+    dir: &Path,
+    runs: Option<&Path>,
+    spelling: Spelling,
+) -> Result<(study::Status, Option<study::Left>)> {
+    if let Some(r) = runs.filter(|r| !r.is_dir()) {
+        bail!(
+            "{}: results folder not found",
+            spelling.given("runs", r.display())
+        );
+    }
+    let status = study::status(dir)?;
+    let left = left(&status, runs);
+    Ok((status, left))
+}
+
+/// What is left of the sweep `status` (the line "left" of `silo sweep
+/// status`): its unfinished series' cost by the model fitted to the
+/// finished series of `runs` (default: the sweep folder's parent). `None`
+/// where nothing can be costed: the status itself never fails for it.
+pub fn left(status: &study::Status, runs: Option<&Path>) -> Option<study::Left> {
     let results = runs.map_or_else(
         || status.dir.parent().unwrap_or(&status.dir).to_path_buf(),
         Path::to_path_buf,
     );
-    let cost = SweepPlan::from_toml_file(&status.dir.join(PLAN_FILE)).and_then(|(plan, _)| {
-        let opts = study::cost::CostOptions {
-            targets: study::cost::Targets::parse(&[])?,
-            results,
-            rate: None,
-            spread: None,
-        };
-        study::cost::plan_cost(&plan, &opts)
-    });
-    match cost {
-        Ok(cost) if cost.model.is_some() => status.left(&cost).line(),
-        _ => String::new(),
-    }
+    let (plan, _) = SweepPlan::from_toml_file(&status.dir.join(PLAN_FILE)).ok()?;
+    let opts = study::cost::CostOptions {
+        targets: study::cost::Targets::parse(&[]).ok()?,
+        results,
+        rate: None,
+        spread: None,
+    };
+    let cost = study::cost::plan_cost(&plan, &opts).ok()?;
+    cost.model.is_some().then(|| status.left(&cost))
 }

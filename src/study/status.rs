@@ -125,6 +125,11 @@ fn job_on(job: &Option<String>, host: &Option<String>) -> String {
 }
 
 impl SeriesStatus {
+    /// The state column of the table and its detail, now.
+    pub fn state_and_detail_now(&self) -> (&'static str, String) {
+        self.state_and_detail(unix_now())
+    }
+
     /// The state column of the table and its detail, at unix time `now`.
     fn state_and_detail(&self, now: u64) -> (&'static str, String) {
         match &self.state {
