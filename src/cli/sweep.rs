@@ -319,13 +319,12 @@ pub fn left(status: &study::Status, runs: Option<&Path>) -> Option<study::Left> 
         || status.dir.parent().unwrap_or(&status.dir).to_path_buf(),
         Path::to_path_buf,
     );
-    let (plan, _) = SweepPlan::from_toml_file(&status.dir.join(PLAN_FILE)).ok()?;
     let opts = study::cost::CostOptions {
         targets: study::cost::Targets::parse(&[]).ok()?,
         results,
         rate: None,
         spread: None,
     };
-    let cost = study::cost::plan_cost(&plan, &opts).ok()?;
+    let cost = study::cost::plan_cost(&status.plan, &opts).ok()?;
     cost.model.is_some().then(|| status.left(&cost))
 }

@@ -294,7 +294,10 @@ pub enum SizeSource {
     FitAcrossOutlets,
     /// `ln <s> = a + b Gamma^0.5` over the other gravities at the same outlet.
     FitAcrossGravities,
-    /// `ln <s> = a + b D^2 + c Gamma^0.5` over every series of the physics.
+    /// The study's form over every series of the physics: `ln <s> = a + b
+    /// D^2 + (c + e D) Gamma^0.5` (`c + e D` the slope on `Gamma^0.5`,
+    /// growing with `D`); `e = 0` unless two outlets at least are measured
+    /// at two gravities.
     FitAcrossOutletsAndGravities,
     /// Nothing to go on: run a short pilot series first.
     Pilot,
@@ -313,8 +316,40 @@ impl std::fmt::Display for SizeSource {
     }
 }
 
+/// The columns of a fit of `ln <s>` at outlet `d` and gravity `g`.
+#[derive(Clone, Copy, PartialEq)]
+enum Form {
+    /// `1, D^2`.
+    AcrossOutlets,
+    /// `1, Gamma^0.5`.
+    AcrossGravities,
+    /// `1, D^2, Gamma^0.5`.
+    Additive,
+    /// `1, D^2, Gamma^0.5, D Gamma^0.5`.
+    Study,
+}
+
+impl Form {
+    fn columns(self, d: f64, g: f64) -> Vec<f64> {
+        let r = g.sqrt();
+        match self {
+            Form::AcrossOutlets => vec![1.0, d * d],
+            Form::AcrossGravities => vec![1.0, r],
+            Form::Additive => vec![1.0, d * d, r],
+            Form::Study => vec![1.0, d * d, r, d * r],
+        }
+    }
+}
+
 /// The expected `<s>` at `(outlet, gravity)` from `same` (series of the
-/// point's physics), and where it comes from.
+/// point's physics), and where it comes from, first found of:
+/// 1. the series at the point (their mean, weighted by avalanches);
+/// 2. a fit across the outlets at the point's gravity, or across the
+///    gravities at its outlet, where the point lies between them;
+/// 3. the study's form fitted to every series (two outlets and two
+///    gravities at least): outside the measured range a two-outlet line
+///    at one gravity extrapolates worse than the whole grid;
+/// 4. a fit at the point's gravity or outlet that extrapolates.
 pub fn expected_size(outlet: f64, gravity: f64, same: &[&Measured]) -> (Option<f64>, SizeSource) {
     let here: Vec<&&Measured> = same
         .iter()
@@ -340,55 +375,87 @@ pub fn expected_size(outlet: f64, gravity: f64, same: &[&Measured]) -> (Option<f
         .copied()
         .filter(|m| self::same(m.outlet(), outlet))
         .collect();
-    // The columns of a fit: the outlet's D^2, the gravity's Gamma^0.5, or both.
-    let fit = |points: &[&&Measured], by_outlet: bool, by_gravity: bool| -> Option<f64> {
-        let columns = |d: f64, g: f64| {
-            let mut x = vec![1.0];
-            if by_outlet {
-                x.push(d * d);
-            }
-            if by_gravity {
-                x.push(g.sqrt());
-            }
-            x
-        };
+    let fit = |points: &[&&Measured], form: Form| -> Option<f64> {
         let rows: Vec<(Vec<f64>, f64, f64)> = points
             .iter()
             .map(|m| {
                 (
-                    columns(m.outlet(), m.gravity()),
+                    form.columns(m.outlet(), m.gravity()),
                     m.mean_size.ln(),
                     m.avalanches as f64,
                 )
             })
             .collect();
         let beta = weighted_least_squares(&rows)?;
-        let x = columns(outlet, gravity);
-        let ln = x.iter().zip(&beta).map(|(x, b)| x * b).sum::<f64>();
+        let ln = form
+            .columns(outlet, gravity)
+            .iter()
+            .zip(&beta)
+            .map(|(x, b)| x * b)
+            .sum::<f64>();
         ln.exp().is_finite().then(|| ln.exp())
     };
+    // The distinct values of `f` over `points`, ascending.
     let distinct = |points: &[&&Measured], f: &dyn Fn(&Measured) -> f64| {
         let mut v: Vec<f64> = points.iter().map(|m| f(m)).collect();
         v.sort_by(f64::total_cmp);
         v.dedup_by(|a, b| self::same(*a, *b));
-        v.len()
+        v
     };
-    if distinct(&at_gravity, &|m| m.outlet()) >= 2 {
-        if let Some(s) = fit(&at_gravity, true, false) {
-            return (Some(s), SizeSource::FitAcrossOutlets);
-        }
-    }
-    if distinct(&at_outlet, &|m| m.gravity()) >= 2 {
-        if let Some(s) = fit(&at_outlet, false, true) {
-            return (Some(s), SizeSource::FitAcrossGravities);
-        }
-    }
-    if distinct(&positive, &|m| m.outlet()) >= 2 && distinct(&positive, &|m| m.gravity()) >= 2 {
-        if let Some(s) = fit(&positive, true, true) {
-            return (Some(s), SizeSource::FitAcrossOutletsAndGravities);
-        }
-    }
-    (None, SizeSource::Pilot)
+    let outlets = distinct(&at_gravity, &|m| m.outlet());
+    let gravities = distinct(&at_outlet, &|m| m.gravity());
+    let between = |v: &[f64], x: f64| v.len() >= 2 && v[0] <= x && x <= v[v.len() - 1];
+    let across_outlets = || {
+        (outlets.len() >= 2)
+            .then(|| fit(&at_gravity, Form::AcrossOutlets))
+            .flatten()
+            .map(|s| (Some(s), SizeSource::FitAcrossOutlets))
+    };
+    let across_gravities = || {
+        (gravities.len() >= 2)
+            .then(|| fit(&at_outlet, Form::AcrossGravities))
+            .flatten()
+            .map(|s| (Some(s), SizeSource::FitAcrossGravities))
+    };
+    let interpolated = if between(&outlets, outlet) {
+        across_outlets()
+    } else if between(&gravities, gravity) {
+        across_gravities()
+    } else {
+        None
+    };
+    // The slope on `Gamma^0.5` varies with `D` where it is measured at two
+    // outlets at least; else one slope for all.
+    let sloped_outlets = distinct(&positive, &|m| m.outlet())
+        .into_iter()
+        .filter(|&d| {
+            let at_d: Vec<&&Measured> = positive
+                .iter()
+                .copied()
+                .filter(|m| self::same(m.outlet(), d))
+                .collect();
+            distinct(&at_d, &|m| m.gravity()).len() >= 2
+        })
+        .count();
+    let whole = || {
+        let study = (sloped_outlets >= 2).then(|| fit(&positive, Form::Study));
+        let additive = || {
+            let outlets = distinct(&positive, &|m| m.outlet()).len();
+            let gravities = distinct(&positive, &|m| m.gravity()).len();
+            (outlets >= 2 && gravities >= 2)
+                .then(|| fit(&positive, Form::Additive))
+                .flatten()
+        };
+        study
+            .flatten()
+            .or_else(additive)
+            .map(|s| (Some(s), SizeSource::FitAcrossOutletsAndGravities))
+    };
+    interpolated
+        .or_else(whole)
+        .or_else(across_outlets)
+        .or_else(across_gravities)
+        .unwrap_or((None, SizeSource::Pilot))
 }
 
 /// Weighted least squares of `y` on the columns of `x` (rows `(x, y, w)`):
@@ -791,5 +858,111 @@ impl CostPlan {
             );
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A finished series at `(d, g)` with `<s> = s` over `n` avalanches.
+    fn series(d: f64, g: f64, s: f64, n: u64) -> Measured {
+        let mut config = Config::default();
+        config.silo.outlet = d;
+        config.protocol.gravity = g;
+        Measured {
+            path: PathBuf::from(format!("D{d}_G{g}")),
+            config,
+            mean_size: s,
+            mean_size_sem: None,
+            avalanches: n,
+            avalanches_recorded: n,
+            grains_passed: 0,
+            simulated_tau: 1.0,
+            grain_steps: 1,
+            wall_seconds: 1.0,
+        }
+    }
+
+    /// The study's form: `<s0> = exp(-0.1 + 0.37 D^2)` and a slope on
+    /// `Gamma^0.5` of `0.25 (D - 2.2)`, growing with `D`.
+    fn law(d: f64, g: f64) -> f64 {
+        (-0.1 + 0.37 * d * d + 0.25 * (d - 2.2) * g.sqrt()).exp()
+    }
+
+    fn expect(d: f64, g: f64, measured: &[Measured]) -> (Option<f64>, SizeSource) {
+        let refs: Vec<&Measured> = measured.iter().collect();
+        expected_size(d, g, &refs)
+    }
+
+    fn close(a: Option<f64>, b: f64) -> bool {
+        a.is_some_and(|a| (a / b - 1.0).abs() < 1e-9)
+    }
+
+    #[test]
+    fn the_series_at_the_point_give_their_mean_weighted_by_avalanches() {
+        let m = [series(3.0, 1.0, 20.0, 30), series(3.0, 1.0, 40.0, 10)];
+        let (s, source) = expect(3.0, 1.0, &m);
+        assert_eq!(source, SizeSource::Series(2));
+        assert!(close(s, 25.0), "{s:?}");
+    }
+
+    #[test]
+    fn a_point_between_two_outlets_is_read_off_the_line_at_its_gravity() {
+        // Only this gravity: the line through D = 2.5 and 4 in D^2.
+        let m = [
+            series(2.5, 1.0, law(2.5, 1.0), 100),
+            series(4.0, 1.0, law(4.0, 1.0), 100),
+        ];
+        let (s, source) = expect(3.0, 1.0, &m);
+        assert_eq!(source, SizeSource::FitAcrossOutlets);
+        let line = (law(2.5, 1.0).ln()
+            + (law(4.0, 1.0) / law(2.5, 1.0)).ln() * (9.0 - 6.25) / (16.0 - 6.25))
+            .exp();
+        assert!(close(s, line), "{s:?} against {line}");
+    }
+
+    /// The bias this ladder fixes: at D = 5 a line through two outlets at
+    /// one gravity missed the slope's growth with D, where the grid knows it.
+    #[test]
+    fn beyond_the_outlets_of_its_gravity_a_point_takes_the_fit_of_the_whole_grid() {
+        let mut m = vec![];
+        for d in [2.5, 3.0, 3.5, 4.0] {
+            for g in [0.01, 1.0, 10.0] {
+                m.push(series(d, g, law(d, g), 128));
+            }
+        }
+        // At the point's gravity, two outlets only.
+        m.push(series(2.5, 3.0, law(2.5, 3.0), 128));
+        m.push(series(3.0, 3.0, law(3.0, 3.0), 128));
+        let truth = law(5.0, 3.0);
+        let (s, source) = expect(5.0, 3.0, &m);
+        assert_eq!(source, SizeSource::FitAcrossOutletsAndGravities);
+        assert!(close(s, truth), "{s:?} against {truth}");
+        // The two-outlet line alone misses by far more than that.
+        let (line, source) = expect(5.0, 3.0, &m[12..]);
+        assert_eq!(source, SizeSource::FitAcrossOutlets);
+        assert!(
+            line.is_some_and(|l| (l / truth - 1.0).abs() > 0.2),
+            "{line:?}"
+        );
+    }
+
+    #[test]
+    fn with_one_gravity_only_a_point_beyond_the_outlets_is_extrapolated_along_d() {
+        let m = [
+            series(2.5, 1.0, law(2.5, 1.0), 100),
+            series(3.0, 1.0, law(3.0, 1.0), 100),
+        ];
+        let (s, source) = expect(4.0, 1.0, &m);
+        assert_eq!(source, SizeSource::FitAcrossOutlets);
+        assert!(s.is_some_and(|s| s > law(3.0, 1.0)), "{s:?}");
+    }
+
+    #[test]
+    fn one_point_elsewhere_is_not_enough_to_plan_another() {
+        let m = [series(3.0, 1.0, 30.0, 100)];
+        assert_eq!(expect(4.0, 3.0, &m), (None, SizeSource::Pilot));
+        assert_eq!(expect(4.0, 3.0, &[]), (None, SizeSource::Pilot));
     }
 }

@@ -166,15 +166,15 @@ impl SeriesStatus {
                 "to do",
                 match (queued, partial, held) {
                     (Some(j), _, _) => format!("queued in job {j}"),
-                    (None, Some(p), true) => format!(
-                        "{}{PARTIAL_SUFFIX}: {}; held back by a running sweep (--hold): a run without the hold continues it",
+                    (None, Some(p), held) => format!(
+                        "{}{PARTIAL_SUFFIX}: {}; {}",
                         self.folder,
-                        p.describe(self.avalanches, self.replicas)
-                    ),
-                    (None, Some(p), false) => format!(
-                        "{}{PARTIAL_SUFFIX}: {}; interrupted (no sweep holds its lock): running the sweep again continues it",
-                        self.folder,
-                        p.describe(self.avalanches, self.replicas)
+                        p.describe(self.avalanches, self.replicas),
+                        if *held {
+                            "held back by a running sweep (--hold): a run without the hold continues it"
+                        } else {
+                            "interrupted (no sweep holds its lock): running the sweep again continues it"
+                        }
                     ),
                     (None, None, true) => "held back by a running sweep (--hold)".into(),
                     (None, None, false) => String::new(),
@@ -188,6 +188,8 @@ impl SeriesStatus {
 #[derive(Clone, Debug)]
 pub struct Status {
     pub dir: PathBuf,
+    /// The sweep's plan, as its `sweep.toml` says.
+    pub plan: SweepPlan,
     pub series: Vec<SeriesStatus>,
 }
 
@@ -378,7 +380,7 @@ pub fn status(dir: &Path) -> Result<Status> {
             state,
         });
     }
-    Ok(Status { dir, series })
+    Ok(Status { dir, plan, series })
 }
 
 /// Where the series `index` (`spec`) of the sweep in `dir` stands:
@@ -567,6 +569,7 @@ mod tests {
         let folder = |i: usize| format!("series/D{i}_G1");
         let status = Status {
             dir: PathBuf::from("sweep"),
+            plan: SweepPlan::default(),
             series: states
                 .into_iter()
                 .enumerate()
