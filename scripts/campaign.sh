@@ -4,9 +4,14 @@
 # series and, at a stop, the .partial checkpoints are in git.
 #
 #   scripts/campaign.sh start NAME [SWEEP FLAGS...]   start or resume runs/NAME
-#   scripts/campaign.sh stop NAME                     SIGINT its sweep (each running
-#                                                     series checkpoints and stops)
+#   scripts/campaign.sh stop NAME                     SIGINT its sweep and wait until
+#                                                     each running series has checkpointed
 #   scripts/campaign.sh status NAME                   where it stands
+#   scripts/campaign.sh record NAME [--partial]       commit the series finished since
+#                                                     the last commit (runs/paper: with
+#                                                     scripts/results.sh's output);
+#                                                     --partial (once stopped) commits
+#                                                     the checkpoints of the others too
 #
 # The sweep runs a copy of the release binary, runs/bin/silo, so that a
 # rebuild never changes the program under a running campaign; it is made
@@ -19,8 +24,69 @@ cd "$(dirname "$0")/.."
 source scripts/campaign-binary.sh
 
 usage() {
-    sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
+}
+
+# `record NAME PATTERN PARTIAL`: stage and commit the finished series of
+# runs/NAME not yet in git (and the .partial checkpoints they replace);
+# for runs/paper, what scripts/results.sh regenerates from them; with
+# PARTIAL, the checkpoints of the unfinished series. Refuses to mix in
+# anything else: the index must be clean, and the files results.sh writes
+# unedited.
+record() {
+    local name="$1" pattern="$2" partial="$3" series="runs/$1/series"
+    [[ -d "$series" ]] || { echo "no series in $series" >&2; exit 1; }
+    if git check-ignore -q "$series/probe"; then
+        echo "runs/$name is ignored by .gitignore: add !/runs/$name/ there to keep its series in git" >&2
+        exit 1
+    fi
+    if ! git diff --cached --quiet; then
+        echo "the index holds staged changes: commit or unstage them first" >&2
+        exit 1
+    fi
+    local regenerated=(README.md docs/results.md docs/figures/paper runs/paper/analysis)
+    if [[ "$name" == paper ]] && ! git diff --quiet -- "${regenerated[@]}"; then
+        echo "uncommitted edits in ${regenerated[*]}: commit them first (scripts/results.sh rewrites these files)" >&2
+        exit 1
+    fi
+    if $partial && pgrep -f "$pattern" > /dev/null; then
+        echo "runs/$name is running: its checkpoints change under it; stop it first (scripts/campaign.sh stop $name)" >&2
+        exit 1
+    fi
+    local finished=() d
+    while IFS= read -r d; do
+        d="${d%/summary.json}"
+        [[ -n "$(git status --porcelain -- "$d")" ]] || continue
+        git add -- "$d"
+        git rm -r -q --cached --ignore-unmatch -- "$d.partial"
+        finished+=("${d#"$series"/}")
+    done < <(find "$series" -name summary.json -not -path '*.partial/*' | sort)
+    if [[ ${#finished[@]} -gt 0 && "$name" == paper ]]; then
+        scripts/results.sh
+        git add -- "${regenerated[@]}"
+    fi
+    local kept=0
+    if $partial; then
+        while IFS= read -r d; do
+            [[ -n "$(git status --porcelain --ignored -- "$d")" ]] || continue
+            git add -f -- "$d"
+            kept=$((kept + 1))
+        done < <(find "$series" -type d -name '*.partial' -prune | sort)
+    fi
+    if git diff --cached --quiet; then
+        echo "nothing to record in runs/$name"
+        return 0
+    fi
+    local message="runs/$name:"
+    if [[ ${#finished[@]} -gt 0 ]]; then
+        message+=" $(printf '%s, ' "${finished[@]}" | sed 's/, $//') finished"
+        [[ "$name" == paper ]] && message+="; results regenerated"
+        [[ $kept -gt 0 ]] && message+=";"
+    fi
+    [[ $kept -gt 0 ]] && message+=" the checkpoints of $kept unfinished series"
+    git commit -q -m "$message"
+    echo "committed: $message"
 }
 
 [[ $# -ge 2 ]] || usage
@@ -44,7 +110,29 @@ start)
     echo "started runs/$name (log: runs/$name.log)"
     ;;
 stop)
-    pkill -INT -f "$pattern" || echo "runs/$name is not running"
+    if ! pkill -INT -f "$pattern"; then
+        echo "runs/$name is not running"
+        exit 0
+    fi
+    # Each running series writes its checkpoint, then the sweep exits.
+    for _ in $(seq 600); do
+        pgrep -f "$pattern" > /dev/null || {
+            echo "stopped runs/$name; its unfinished series are in runs/$name/series/*.partial"
+            exit 0
+        }
+        sleep 1
+    done
+    echo "runs/$name still runs 10 minutes after SIGINT: see runs/$name.log" >&2
+    exit 1
+    ;;
+record)
+    partial=false
+    case "${1:-}" in
+    --partial) partial=true ;;
+    "") ;;
+    *) usage ;;
+    esac
+    record "$name" "$pattern" "$partial"
     ;;
 status)
     # Status reads files only: the checkout's build, whose line "left"
