@@ -10,8 +10,11 @@
 #   scripts/campaign.sh record NAME [--partial]       commit the series finished since
 #                                                     the last commit (runs/paper: with
 #                                                     scripts/results.sh's output);
-#                                                     --partial (once stopped) commits
-#                                                     the checkpoints of the others too
+#                                                     --partial commits the checkpoints
+#                                                     of the others too (safe while it
+#                                                     runs: a checkpoint is written
+#                                                     whole and holds its avalanches,
+#                                                     and a resume mends the logs to it)
 #
 # The sweep runs a copy of the release binary, runs/bin/silo, so that a
 # rebuild never changes the program under a running campaign; it is made
@@ -24,18 +27,18 @@ cd "$(dirname "$0")/.."
 source scripts/campaign-binary.sh
 
 usage() {
-    sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
 }
 
-# `record NAME PATTERN PARTIAL`: stage and commit the finished series of
+# `record NAME PARTIAL`: stage and commit the finished series of
 # runs/NAME not yet in git (and the .partial checkpoints they replace);
 # for runs/paper, what scripts/results.sh regenerates from them; with
 # PARTIAL, the checkpoints of the unfinished series. Refuses to mix in
 # anything else: the index must be clean, and the files results.sh writes
 # unedited.
 record() {
-    local name="$1" pattern="$2" partial="$3" series="runs/$1/series"
+    local name="$1" partial="$2" series="runs/$1/series"
     [[ -d "$series" ]] || { echo "no series in $series" >&2; exit 1; }
     if git check-ignore -q "$series/probe"; then
         echo "runs/$name is ignored by .gitignore: add !/runs/$name/ there to keep its series in git" >&2
@@ -48,10 +51,6 @@ record() {
     local regenerated=(README.md docs/results.md docs/figures/paper runs/paper/analysis)
     if [[ "$name" == paper ]] && ! git diff --quiet -- "${regenerated[@]}"; then
         echo "uncommitted edits in ${regenerated[*]}: commit them first (scripts/results.sh rewrites these files)" >&2
-        exit 1
-    fi
-    if $partial && pgrep -f "$pattern" > /dev/null; then
-        echo "runs/$name is running: its checkpoints change under it; stop it first (scripts/campaign.sh stop $name)" >&2
         exit 1
     fi
     local finished=() d
@@ -132,7 +131,7 @@ record)
     "") ;;
     *) usage ;;
     esac
-    record "$name" "$pattern" "$partial"
+    record "$name" "$partial"
     ;;
 status)
     # Status reads files only: the checkout's build, whose line "left"
