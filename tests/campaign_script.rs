@@ -63,7 +63,11 @@ fn scratch() -> tempfile::TempDir {
     }
     write(d, "studies/demo.toml", "outlets = [3.0]\n");
     write(d, ".gitignore", "/runs/*\n!/runs/demo/\n*.partial/\n");
-    write(d, "runs/demo/series/D3_G1.partial/checkpoint/replica-000.bin", "old");
+    write(
+        d,
+        "runs/demo/series/D3_G1.partial/checkpoint/replica-000.bin",
+        "old",
+    );
     git(d, &["add", "."]);
     git(d, &["add", "-f", "runs/demo/series/D3_G1.partial"]);
     git(d, &["commit", "-q", "-m", "start"]);
@@ -79,7 +83,11 @@ fn record_commits_a_finished_series_in_place_of_its_checkpoints() {
     write(d, "runs/demo/series/D3_G1/summary.json", "{}");
     write(d, "runs/demo/series/D3_G1/avalanches.csv", "size\n3\n");
     // Another runs on, and an unrelated edit waits in the work tree.
-    write(d, "runs/demo/series/D4_G1.partial/checkpoint/replica-000.bin", "now");
+    write(
+        d,
+        "runs/demo/series/D4_G1.partial/checkpoint/replica-000.bin",
+        "now",
+    );
     write(d, "studies/demo.toml", "outlets = [3.0, 4.0]\n");
     let out = record(d, &[]);
     assert!(out.status.success(), "{out:?}");

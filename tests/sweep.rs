@@ -1218,3 +1218,79 @@ fn a_lone_series_on_spare_cores_gives_the_bytes_of_one_core() {
         );
     }
 }
+
+/// An output that does nothing: its maker notes on which thread of the
+/// pool each replica starts.
+struct Nothing;
+
+impl series::outputs::Output for Nothing {
+    fn frequency(&self) -> series::outputs::Frequency {
+        series::outputs::Frequency {
+            steps: None,
+            avalanches: false,
+            seconds: None,
+        }
+    }
+    fn write(
+        &mut self,
+        _: &series::protocol::Replica,
+        _: Option<&series::protocol::Event>,
+    ) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+/// A sweep runs the replicas of all its series in flight on one pool, a
+/// thread a core. Two series on two threads: the long one's four replicas
+/// run on both threads, not on the one its series would have had alone,
+/// and give the same bytes as on one thread of their own.
+#[test]
+fn series_in_flight_share_the_cores_replica_by_replica() {
+    use std::sync::{Arc, Mutex};
+    let tmp = tempfile::tempdir().unwrap();
+    let mut short = common::small_silo(2.5, 60);
+    (short.avalanches, short.replicas, short.seed) = (1, 1, 3);
+    let mut long = common::small_silo(2.5, 60);
+    (long.avalanches, long.replicas, long.seed) = (16, 4, 5);
+    let (a, b, alone) = (
+        tmp.path().join("a"),
+        tmp.path().join("b"),
+        tmp.path().join("alone"),
+    );
+    for d in [&a, &b, &alone] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let pool = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap(),
+    );
+    let shared = RunOptions {
+        pool: Some(pool),
+        ..RunOptions::quiet(1)
+    };
+    let threads = Mutex::new(std::collections::BTreeSet::new());
+    let note = |_: &Path, _: &series::protocol::Replica| {
+        threads
+            .lock()
+            .unwrap()
+            .insert(rayon::current_thread_index());
+        Ok(Box::new(Nothing) as Box<dyn series::outputs::Output>)
+    };
+    std::thread::scope(|s| {
+        s.spawn(|| series::run_series(&short, &a, &shared).unwrap());
+        s.spawn(|| series::run_series_with(&long, &b, &shared, &|| {}, &[&note]).unwrap());
+    });
+    let threads = threads.into_inner().unwrap();
+    assert_eq!(
+        threads.len(),
+        2,
+        "the long series' replicas ran on {threads:?}"
+    );
+    series::run_series(&long, &alone, &RunOptions::quiet(1)).unwrap();
+    assert_eq!(
+        std::fs::read(b.join("avalanches.csv")).unwrap(),
+        std::fs::read(alone.join("avalanches.csv")).unwrap()
+    );
+}

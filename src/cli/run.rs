@@ -149,6 +149,7 @@ pub fn options(args: &RunArgs, progress: bool, interrupt: Arc<AtomicBool>) -> Ru
     RunOptions {
         progress,
         threads: args.threads,
+        pool: None,
         resume: args.resume.is_some(),
         checkpoint_every_s: args.checkpoint_every,
         interrupt: Some(interrupt),

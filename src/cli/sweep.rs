@@ -26,7 +26,7 @@ pub struct SweepArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     cost: CostFlags,
-    /// Series run at once, 0 for one per core.
+    /// Series run at once, 0 for one per core; their fills share that many threads.
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
     /// No progress bar.

@@ -58,6 +58,10 @@ pub struct RunOptions {
     pub progress: bool,
     /// Worker threads (0: one per replica, up to the cores).
     pub threads: usize,
+    /// Run the replicas on this pool instead of one of `threads` of the
+    /// series' own: several series then share its cores, and a core that
+    /// one of them leaves takes a waiting replica of another.
+    pub pool: Option<Arc<rayon::ThreadPool>>,
     /// Continue from the checkpoints in the output directory.
     pub resume: bool,
     /// Wall-time interval between checkpoints (one is also taken at each avalanche's end).
@@ -97,6 +101,7 @@ impl RunOptions {
         Self {
             progress: false,
             threads,
+            pool: None,
             resume: false,
             checkpoint_every_s: 60.0,
             interrupt: None,
@@ -173,10 +178,17 @@ pub fn run_series_with(
         opts.threads
     };
     let failed = AtomicBool::new(false);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start worker threads")?;
+    let own;
+    let pool = match &opts.pool {
+        Some(shared) => shared.as_ref(),
+        None => {
+            own = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .context("cannot start worker threads")?;
+            &own
+        }
+    };
     let run = ReplicaRun {
         cfg: &cfg,
         out,

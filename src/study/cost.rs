@@ -843,11 +843,20 @@ impl CostPlan {
             }
         );
         let jobs = jobs.max(1);
+        // The sweep's series share its cores fill by fill: the longest
+        // series ends no sooner than its core-hours over the cores its
+        // fills can use.
+        let longest_fills = costed
+            .iter()
+            .filter(|p| p.core_hours == Some(longest))
+            .find_map(|p| p.fills)
+            .unwrap_or(1)
+            .max(1);
+        let spread = longest_fills.min(jobs as u32);
         let _ = writeln!(
             s,
-            "here, --jobs {jobs}: about {:.1} wall hours (a series runs on one core; the longest takes {:.1} h)",
-            (total / jobs as f64).max(longest),
-            longest
+            "here, --jobs {jobs}: about {:.1} wall hours (the longest series, {longest:.1} core-hours in {longest_fills} fills, on up to {spread} cores)",
+            (total / jobs as f64).max(longest / f64::from(spread)),
         );
         if let Some(fills) = costed.iter().filter_map(|p| p.fills).max() {
             let _ = writeln!(

@@ -437,9 +437,17 @@ fn run_queue(
         j => j,
     };
     let jobs = cores.min(todo.len()).max(1);
-    // Fewer series than cores (the end of a campaign): each series gets
-    // the spare cores for its replicas. Threads change no result.
-    let threads = (cores / jobs).max(1);
+    // One pool of a thread a core for the replicas of every series in
+    // flight: a core that a series leaves (its last replicas running
+    // elsewhere, or the queue empty at the end of a campaign) takes a
+    // waiting replica of another. Threads change no result.
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(cores).build() {
+        Ok(p) => Arc::new(p),
+        Err(e) => {
+            let failed = |&i| (i, Err(anyhow!("cannot start worker threads: {e}")));
+            return todo.iter().map(failed).collect();
+        }
+    };
     let total_avalanches: u64 = todo.iter().map(|&i| specs[i].config.avalanches).sum();
     let bar = progress_bar(opts.progress && !todo.is_empty(), total_avalanches);
     let done = AtomicUsize::new(specs.len() - todo.len());
@@ -454,7 +462,7 @@ fn run_queue(
                     if opts.interrupted() {
                         break;
                     }
-                    let r = attempt(&specs[i], i, dir, opts, threads, &|| bar.inc(1));
+                    let r = attempt(&specs[i], i, dir, opts, &pool, &|| bar.inc(1));
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     bar.set_message(series_msg(d));
                     results.lock().expect("no job panicked").push((i, r));
@@ -471,13 +479,13 @@ fn run_queue(
 /// another sweep may have run it since it was classified), run into its
 /// `.partial` folder and renamed. A failure is recorded for `silo sweep
 /// status` while the lock is still held; a new attempt clears the record.
-/// The series runs on `threads` threads, shared by its replicas.
+/// Its replicas run on `pool`, shared with the other series in flight.
 fn attempt(
     spec: &SeriesSpec,
     index: usize,
     dir: &Path,
     opts: &SweepOptions,
-    threads: usize,
+    pool: &Arc<rayon::ThreadPool>,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<Option<u64>> {
     let started = super::slurm::unix_now();
@@ -493,7 +501,8 @@ fn attempt(
                 resume: resuming,
                 interrupt: opts.interrupt.clone(),
                 stall_after_s: opts.stall_after_s,
-                ..RunOptions::quiet(threads)
+                pool: Some(pool.clone()),
+                ..RunOptions::quiet(pool.current_num_threads())
             };
             run_one(&spec.config, &folder, &partial, &run, on_avalanche).map(Some)
         }
