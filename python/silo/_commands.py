@@ -209,7 +209,7 @@ def sweep(
         replicates: run the baseline this many times with seeds of its own
             [default: 1, or the grid's].
         exclude: points ``(D, Gamma)`` left out of the grid.
-        jobs: series run at once, 0 for one per core [default: 0].
+        jobs: series run at once, 0 for one per core; their fills share that many threads [default: 0].
         in_plan_order: start series in plan order, not slowest first.
         start_first: variants, series or points to start first.
         hold: variants, series or points left for a later call: not
