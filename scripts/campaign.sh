@@ -8,8 +8,8 @@
 #                                                     each running series has checkpointed
 #   scripts/campaign.sh status NAME                   where it stands
 #   scripts/campaign.sh record NAME [--partial]       commit the series finished since
-#                                                     the last commit (runs/paper: with
-#                                                     scripts/results.sh's output);
+#                                                     the last commit, with what
+#                                                     scripts/results.sh regenerates;
 #                                                     --partial commits the checkpoints
 #                                                     of the others too (safe while it
 #                                                     runs: a checkpoint is written
@@ -32,8 +32,9 @@ usage() {
 }
 
 # `record NAME PARTIAL`: stage and commit the finished series of
-# runs/NAME not yet in git (and the .partial checkpoints they replace);
-# for runs/paper, what scripts/results.sh regenerates from them; with
+# runs/NAME not yet in git (and the .partial checkpoints they replace),
+# with what scripts/results.sh regenerates (the study's results, and the
+# README's plan, whose cost model any finished series moves); with
 # PARTIAL, the checkpoints of the unfinished series. Refuses to mix in
 # anything else: the index must be clean, and the files results.sh writes
 # unedited.
@@ -49,7 +50,7 @@ record() {
         exit 1
     fi
     local regenerated=(README.md docs/results.md docs/figures/paper runs/paper/analysis)
-    if [[ "$name" == paper ]] && ! git diff --quiet -- "${regenerated[@]}"; then
+    if ! git diff --quiet -- "${regenerated[@]}"; then
         echo "uncommitted edits in ${regenerated[*]}: commit them first (scripts/results.sh rewrites these files)" >&2
         exit 1
     fi
@@ -61,7 +62,7 @@ record() {
         git rm -r -q --cached --ignore-unmatch -- "$d.partial"
         finished+=("${d#"$series"/}")
     done < <(find "$series" -name summary.json -not -path '*.partial/*' | sort)
-    if [[ ${#finished[@]} -gt 0 && "$name" == paper ]]; then
+    if [[ ${#finished[@]} -gt 0 ]]; then
         scripts/results.sh
         git add -- "${regenerated[@]}"
     fi
@@ -80,7 +81,7 @@ record() {
     local message="runs/$name:"
     if [[ ${#finished[@]} -gt 0 ]]; then
         message+=" $(printf '%s, ' "${finished[@]}" | sed 's/, $//') finished"
-        [[ "$name" == paper ]] && message+="; results regenerated"
+        message+="; results regenerated"
         [[ $kept -gt 0 ]] && message+=";"
     fi
     [[ $kept -gt 0 ]] && message+=" the checkpoints of $kept unfinished series"

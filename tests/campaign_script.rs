@@ -62,7 +62,31 @@ fn scratch() -> tempfile::TempDir {
         fs::copy(repo().join("scripts").join(script), to).unwrap();
     }
     write(d, "studies/demo.toml", "outlets = [3.0]\n");
-    write(d, ".gitignore", "/runs/*\n!/runs/demo/\n*.partial/\n");
+    // What the study's results script rewrites, and a stand-in for it
+    // that says it ran.
+    for file in [
+        "README.md",
+        "docs/results.md",
+        "docs/figures/paper/fig.svg",
+        "runs/paper/analysis/series.csv",
+    ] {
+        write(d, file, "before\n");
+    }
+    write(
+        d,
+        "scripts/results.sh",
+        "#!/bin/sh\necho regenerated >> README.md\n",
+    );
+    let mut mode = fs::metadata(d.join("scripts/results.sh"))
+        .unwrap()
+        .permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut mode, 0o755);
+    fs::set_permissions(d.join("scripts/results.sh"), mode).unwrap();
+    write(
+        d,
+        ".gitignore",
+        "/runs/*\n!/runs/demo/\n!/runs/paper/\n*.partial/\n",
+    );
     write(
         d,
         "runs/demo/series/D3_G1.partial/checkpoint/replica-000.bin",
@@ -92,7 +116,7 @@ fn record_commits_a_finished_series_in_place_of_its_checkpoints() {
     let out = record(d, &[]);
     assert!(out.status.success(), "{out:?}");
     assert_eq!(
-        committed(d, "runs"),
+        committed(d, "runs/demo"),
         [
             "runs/demo/series/D3_G1/avalanches.csv",
             "runs/demo/series/D3_G1/summary.json"
@@ -100,8 +124,9 @@ fn record_commits_a_finished_series_in_place_of_its_checkpoints() {
     );
     assert_eq!(
         git(d, &["log", "-1", "--format=%s"]).trim(),
-        "runs/demo: D3_G1 finished"
+        "runs/demo: D3_G1 finished; results regenerated"
     );
+    assert_eq!(git(d, &["show", "HEAD:README.md"]), "before\nregenerated\n");
     assert!(committed(d, "studies/demo.toml").len() == 1);
     assert_eq!(
         git(d, &["show", "HEAD:studies/demo.toml"]),
