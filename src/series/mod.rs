@@ -201,6 +201,7 @@ pub fn run_series_with(
             .map(|k| {
                 let (replica, wall_before) = run.start(k)?;
                 bar.inc(replica.counted());
+                totals.note(replica.state.records.iter().map(|a| a.size));
                 let mut more: Vec<Box<dyn Output + '_>> = vec![Box::new(outputs::Progress {
                     bar: bar.clone(),
                     totals: &totals,

@@ -110,10 +110,9 @@ impl Output for Checkpoints<'_> {
 /// avalanche that counts, and its message gives the grains passed and the
 /// time simulated, summed over the replicas, and the longest avalanche under
 /// way (its grains and simulated time); `on_avalanche` is told too. An
-/// avalanche that lets [`LONG_AVALANCHE`] times the silo's grains through
-/// without clogging is warned of on stderr, progress bar or not (once per
-/// replica): such a run may never clog, and would otherwise say nothing
-/// until `protocol.avalanche_max_tau`.
+/// avalanche longer than [`long_avalanche`] allows is warned of on stderr,
+/// progress bar or not (once per replica): such a run may never clog, and
+/// would otherwise say nothing until `protocol.avalanche_max_tau`.
 pub struct Progress<'a> {
     pub bar: ProgressBar,
     pub totals: &'a ProgressTotals,
@@ -134,12 +133,49 @@ pub struct ProgressTotals {
     /// Each replica's avalanche under way, by index: grains passed and
     /// simulated time (tau); `None` while it settles or once it is done.
     pub under_way: Mutex<Vec<Option<(u64, f64)>>>,
+    /// Avalanches recorded by the replicas (transients and earlier runs
+    /// included), and their grains summed.
+    pub recorded: AtomicU64,
+    pub recorded_grains: AtomicU64,
+}
+
+impl ProgressTotals {
+    /// Avalanches of `sizes` recorded.
+    pub fn note(&self, sizes: impl Iterator<Item = u64>) {
+        let (n, sum) = sizes.fold((0, 0), |(n, s), x| (n + 1, s + x));
+        self.recorded.fetch_add(n, Ordering::Relaxed);
+        self.recorded_grains.fetch_add(sum, Ordering::Relaxed);
+    }
 }
 
 /// An avalanche that has let this many times the silo's grains through
-/// without clogging is warned of: each grain has been recycled ten times,
-/// ten times more than an avalanche of the study's outlets needs.
+/// without clogging may be warned of: each grain has been recycled ten
+/// times, ten times more than an avalanche at `D <= 4` needs.
 pub const LONG_AVALANCHE: u64 = 10;
+
+/// Or this many times the mean of the avalanches recorded so far, once
+/// there are [`MEAN_AFTER`]: the mean avalanche of a wide outlet is itself
+/// many times the silo's grains (about 14 at `D = 4.5`, `Gamma = 10`), and
+/// an exponential `n(s)` goes beyond 20 means once in `e^20`.
+pub const LONG_AGAINST_MEAN: u64 = 20;
+pub const MEAN_AFTER: u64 = 4;
+
+/// The grains an avalanche may let through before it is warned of, in a
+/// silo of `grains` grains after `recorded` avalanches of `recorded_grains`
+/// in all; with the mean it was held against, when it was.
+pub fn long_avalanche(grains: usize, recorded: u64, recorded_grains: u64) -> (u64, Option<f64>) {
+    let by_silo = LONG_AVALANCHE * grains as u64;
+    if recorded < MEAN_AFTER {
+        return (by_silo, None);
+    }
+    let mean = recorded_grains as f64 / recorded as f64;
+    let by_mean = LONG_AGAINST_MEAN * recorded_grains / recorded;
+    if by_mean > by_silo {
+        (by_mean, Some(mean))
+    } else {
+        (by_silo, None)
+    }
+}
 
 /// The progress message: `passed` grains and `tau` simulated over the
 /// replicas, and the longest avalanche under way (grains, tau), if any.
@@ -153,7 +189,8 @@ pub fn progress_message(passed: u64, tau: f64, under_way: Option<(u64, f64)>) ->
 
 /// The warning of an avalanche of replica `replica` that started at
 /// `start` tau and has let `size` grains through in `tau` without
-/// clogging, in a silo of `grains` grains that gives up after `max_tau`.
+/// clogging, in a silo of `grains` grains that gives up after `max_tau`;
+/// `mean`: the mean avalanche so far, where the size was held against it.
 pub fn long_avalanche_warning(
     replica: u32,
     start: f64,
@@ -161,9 +198,16 @@ pub fn long_avalanche_warning(
     tau: f64,
     grains: usize,
     max_tau: f64,
+    mean: Option<f64>,
 ) -> String {
+    let against_mean = mean.map_or(String::new(), |m| {
+        format!(
+            " and {:.0} times the mean avalanche so far ({m:.0})",
+            size as f64 / m
+        )
+    });
     format!(
-        "replica {replica}: the avalanche that started at t = {start:.1} tau has let {size} grains through in {tau:.0} tau without clogging, {} times the silo's {grains}: it may never clog (the outlet may be too wide, or the silo never quiet: with silo.reinjection = \"top\", grains released above a shallow pile keep landing on it and breaking its arches); the run gives up on it at protocol.avalanche_max_tau = {max_tau:.3e} tau (warned once per replica)",
+        "replica {replica}: the avalanche that started at t = {start:.1} tau has let {size} grains through in {tau:.0} tau without clogging, {} times the silo's {grains}{against_mean}: it may never clog (the outlet may be too wide, or the silo never quiet: with silo.reinjection = \"top\", grains released above a shallow pile keep landing on it and breaking its arches); the run gives up on it at protocol.avalanche_max_tau = {max_tau:.3e} tau (warned once per replica)",
         size / grains.max(1) as u64
     )
 }
@@ -182,6 +226,7 @@ impl Output for Progress<'_> {
 
     fn write(&mut self, r: &Replica, event: Option<&Event>) -> Result<()> {
         if let Some(Event::Avalanche(a)) = event {
+            self.totals.note(std::iter::once(a.size));
             if !a.transient || r.params.include_transient {
                 self.bar.inc(1);
                 (self.on_avalanche)();
@@ -214,7 +259,12 @@ impl Output for Progress<'_> {
         ));
         let grains = r.params.grains;
         if let (Some(f), Some((size, tau))) = (flow, now) {
-            if !self.warned && size >= LONG_AVALANCHE * grains as u64 {
+            let (limit, mean) = long_avalanche(
+                grains,
+                t.recorded.load(Ordering::Relaxed),
+                t.recorded_grains.load(Ordering::Relaxed),
+            );
+            if !self.warned && size >= limit {
                 self.warned = true;
                 let warning = long_avalanche_warning(
                     r.index(),
@@ -223,6 +273,7 @@ impl Output for Progress<'_> {
                     tau,
                     grains,
                     r.params.flow_max_steps as f64 * dt,
+                    mean,
                 );
                 // Printed whether the bar is drawn or hidden.
                 self.bar.suspend(|| eprintln!("warning: {warning}"));
@@ -235,6 +286,23 @@ impl Output for Progress<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_avalanche_is_held_against_the_silo_or_the_mean_whichever_is_longer() {
+        // No history yet, or a few: ten times the silo's 630 grains.
+        assert_eq!(long_avalanche(630, 0, 0), (6300, None));
+        assert_eq!(long_avalanche(630, 3, 60_000), (6300, None));
+        // Small outlets: the silo's bound is the longer.
+        assert_eq!(long_avalanche(630, 100, 900), (6300, None));
+        // D = 4.5 at Gamma = 10: a mean of 8500 grains, an avalanche of 6352
+        // is ordinary; it takes 20 means.
+        assert_eq!(long_avalanche(630, 10, 85_000), (170_000, Some(8500.0)));
+        let w = long_avalanche_warning(1, 3.0, 200_000, 9000.0, 630, 3.2e4, Some(8500.0));
+        assert!(
+            w.contains("317 times the silo's 630 and 24 times the mean avalanche so far (8500)"),
+            "{w}"
+        );
+    }
 
     #[test]
     fn the_progress_message_gives_the_avalanche_under_way() {
