@@ -70,7 +70,9 @@ record() {
     if $partial; then
         while IFS= read -r d; do
             [[ -n "$(git status --porcelain --ignored -- "$d")" ]] || continue
-            git add -f -- "$d"
+            # Not the temporary file of a checkpoint being written (a
+            # running series renames it over the checkpoint).
+            find "$d" -type f ! -name '*.tmp' -print0 | xargs -0 git add -f --
             kept=$((kept + 1))
         done < <(find "$series" -type d -name '*.partial' -prune | sort)
     fi

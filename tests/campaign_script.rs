@@ -112,6 +112,12 @@ fn record_commits_a_finished_series_in_place_of_its_checkpoints() {
         "runs/demo/series/D4_G1.partial/checkpoint/replica-000.bin",
         "now",
     );
+    // The checkpoint it is writing at this moment.
+    write(
+        d,
+        "runs/demo/series/D4_G1.partial/checkpoint/replica-001.tmp",
+        "half",
+    );
     write(d, "studies/demo.toml", "outlets = [3.0, 4.0]\n");
     let out = record(d, &[]);
     assert!(out.status.success(), "{out:?}");
@@ -144,8 +150,10 @@ fn record_commits_a_finished_series_in_place_of_its_checkpoints() {
     // At a stop, the unfinished series' checkpoints too.
     let out = record(d, &["--partial"]);
     assert!(out.status.success(), "{out:?}");
-    assert!(committed(d, "runs/demo/series/D4_G1.partial")
-        .contains(&"runs/demo/series/D4_G1.partial/checkpoint/replica-000.bin".to_string()));
+    assert_eq!(
+        committed(d, "runs/demo/series/D4_G1.partial"),
+        ["runs/demo/series/D4_G1.partial/checkpoint/replica-000.bin"]
+    );
     assert_eq!(
         git(d, &["log", "-1", "--format=%s"]).trim(),
         "runs/demo: the checkpoints of 1 unfinished series"
