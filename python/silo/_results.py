@@ -169,7 +169,8 @@ class SweepStatus:
             ``None``.
         left: that estimate in full (``core_hours``, ``series``,
             ``uncosted``, ``costliest``, ``costliest_core_hours``,
-            ``fitted``, ``results``), or ``None``.
+            ``fitted``, ``results``, and for a sweep run here ``cores``
+            and ``wall_hours``, on this machine's cores), or ``None``.
     """
 
     def __init__(self, report: dict[str, Any]):

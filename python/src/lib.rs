@@ -190,6 +190,8 @@ fn status(path: std::path::PathBuf, runs: Option<std::path::PathBuf>) -> PyResul
             "costliest_core_hours": l.longest.as_ref().map(|x| x.1),
             "fitted": l.fitted,
             "results": l.results,
+            "cores": l.cores,
+            "wall_hours": l.cores.map(|c| l.wall_hours(c)),
         })
     });
     Ok(serde_json::json!({

@@ -52,6 +52,10 @@ def test_status_tells_each_series_and_what_is_left(tmp_path):
     assert st.series["recorded"].isna().tolist() == [False, False, True]
     assert st.costliest == "series/D2.5_G3", st.left
     assert st.left_core_hours > 0 and st.left["series"] == 1 and st.left["fitted"] == 3
+    # Run here: its wall hours on this machine's cores, no fewer than the
+    # core-hours over them.
+    assert st.left["cores"] >= 1
+    assert st.left["wall_hours"] >= st.left_core_hours / st.left["cores"] - 1e-12
     assert "left, by the cost model" in st.table
     assert "1 to do" in repr(st)
 

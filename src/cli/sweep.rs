@@ -312,7 +312,8 @@ pub fn status_and_left(
 
 /// What is left of the sweep `status` (the line "left" of `silo sweep
 /// status`): its unfinished series' cost by the model fitted to the
-/// finished series of `runs` (default: the sweep folder's parent). `None`
+/// finished series of `runs` (default: the sweep folder's parent), and for
+/// a sweep run here, the wall hours on this machine's cores. `None`
 /// where nothing can be costed: the status itself never fails for it.
 pub fn left(status: &study::Status, runs: Option<&Path>) -> Option<study::Left> {
     let results = runs.map_or_else(
@@ -326,5 +327,10 @@ pub fn left(status: &study::Status, runs: Option<&Path>) -> Option<study::Left> 
         spread: None,
     };
     let cost = study::cost::plan_cost(&status.plan, &opts).ok()?;
-    cost.model.is_some().then(|| status.left(&cost))
+    let mut left = cost.model.is_some().then(|| status.left(&cost))?;
+    // A sweep run here (not under SLURM): its wall hours on this machine.
+    if !status.dir.join(study::slurm::SBATCH_FILE).is_file() {
+        left.cores = std::thread::available_parallelism().ok().map(|n| n.get());
+    }
+    Some(left)
 }

@@ -267,12 +267,26 @@ pub struct Left {
     /// The unfinished series that costs most, and its core-hours: on one
     /// core, the least wall time the sweep still needs.
     pub longest: Option<(String, f64)>,
+    /// The fills of that series: the most cores it can use at once.
+    pub longest_fills: u32,
     /// Series the model was fitted to.
     pub fitted: usize,
+    /// The cores of this machine, where the sweep runs here (not under
+    /// SLURM): the line then gives the wall hours left on them.
+    pub cores: Option<usize>,
     pub results: PathBuf,
 }
 
 impl Left {
+    /// The wall hours left on `cores` cores, as a sweep with `--jobs
+    /// cores` shares them fill by fill: the core-hours over the cores, or
+    /// the costliest series over the cores its fills can use, the longer.
+    pub fn wall_hours(&self, cores: usize) -> f64 {
+        let cores = cores.max(1) as f64;
+        let longest = self.longest.as_ref().map_or(0.0, |l| l.1);
+        (self.core_hours / cores).max(longest / cores.min(f64::from(self.longest_fills)))
+    }
+
     /// One line for the end of the status table.
     pub fn line(&self) -> String {
         if self.series + self.uncosted == 0 {
@@ -287,6 +301,12 @@ impl Left {
         );
         if let Some((folder, h)) = &self.longest {
             s += &format!("; the costliest: {folder}, {h:.1} core-hours");
+        }
+        if let Some(cores) = self.cores {
+            s += &format!(
+                "; here, on {cores} cores, about {:.1} wall hours",
+                self.wall_hours(cores)
+            );
         }
         if self.uncosted > 0 {
             s += &format!("; {} more it cannot cost", self.uncosted);
@@ -305,6 +325,8 @@ impl Status {
             series: 0,
             uncosted: 0,
             longest: None,
+            longest_fills: 1,
+            cores: None,
             fitted: cost.model.map_or(0, |m| m.series),
             results: cost.results.clone(),
         };
@@ -325,6 +347,7 @@ impl Status {
             left.series += 1;
             if left.longest.as_ref().is_none_or(|(_, m)| h > *m) {
                 left.longest = Some((st.folder.clone(), h));
+                left.longest_fills = st.replicas.max(1);
             }
         }
         left
@@ -632,6 +655,28 @@ mod tests {
             "left, by the cost model (7 finished series of runs): about 4.5 core-hours over 4 series; \
              the costliest: series/D1_G1, 1.5 core-hours; 1 more it cannot cost\n"
         );
+        // On 2 cores: the core-hours over them.
+        assert!((left.wall_hours(2) - 2.25).abs() < 1e-12);
+        let here = Left {
+            cores: Some(2),
+            ..left.clone()
+        };
+        assert!(
+            here.line()
+                .contains("; here, on 2 cores, about 2.2 wall hours; 1 more"),
+            "{}",
+            here.line()
+        );
+        // A costly series of 4 fills: on 16 cores it is what takes longest,
+        // over its 4.
+        let costly = Left {
+            core_hours: 10.0,
+            longest: Some((folder(0), 8.0)),
+            longest_fills: 4,
+            ..left
+        };
+        assert!((costly.wall_hours(2) - 5.0).abs() < 1e-12);
+        assert!((costly.wall_hours(16) - 2.0).abs() < 1e-12);
     }
 
     #[test]
