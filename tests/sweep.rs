@@ -1294,3 +1294,61 @@ fn series_in_flight_share_the_cores_replica_by_replica() {
         std::fs::read(alone.join("avalanches.csv")).unwrap()
     );
 }
+
+/// Regression: with the fills of a series run as a parallel iterator on the
+/// shared pool, a thread waiting for the other half of its series took the
+/// replicas of another and held its own series' end (summary, rename, the
+/// next series) until that other series ended. A short series of two fills,
+/// both under way, then a long one of one fill: the short one ends first.
+#[test]
+fn a_series_ends_with_its_fills_though_another_shares_the_pool() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{Arc, Condvar, Mutex};
+    let tmp = tempfile::tempdir().unwrap();
+    let mut short = common::small_silo(2.5, 60);
+    (short.avalanches, short.replicas, short.seed) = (2, 2, 3);
+    let mut long = common::small_silo(2.5, 60);
+    (long.avalanches, long.replicas, long.seed) = (30, 1, 5);
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let shared = RunOptions {
+        pool: Some(Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(2)
+                .build()
+                .unwrap(),
+        )),
+        ..RunOptions::quiet(1)
+    };
+    // The short series' fills that have started, and a wake-up for them.
+    let started = (Mutex::new(0), Condvar::new());
+    let note = |_: &Path, _: &series::protocol::Replica| {
+        *started.0.lock().unwrap() += 1;
+        started.1.notify_all();
+        Ok(Box::new(Nothing) as Box<dyn series::outputs::Output>)
+    };
+    let ended = AtomicUsize::new(0);
+    let (short_rank, long_rank) = std::thread::scope(|s| {
+        let first = s.spawn(|| {
+            series::run_series_with(&short, &a, &shared, &|| {}, &[&note]).unwrap();
+            ended.fetch_add(1, Ordering::SeqCst)
+        });
+        let mut n = started.0.lock().unwrap();
+        while *n < 2 {
+            n = started.1.wait(n).unwrap();
+        }
+        drop(n);
+        let second = s.spawn(|| {
+            series::run_series(&long, &b, &shared).unwrap();
+            ended.fetch_add(1, Ordering::SeqCst)
+        });
+        (first.join().unwrap(), second.join().unwrap())
+    });
+    assert_eq!(
+        (short_rank, long_rank),
+        (0, 1),
+        "the short series ended after the long one"
+    );
+}

@@ -36,7 +36,6 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use outputs::{Frequency, MakeOutput, Output, ProgressTotals, REPORT_EVERY};
 use protocol::{Avalanche, Event, Replica};
-use rayon::prelude::*;
 use records::AvalancheLog;
 use silo_results::io::{append_provenance, write_atomic, Provenance};
 use std::path::Path;
@@ -195,32 +194,43 @@ pub fn run_series_with(
         opts,
         failed: &failed,
     };
-    let replicas: Vec<Result<(Replica, f64)>> = pool.install(|| {
-        (0..cfg.replicas)
-            .into_par_iter()
-            .map(|k| {
-                let (replica, wall_before) = run.start(k)?;
-                bar.inc(replica.counted());
-                totals.note(replica.state.records.iter().map(|a| a.size));
-                let mut more: Vec<Box<dyn Output + '_>> = vec![Box::new(outputs::Progress {
-                    bar: bar.clone(),
-                    totals: &totals,
-                    on_avalanche,
-                    last: (replica.state.silo.world.steps, replica.state.total_passages),
-                    warned: false,
-                })];
-                for make in extra {
-                    more.push(make(out, &replica)?);
-                }
-                let ran = run.replica(replica, wall_before, more);
-                if ran.is_err() {
-                    // The others checkpoint and stop: the run ends with this error.
-                    failed.store(true, Ordering::Relaxed);
-                }
-                ran
-            })
-            .collect()
+    let one = |k: u32| -> Result<(Replica, f64)> {
+        let (replica, wall_before) = run.start(k)?;
+        bar.inc(replica.counted());
+        totals.note(replica.state.records.iter().map(|a| a.size));
+        let mut more: Vec<Box<dyn Output + '_>> = vec![Box::new(outputs::Progress {
+            bar: bar.clone(),
+            totals: &totals,
+            on_avalanche,
+            last: (replica.state.silo.world.steps, replica.state.total_passages),
+            warned: false,
+        })];
+        for make in extra {
+            more.push(make(out, &replica)?);
+        }
+        let ran = run.replica(replica, wall_before, more);
+        if ran.is_err() {
+            // The others checkpoint and stop: the run ends with this error.
+            failed.store(true, Ordering::Relaxed);
+        }
+        ran
+    };
+    // Each replica is a job of its own, queued in order from this thread
+    // (which waits, running none): a pool thread that ends one takes the
+    // next queued, of this series or of another sharing the pool. (A
+    // parallel iterator would nest: a thread waiting for its half takes
+    // another series' replicas and holds this series' end until they end.)
+    let mut slots: Vec<Option<Result<(Replica, f64)>>> = (0..cfg.replicas).map(|_| None).collect();
+    pool.in_place_scope(|scope| {
+        for (k, slot) in (0..cfg.replicas).zip(slots.iter_mut()) {
+            let one = &one;
+            scope.spawn(move |_| *slot = Some(one(k)));
+        }
     });
+    let replicas: Vec<Result<(Replica, f64)>> = slots
+        .into_iter()
+        .map(|r| r.expect("every replica's job ran"))
+        .collect();
     bar.finish_and_clear();
     // The error to report: a replica's own failure (the first, in replica
     // order) over the stops it caused in the others.
