@@ -55,7 +55,12 @@ fn reference(dir: &Path) -> std::path::PathBuf {
 fn physics_of_summary(dir: &Path) -> serde_json::Value {
     let mut v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
-    for k in ["wall_seconds", "grain_steps_per_second", "git_commit"] {
+    for k in [
+        "wall_seconds",
+        "grain_steps_per_second",
+        "core_seconds",
+        "git_commit",
+    ] {
         v.as_object_mut().unwrap().remove(k);
     }
     v

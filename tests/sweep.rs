@@ -1351,4 +1351,19 @@ fn a_series_ends_with_its_fills_though_another_shares_the_pool() {
         (0, 1),
         "the short series ended after the long one"
     );
+    // What each cost is its fills' running time, not its wall time: the
+    // short one's two fills ran at once, the long one's fill waited for
+    // a thread.
+    let times = |dir: &Path| {
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        (
+            s["core_seconds"].as_f64().unwrap(),
+            s["wall_seconds"].as_f64().unwrap(),
+        )
+    };
+    let (core, wall) = times(&a);
+    assert!(core > wall, "two fills at once: {core} core-s in {wall} s");
+    let (core, wall) = times(&b);
+    assert!(core < wall, "a fill that waited: {core} core-s in {wall} s");
 }

@@ -23,8 +23,8 @@ TINY_TOML = "[silo]\ngrains = 60\nwidth = 8.0\n\n[protocol]\nclog_window = 4000\
 REFERENCE = dict(outlet=2.5, gravity=1, avalanches=6, seed=3, replicas=2)
 
 #: Fields of summary.json that differ between two runs of one configuration
-#: by nature: the wall time and the rate computed from it.
-WALL_TIME_FIELDS = ("wall_seconds", "grain_steps_per_second")
+#: by nature: the wall time, the rate computed from it, the core time.
+WALL_TIME_FIELDS = ("wall_seconds", "grain_steps_per_second", "core_seconds")
 
 
 def cli_path():

@@ -194,7 +194,7 @@ pub fn run_series_with(
         opts,
         failed: &failed,
     };
-    let one = |k: u32| -> Result<(Replica, f64)> {
+    let one = |k: u32| -> Result<(Replica, f64, f64)> {
         let (replica, wall_before) = run.start(k)?;
         bar.inc(replica.counted());
         totals.note(replica.state.records.iter().map(|a| a.size));
@@ -220,14 +220,15 @@ pub fn run_series_with(
     // next queued, of this series or of another sharing the pool. (A
     // parallel iterator would nest: a thread waiting for its half takes
     // another series' replicas and holds this series' end until they end.)
-    let mut slots: Vec<Option<Result<(Replica, f64)>>> = (0..cfg.replicas).map(|_| None).collect();
+    let mut slots: Vec<Option<Result<(Replica, f64, f64)>>> =
+        (0..cfg.replicas).map(|_| None).collect();
     pool.in_place_scope(|scope| {
         for (k, slot) in (0..cfg.replicas).zip(slots.iter_mut()) {
             let one = &one;
             scope.spawn(move |_| *slot = Some(one(k)));
         }
     });
-    let replicas: Vec<Result<(Replica, f64)>> = slots
+    let replicas: Vec<Result<(Replica, f64, f64)>> = slots
         .into_iter()
         .map(|r| r.expect("every replica's job ran"))
         .collect();
@@ -242,8 +243,10 @@ pub fn run_series_with(
         return Err(replicas.swap_remove(e).err().expect("an error"));
     }
     let replicas = replicas.into_iter().collect::<Result<Vec<_>, _>>()?;
-    // Wall time of the series: this run plus the longest earlier one.
+    // Wall time of the series: this run plus the longest earlier one. Its
+    // cost: every replica's running time, earlier runs included.
     let before = replicas.iter().map(|r| r.1).fold(0.0, f64::max);
+    let core: f64 = replicas.iter().map(|r| r.2).sum();
     let replicas: Vec<Replica> = replicas.into_iter().map(|r| r.0).collect();
     let wall = before + started.elapsed().as_secs_f64();
 
@@ -251,7 +254,7 @@ pub fn run_series_with(
         .iter()
         .flat_map(|r| r.state.records.iter().cloned())
         .collect();
-    let summary = records::summary(&cfg, &replicas, &records, wall);
+    let summary = records::summary(&cfg, &replicas, &records, wall, core);
     records::write_results(out, &records, &summary)?;
     // The series is complete: its checkpoints have served.
     let _ = std::fs::remove_dir_all(out.join(silo_results::layout::CHECKPOINT_DIR));
@@ -329,17 +332,19 @@ impl<'a> ReplicaRun<'a> {
 
     /// The schedule of one replica: advance one step, call the outputs that
     /// are due, then (at events and every [`REPORT_EVERY`] steps) the
-    /// checks that may stop it; until it holds its avalanches.
+    /// checks that may stop it; until it holds its avalanches. Returns it
+    /// with its running time before this run and in all.
     fn replica<'o>(
         &self,
         mut replica: Replica,
         wall_before: f64,
         more: Vec<Box<dyn Output + 'o>>,
-    ) -> Result<(Replica, f64)>
+    ) -> Result<(Replica, f64, f64)>
     where
         'a: 'o,
     {
         let k = replica.index();
+        let started = Instant::now();
         let (log, repair) = AvalancheLog::open(self.out, k, &replica.state.records)?;
         if repair.torn_line || repair.extra_rows > 0 {
             eprintln!(
@@ -389,7 +394,8 @@ impl<'a> ReplicaRun<'a> {
                 return Err(why);
             }
         }
-        Ok((replica, wall_before))
+        let total = wall_before + started.elapsed().as_secs_f64();
+        Ok((replica, wall_before, total))
     }
 
     /// Why the replica must stop now, if it must: a signal, another

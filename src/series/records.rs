@@ -121,7 +121,15 @@ pub fn config_text(cfg: &Config) -> String {
 
 /// The summary of the finished replicas of `cfg` (resolved), `wall`
 /// seconds of wall time in all.
-pub fn summary(cfg: &Config, replicas: &[Replica], records: &[Avalanche], wall: f64) -> Summary {
+/// The summary of a finished series: `wall` its wall time, `core` its
+/// replicas' running times summed.
+pub fn summary(
+    cfg: &Config,
+    replicas: &[Replica],
+    records: &[Avalanche],
+    wall: f64,
+    core: f64,
+) -> Summary {
     let steps: u64 = replicas.iter().map(|r| r.state.silo.world.steps).sum();
     let grain_steps = steps * u64::from(cfg.silo.grains);
     let dt = cfg.dt();
@@ -163,6 +171,7 @@ pub fn summary(cfg: &Config, replicas: &[Replica], records: &[Avalanche], wall: 
         grain_steps,
         wall_seconds: wall,
         grain_steps_per_second: grain_steps as f64 / wall,
+        core_seconds: Some(core),
     }
 }
 

@@ -47,7 +47,9 @@ pub struct Measured {
     pub grains_passed: u64,
     pub simulated_tau: f64,
     pub grain_steps: u64,
-    pub wall_seconds: f64,
+    /// What it cost, in core-seconds: its `core_seconds`, or for a series
+    /// written before they were recorded, its `wall_seconds`.
+    pub core_seconds: f64,
 }
 
 impl Measured {
@@ -111,7 +113,7 @@ fn read_one(dir: &Path) -> Option<Measured> {
     }
     let b = Brief::read(&summary).ok()?;
     let config = Config::from_file(&config).ok()?;
-    let wall_seconds = b.wall_seconds.filter(|w| *w > 0.0)?;
+    let core_seconds = b.core_seconds.or(b.wall_seconds).filter(|w| *w > 0.0)?;
     Some(Measured {
         path: dir.to_path_buf(),
         mean_size: b.mean_size.filter(|s| s.is_finite())?,
@@ -121,7 +123,7 @@ fn read_one(dir: &Path) -> Option<Measured> {
         grains_passed: b.grains_passed?,
         simulated_tau: b.simulated_tau.filter(|t| *t > 0.0)?,
         grain_steps: b.grain_steps.filter(|g| *g > 0)?,
-        wall_seconds,
+        core_seconds,
         config,
     })
 }
@@ -230,7 +232,7 @@ impl CostModel {
             }
         };
         let steps: f64 = series.iter().map(|m| m.grain_steps as f64).sum();
-        let wall: f64 = series.iter().map(|m| m.wall_seconds).sum();
+        let wall: f64 = series.iter().map(|m| m.core_seconds).sum();
         Some(Self {
             per_fall: beta[0],
             per_avalanche: beta[1],
@@ -889,7 +891,7 @@ mod tests {
             grains_passed: 0,
             simulated_tau: 1.0,
             grain_steps: 1,
-            wall_seconds: 1.0,
+            core_seconds: 1.0,
         }
     }
 

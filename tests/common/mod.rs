@@ -336,6 +336,7 @@ pub fn summary_sans_timing(path: &Path) -> serde_json::Value {
     let m = v.as_object_mut().unwrap();
     m.remove("wall_seconds");
     m.remove("grain_steps_per_second");
+    m.remove("core_seconds");
     v
 }
 

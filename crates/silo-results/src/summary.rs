@@ -57,6 +57,12 @@ pub struct Summary {
     pub grain_steps: u64,
     pub wall_seconds: f64,
     pub grain_steps_per_second: f64,
+    /// The replicas' running times summed (each runs on one thread at a
+    /// time), over every run of the series: its cost in core-seconds,
+    /// whatever it shared its cores with. Absent in series written before
+    /// it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub core_seconds: Option<f64>,
 }
 
 /// The contact constants a series ran with, resolved at its gravity by the
@@ -165,6 +171,7 @@ pub struct Brief {
     pub clog_threshold: Option<Vec<f64>>,
     pub grain_steps: Option<u64>,
     pub wall_seconds: Option<f64>,
+    pub core_seconds: Option<f64>,
     /// What the cost model of `silo sweep --plan` is fitted to: the
     /// simulated time (tau), the avalanches recorded (transients
     /// included), the grains that passed, and the series' grains, step and
@@ -278,6 +285,7 @@ mod tests {
             grain_steps: 0,
             wall_seconds: 0.0,
             grain_steps_per_second: 0.0,
+            core_seconds: Some(0.0),
         };
         let json = serde_json::to_value(&s).unwrap();
         let written = keys(&json);
