@@ -8,7 +8,7 @@
 Per finished series: the expected and measured <s>, the planned and
 measured grain-steps per avalanche (millions) and their ratio, and the
 planned and measured core-seconds per avalanche. Then the totals over the
-finished series. Wall seconds are those of a core shared with whatever else
+finished series. Core-seconds are those of a core shared with whatever else
 ran; grain-steps are exact. Standard library only.
 """
 
@@ -51,7 +51,9 @@ def main(campaign):
             s = json.load(f)
         n = s["avalanches_recorded"]
         mgs = s["grain_steps"] / n / 1e6
-        core_s = s["wall_seconds"] / n
+        # The series' cost in core-seconds (its wall time where a series
+        # written before does not record it).
+        core_s = s.get("core_seconds", s["wall_seconds"]) / n
         if p is None:
             print(f"| {name} | pilot | {s['mean_size']:.1f} | – | {mgs:.0f} | – | – | {core_s:.1f} |")
             continue
