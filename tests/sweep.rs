@@ -1240,6 +1240,13 @@ impl series::outputs::Output for Nothing {
     }
 }
 
+/// A series of the small silo at D = 2.5: `avalanches` over `replicas` fills.
+fn small_series(avalanches: u64, replicas: u32, seed: u64) -> Config {
+    let mut c = common::small_silo(2.5, 60);
+    (c.avalanches, c.replicas, c.seed) = (avalanches, replicas, seed);
+    c
+}
+
 /// A sweep runs the replicas of all its series in flight on one pool, a
 /// thread a core. Two series on two threads: the long one's four replicas
 /// run on both threads, not on the one its series would have had alone,
@@ -1248,10 +1255,7 @@ impl series::outputs::Output for Nothing {
 fn series_in_flight_share_the_cores_replica_by_replica() {
     use std::sync::{Arc, Mutex};
     let tmp = tempfile::tempdir().unwrap();
-    let mut short = common::small_silo(2.5, 60);
-    (short.avalanches, short.replicas, short.seed) = (1, 1, 3);
-    let mut long = common::small_silo(2.5, 60);
-    (long.avalanches, long.replicas, long.seed) = (16, 4, 5);
+    let (short, long) = (small_series(1, 1, 3), small_series(16, 4, 5));
     let (a, b, alone) = (
         tmp.path().join("a"),
         tmp.path().join("b"),
@@ -1305,10 +1309,7 @@ fn a_series_ends_with_its_fills_though_another_shares_the_pool() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::{Arc, Condvar, Mutex};
     let tmp = tempfile::tempdir().unwrap();
-    let mut short = common::small_silo(2.5, 60);
-    (short.avalanches, short.replicas, short.seed) = (2, 2, 3);
-    let mut long = common::small_silo(2.5, 60);
-    (long.avalanches, long.replicas, long.seed) = (30, 1, 5);
+    let (short, long) = (small_series(2, 2, 3), small_series(30, 1, 5));
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for d in [&a, &b] {
         std::fs::create_dir_all(d).unwrap();
