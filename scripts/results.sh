@@ -5,7 +5,7 @@
 # its tables.md copied into docs/results.md, between the lines
 # `<!-- tables.md -->` and `<!-- /tables.md -->`; and the README's plan of
 # the study (`<!-- plan -->`, `<!-- plan-1000 -->`), whose cost model is
-# fitted to the series in runs/.
+# fitted to the finished series of runs/ that git holds.
 #
 #   scripts/results.sh            regenerate the tables and the figures
 #   scripts/results.sh --check    regenerate, then fail if a table in git changed
@@ -31,9 +31,22 @@ mkdir -p docs/figures/paper
 rm -f docs/figures/paper/fig*.svg docs/figures/paper/fig*.png
 cp runs/paper/analysis/fig*.svg runs/paper/analysis/fig*.png docs/figures/paper/
 status=$(target/release/silo sweep status runs/paper)
+# The plan is fitted to the finished series git holds (staged ones
+# included), as a clean clone has them: not to series run here and left
+# out of git, such as `silo run`'s default one.
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+mkdir -p "$scratch/studies"
+cp studies/paper.toml "$scratch/studies/"
+git ls-files -z -- runs | grep -z '/summary\.json$' | while IFS= read -r -d '' f; do
+    d=$(dirname "$f")
+    mkdir -p "$scratch/$d"
+    cp "$d/summary.json" "$d/config.toml" "$scratch/$d/"
+done
+silo="$PWD/target/release/silo"
 targets=(--target-error 0.1 --target-error 4.5:0.15 --target-error 5:0.25)
-plan=$(target/release/silo sweep --grid studies/paper.toml --plan --jobs 2 "${targets[@]}" 2> /dev/null)
-plan1000=$(target/release/silo sweep --grid studies/paper.toml --avalanches 1000 --plan --jobs 64 2> /dev/null)
+plan=$(cd "$scratch" && "$silo" sweep --grid studies/paper.toml --plan --jobs 2 "${targets[@]}" 2> /dev/null)
+plan1000=$(cd "$scratch" && "$silo" sweep --grid studies/paper.toml --avalanches 1000 --plan --jobs 64 2> /dev/null)
 STATUS="$status" PLAN="$plan" PLAN1000="$plan1000" python3 -c '
 import os, re
 doc = open("docs/results.md").read()

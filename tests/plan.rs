@@ -210,8 +210,38 @@ fn readme_block(name: &str) -> String {
     readme[i..j].to_string()
 }
 
+/// A folder holding the finished series of `runs/` that git holds (their summaries and configurations), as a clean clone
+/// has them: the README's plan must not depend on series run here and
+/// left out of git, such as `silo run`'s default one. Without git (an
+/// exported tree), the repository itself.
+fn series_in_git() -> (Option<tempfile::TempDir>, std::path::PathBuf) {
+    let listed = std::process::Command::new("git")
+        .args(["ls-files", "-z", "--", "runs"])
+        .current_dir(repo())
+        .output();
+    let Some(listed) = listed.ok().filter(|o| o.status.success()) else {
+        return (None, repo().to_path_buf());
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    for file in listed.stdout.split(|&b| b == 0) {
+        let file = std::str::from_utf8(file).unwrap();
+        let Some(dir) = file.strip_suffix("/summary.json") else {
+            continue;
+        };
+        std::fs::create_dir_all(tmp.path().join(dir)).unwrap();
+        for name in ["summary.json", "config.toml"] {
+            let from = repo().join(dir).join(name);
+            std::fs::copy(&from, tmp.path().join(dir).join(name))
+                .unwrap_or_else(|e| panic!("{}: {e}", from.display()));
+        }
+    }
+    let path = tmp.path().to_path_buf();
+    (Some(tmp), path)
+}
+
 #[test]
 fn the_readme_plan_of_the_study_is_that_of_the_series_in_git() {
+    let (_scratch, here) = series_in_git();
     let stale = "run scripts/results.sh and commit what it changes";
     let targets = [
         "--target-error",
@@ -222,7 +252,7 @@ fn the_readme_plan_of_the_study_is_that_of_the_series_in_git() {
         "5:0.25",
     ];
     let (ok, out, err) = plan(
-        repo(),
+        &here,
         &[&["--jobs", "2", "--runs", "runs"], &targets[..]].concat(),
     );
     assert!(ok, "{err}");
@@ -250,7 +280,7 @@ fn the_readme_plan_of_the_study_is_that_of_the_series_in_git() {
     }
     // The study at 1000 avalanches a point.
     let (ok, out, err) = plan(
-        repo(),
+        &here,
         &["--avalanches", "1000", "--jobs", "64", "--runs", "runs"],
     );
     assert!(ok, "{err}");
