@@ -287,6 +287,16 @@ fn relative_least_squares(rows: &[([f64; 3], f64)], active: &[bool; 3]) -> Optio
     Some(beta)
 }
 
+/// The wall hours that `core_hours` take on `cores` cores, which a sweep
+/// shares fill by fill: the core-hours over the cores, or the costliest
+/// series (`longest` core-hours in `longest_fills` fills) over the cores
+/// its fills can use, the longer.
+pub fn wall_hours(core_hours: f64, longest: f64, longest_fills: u32, cores: usize) -> f64 {
+    let cores = cores.max(1) as f64;
+    let spread = cores.min(f64::from(longest_fills.max(1)));
+    (core_hours / cores).max(longest / spread)
+}
+
 /// Where a point's expected `<s>` comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SizeSource {
@@ -845,9 +855,6 @@ impl CostPlan {
             }
         );
         let jobs = jobs.max(1);
-        // The sweep's series share its cores fill by fill: the longest
-        // series ends no sooner than its core-hours over the cores its
-        // fills can use.
         let longest_fills = costed
             .iter()
             .filter(|p| p.core_hours == Some(longest))
@@ -858,7 +865,7 @@ impl CostPlan {
         let _ = writeln!(
             s,
             "here, --jobs {jobs}: about {:.1} wall hours (the longest series, {longest:.1} core-hours in {longest_fills} fills, on up to {spread} cores)",
-            (total / jobs as f64).max(longest / f64::from(spread)),
+            wall_hours(total, longest, longest_fills, jobs),
         );
         if let Some(fills) = costed.iter().filter_map(|p| p.fills).max() {
             let _ = writeln!(

@@ -279,12 +279,10 @@ pub struct Left {
 
 impl Left {
     /// The wall hours left on `cores` cores, as a sweep with `--jobs
-    /// cores` shares them fill by fill: the core-hours over the cores, or
-    /// the costliest series over the cores its fills can use, the longer.
+    /// cores` shares them ([`super::cost::wall_hours`]).
     pub fn wall_hours(&self, cores: usize) -> f64 {
-        let cores = cores.max(1) as f64;
         let longest = self.longest.as_ref().map_or(0.0, |l| l.1);
-        (self.core_hours / cores).max(longest / cores.min(f64::from(self.longest_fills)))
+        super::cost::wall_hours(self.core_hours, longest, self.longest_fills, cores)
     }
 
     /// One line for the end of the status table.
