@@ -232,12 +232,12 @@ impl CostModel {
             }
         };
         let steps: f64 = series.iter().map(|m| m.grain_steps as f64).sum();
-        let wall: f64 = series.iter().map(|m| m.core_seconds).sum();
+        let core: f64 = series.iter().map(|m| m.core_seconds).sum();
         Some(Self {
             per_fall: beta[0],
             per_avalanche: beta[1],
             per_grain: beta[2],
-            rate: steps / wall,
+            rate: steps / core,
             series: series.len(),
         })
     }
