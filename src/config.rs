@@ -84,8 +84,8 @@ pub struct ProtocolConfig {
     /// Give up settling the fill after this simulated time (tau); default `500 / sqrt(Gamma)`.
     pub settle_max_tau: Option<f64>,
     /// Give up an avalanche that has not clogged after this simulated time
-    /// (tau, from its start); default `1e5 / sqrt(Gamma)`. Never written
-    /// when unset, so older `config.toml` files read the same.
+    /// (tau, from its start); default `1e5 / sqrt(min(Gamma, 1))`. Never
+    /// written when unset, so older `config.toml` files read the same.
     pub avalanche_max_tau: Option<f64>,
     /// Consecutive avalanches of size 0 that mean the unclogging is broken.
     pub max_zero_run: u32,
@@ -447,11 +447,15 @@ impl Config {
     }
 
     /// The longest one avalanche may flow before the run gives up on a clog
-    /// (tau); default `1e5 / sqrt(Gamma)`.
+    /// (tau); default `1e5 / sqrt(min(Gamma, 1))`. Below `Gamma = 1` the
+    /// flow slows as `Gamma^0.5`, so the limit grows. Above, it stays at
+    /// 1e5 tau: the flow speeds up, but at wide outlets the avalanches grow
+    /// faster (at `D = 5`, `Gamma = 10`, `1e5 / sqrt(Gamma)` would hold only
+    /// about 8 mean avalanches).
     pub fn avalanche_max_tau(&self) -> f64 {
         self.protocol
             .avalanche_max_tau
-            .unwrap_or_else(|| 1e5 / self.protocol.gravity.sqrt())
+            .unwrap_or_else(|| 1e5 / self.protocol.gravity.min(1.0).sqrt())
     }
 
     /// Check every parameter against its range, before anything is written;
@@ -1278,6 +1282,34 @@ mod tests {
         let source = c.window_steps();
         c.numerics.schedule = Schedule::Contact;
         assert_eq!(c.window_steps(), source);
+    }
+
+    /// At wide outlets the avalanches grow with gravity faster than the
+    /// flow speeds up. `1e5 / sqrt(Gamma)` held about 8 mean avalanches at
+    /// `D = 5`, `Gamma = 10` (some 7.7e5 grains, at the 24 a tau that the
+    /// flow measured at `D = 4.5` gives there), so a few per cent of such
+    /// series would have stopped on a genuine avalanche. The limit must not
+    /// shrink above `Gamma = 1`.
+    #[test]
+    fn the_avalanche_limit_does_not_shrink_under_strong_gravity() {
+        let limit = |gravity: f64| {
+            let mut c = Config::default();
+            c.protocol.gravity = gravity;
+            c.avalanche_max_tau()
+        };
+        for g in [1.0, 3.0, 10.0, 1000.0] {
+            assert_eq!(limit(g), 1e5, "Gamma = {g}");
+        }
+        // Below 1 the flow slows as Gamma^0.5: the limit grows with it.
+        for g in [0.001, 0.01, 0.1] {
+            let grains_passed = limit(g) * g.sqrt();
+            assert!((grains_passed / 1e5 - 1.0).abs() < 1e-12, "Gamma = {g}");
+        }
+        // A limit set in the configuration is kept as it is.
+        let mut c = Config::default();
+        c.protocol.gravity = 10.0;
+        c.protocol.avalanche_max_tau = Some(50.0);
+        assert_eq!(c.avalanche_max_tau(), 50.0);
     }
 
     #[test]
