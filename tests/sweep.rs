@@ -1368,3 +1368,53 @@ fn a_series_ends_with_its_fills_though_another_shares_the_pool() {
     let (core, wall) = times(&b);
     assert!(core < wall, "a fill that waited: {core} core-s in {wall} s");
 }
+
+/// Regression: two series of a sweep, started together on its shared
+/// pool, raced to queue their fills, so that the sweep's order (the
+/// interrupted series first, `--start-first`) held for the series but not
+/// for their fills. In their turns, the series second in the queue, though
+/// it starts first, queues its fills after the first one's: on one thread
+/// the first's two fills run, then the second's.
+#[test]
+fn series_queue_their_fills_in_the_sweeps_order() {
+    use silo::series::turns::Turns;
+    use std::sync::{Arc, Mutex};
+    let tmp = tempfile::tempdir().unwrap();
+    let (first, second) = (small_series(2, 2, 3), small_series(2, 2, 5));
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let pool = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap(),
+    );
+    let turns = Arc::new(Turns::default());
+    let in_turn = |position: usize| RunOptions {
+        pool: Some(pool.clone()),
+        turn: Some(Arc::new(turns.turn(position))),
+        ..RunOptions::quiet(1)
+    };
+    let (opts_a, opts_b) = (in_turn(0), in_turn(1));
+    let started = Mutex::new(vec![]);
+    let note = |name: &'static str| {
+        let started = &started;
+        move |_: &Path, _: &series::protocol::Replica| {
+            started.lock().unwrap().push(name);
+            Ok(Box::new(Nothing) as Box<dyn series::outputs::Output>)
+        }
+    };
+    let (note_a, note_b) = (note("first"), note("second"));
+    std::thread::scope(|s| {
+        s.spawn(|| series::run_series_with(&second, &b, &opts_b, &|| {}, &[&note_b]).unwrap());
+        // Long enough for the second to queue its fills, were it not to wait.
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        s.spawn(|| series::run_series_with(&first, &a, &opts_a, &|| {}, &[&note_a]).unwrap());
+    });
+    assert_eq!(
+        started.into_inner().unwrap(),
+        ["first", "first", "second", "second"]
+    );
+}

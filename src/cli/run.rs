@@ -150,6 +150,7 @@ pub fn options(args: &RunArgs, progress: bool, interrupt: Arc<AtomicBool>) -> Ru
         progress,
         threads: args.threads,
         pool: None,
+        turn: None,
         resume: args.resume.is_some(),
         checkpoint_every_s: args.checkpoint_every,
         interrupt: Some(interrupt),

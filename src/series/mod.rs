@@ -9,7 +9,8 @@
 //! - [`checkpoint`]: a replica's state on disk, to resume bit for bit;
 //! - [`records`]: the avalanche logs, `avalanches.csv` and `summary.json`;
 //! - [`folder`]: preparing, overwriting and naming a series folder;
-//! - [`seeds`]: every generator's seed from the user's one.
+//! - [`seeds`]: every generator's seed from the user's one;
+//! - [`turns`]: the order in which series sharing a pool queue their fills.
 //!
 //! Each replica runs one schedule (`ReplicaRun::replica`): advance the protocol
 //! one step, call the outputs that are due, then the periodic checks
@@ -21,6 +22,7 @@ pub mod outputs;
 pub mod protocol;
 pub mod records;
 pub mod seeds;
+pub mod turns;
 
 pub use folder::{
     fresh_run_dir, has_results, parent_folder, prepare_out_dir, remove_results, why_not_a_directory,
@@ -61,6 +63,9 @@ pub struct RunOptions {
     /// series' own: several series then share its cores, and a core that
     /// one of them leaves takes a waiting replica of another.
     pub pool: Option<Arc<rayon::ThreadPool>>,
+    /// Queue the replicas on the shared pool in this turn: after those of
+    /// the series before it, so that the pool runs them in that order.
+    pub turn: Option<Arc<turns::Turn>>,
     /// Continue from the checkpoints in the output directory.
     pub resume: bool,
     /// Wall-time interval between checkpoints (one is also taken at each avalanche's end).
@@ -101,6 +106,7 @@ impl RunOptions {
             progress: false,
             threads,
             pool: None,
+            turn: None,
             resume: false,
             checkpoint_every_s: 60.0,
             interrupt: None,
@@ -220,9 +226,12 @@ pub fn run_series_with(
     // next queued, of this series or of another sharing the pool. (A
     // parallel iterator would nest: a thread waiting for its half takes
     // another series' replicas and holds this series' end until they end.)
+    // The pool takes jobs queued from outside it first in, first out; with
+    // a turn (a sweep's), they are queued after the series before it.
     let mut slots: Vec<Option<Result<(Replica, f64, f64)>>> =
         (0..cfg.replicas).map(|_| None).collect();
     pool.in_place_scope(|scope| {
+        let _in_turn = opts.turn.as_deref().map(turns::Turn::wait);
         for (k, slot) in (0..cfg.replicas).zip(slots.iter_mut()) {
             let one = &one;
             scope.spawn(move |_| *slot = Some(one(k)));

@@ -11,6 +11,7 @@ use super::report::{Outcome, SeriesReport, SweepReport};
 use super::RunOptions;
 use super::SUMMARY_FILE;
 use crate::config::Config;
+use crate::series::turns::{Turn, Turns};
 use crate::series::Interrupted;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -454,19 +455,25 @@ fn run_queue(
     let series_msg = |done: usize| format!("{done}/{} series done", specs.len());
     bar.set_message(series_msg(done.load(Ordering::Relaxed)));
     let next = AtomicUsize::new(0);
+    // The series queue their fills on the pool in the order of `todo`.
+    let turns = Arc::new(Turns::default());
     let results: Mutex<Vec<(usize, Result<Option<u64>>)>> = Mutex::new(vec![]);
     std::thread::scope(|scope| {
         for _ in 0..jobs {
-            scope.spawn(|| {
-                while let Some(&i) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
-                    if opts.interrupted() {
-                        break;
-                    }
-                    let r = attempt(&specs[i], i, dir, opts, &pool, &|| bar.inc(1));
-                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                    bar.set_message(series_msg(d));
-                    results.lock().expect("no job panicked").push((i, r));
+            scope.spawn(|| loop {
+                let position = next.fetch_add(1, Ordering::Relaxed);
+                // Passed on every way out of this turn, so none waits for it.
+                let turn = Arc::new(turns.turn(position));
+                let Some(&i) = todo.get(position) else {
+                    break;
+                };
+                if opts.interrupted() {
+                    break;
                 }
+                let r = attempt(&specs[i], i, dir, opts, &pool, turn, &|| bar.inc(1));
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                bar.set_message(series_msg(d));
+                results.lock().expect("no job panicked").push((i, r));
             });
         }
     });
@@ -479,13 +486,15 @@ fn run_queue(
 /// another sweep may have run it since it was classified), run into its
 /// `.partial` folder and renamed. A failure is recorded for `silo sweep
 /// status` while the lock is still held; a new attempt clears the record.
-/// Its replicas run on `pool`, shared with the other series in flight.
+/// Its replicas run on `pool`, shared with the other series in flight,
+/// queued in `turn`.
 fn attempt(
     spec: &SeriesSpec,
     index: usize,
     dir: &Path,
     opts: &SweepOptions,
     pool: &Arc<rayon::ThreadPool>,
+    turn: Arc<Turn>,
     on_avalanche: &(dyn Fn() + Sync),
 ) -> Result<Option<u64>> {
     let started = super::slurm::unix_now();
@@ -502,6 +511,7 @@ fn attempt(
                 interrupt: opts.interrupt.clone(),
                 stall_after_s: opts.stall_after_s,
                 pool: Some(pool.clone()),
+                turn: Some(turn.clone()),
                 ..RunOptions::quiet(pool.current_num_threads())
             };
             run_one(&spec.config, &folder, &partial, &run, on_avalanche).map(Some)
