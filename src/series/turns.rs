@@ -8,7 +8,7 @@
 //! or given up its turn.
 
 use std::collections::BTreeSet;
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 
 /// The positions of a queue of series, handed out in order.
 #[derive(Debug, Default)]
@@ -34,15 +34,24 @@ impl Turns {
         }
     }
 
+    /// The state, even after a panic elsewhere: no section that holds it
+    /// can leave it half changed, and a turn passes while unwinding.
+    fn state(&self) -> MutexGuard<'_, State> {
+        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
     fn wait_for(&self, position: usize) {
-        let mut state = self.state.lock().expect("no turn panicked");
+        let mut state = self.state();
         while state.next < position {
-            state = self.moved.wait(state).expect("no turn panicked");
+            state = self
+                .moved
+                .wait(state)
+                .unwrap_or_else(PoisonError::into_inner);
         }
     }
 
     fn pass(&self, position: usize) {
-        let mut guard = self.state.lock().expect("no turn panicked");
+        let mut guard = self.state();
         let state = &mut *guard;
         if position < state.next {
             return;
