@@ -1418,3 +1418,103 @@ fn series_queue_their_fills_in_the_sweeps_order() {
         ["first", "first", "second", "second"]
     );
 }
+
+/// A series tells of each fill as it queues it, and lets go when the fill
+/// takes a core: so `silo sweep status` can tell a series whose fills wait
+/// behind those of earlier series. In its turn (the second), on one thread,
+/// both fills wait until the first turn passes; then the first fill starts
+/// with the second still waiting, and the second with none.
+#[test]
+fn a_series_marks_its_fills_as_waiting_until_each_takes_a_core() {
+    use silo::series::turns::Turns;
+    use silo::series::OnQueued;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
+    struct Mark(Arc<AtomicUsize>);
+    impl Drop for Mark {
+        fn drop(&mut self) {
+            self.0.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let config = small_series(2, 2, 3);
+    let waiting = Arc::new(AtomicUsize::new(0));
+    let turns = Arc::new(Turns::default());
+    let first_turn = turns.turn(0);
+    let opts = RunOptions {
+        pool: Some(Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap(),
+        )),
+        turn: Some(Arc::new(turns.turn(1))),
+        on_queued: Some(OnQueued(Arc::new({
+            let waiting = waiting.clone();
+            move |_| {
+                waiting.fetch_add(1, Ordering::SeqCst);
+                Box::new(Mark(waiting.clone())) as Box<dyn Send>
+            }
+        }))),
+        ..RunOptions::quiet(1)
+    };
+    let at_start = Mutex::new(vec![]);
+    let note = |_: &Path, _: &series::protocol::Replica| {
+        at_start
+            .lock()
+            .unwrap()
+            .push(waiting.load(Ordering::SeqCst));
+        Ok(Box::new(Nothing) as Box<dyn series::outputs::Output>)
+    };
+    std::thread::scope(|s| {
+        s.spawn(|| series::run_series_with(&config, tmp.path(), &opts, &|| {}, &[&note]).unwrap());
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        while waiting.load(Ordering::SeqCst) < 2 {
+            assert!(std::time::Instant::now() < deadline, "never queued");
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        // Before its turn, neither fill has started.
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        assert!(at_start.lock().unwrap().is_empty());
+        drop(first_turn);
+    });
+    assert_eq!(at_start.into_inner().unwrap(), [1, 0]);
+    assert_eq!(
+        waiting.load(Ordering::SeqCst),
+        0,
+        "a mark outlived its fill"
+    );
+}
+
+/// Regression: `silo sweep status` showed a series in flight as running
+/// though its fills all waited for a core behind earlier series'. On one
+/// core, a series of four fills runs one and queues three: status says
+/// they wait while the first runs.
+#[test]
+fn sweep_status_tells_the_fills_that_wait_for_a_core() {
+    use silo::study::TaskState;
+    let mut one = plan();
+    (one.outlets, one.gravities, one.avalanches) = (vec![2.5], vec![1.0], 12);
+    one.base.replicas = 4;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("one");
+    let waiting_seen = std::thread::scope(|s| {
+        let sweep = s.spawn(|| run_sweep(&one, &dir, &opts(1)).unwrap());
+        let mut seen = 0;
+        while !sweep.is_finished() {
+            if let Ok(st) = silo::study::status(&dir) {
+                if let TaskState::Running { waiting, .. } = st.series[0].state {
+                    seen = seen.max(waiting);
+                }
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        seen
+    });
+    assert!(
+        (3..=4).contains(&waiting_seen),
+        "one fill runs on the one core, three wait: {waiting_seen} seen"
+    );
+    let st = silo::study::status(&dir).unwrap();
+    assert!(matches!(st.series[0].state, TaskState::Done { .. }));
+}

@@ -159,7 +159,8 @@ class SweepStatus:
         series: one row per series of the plan: ``task``, ``folder``,
             ``outlet``, ``gravity``, ``state`` (``done``, ``running``,
             ``FAILED``, ``to do``), ``held`` (a running sweep leaves it
-            for later), ``avalanches`` (when finished), ``replicas``,
+            for later), ``waiting`` (fills of a running series that wait
+            for a core), ``avalanches`` (when finished), ``replicas``,
             ``recorded`` (avalanches so far; ``None``: not begun),
             ``wall_seconds`` (spent by its checkpoints), ``detail``.
         table: the status as ``silo sweep status`` prints it.
@@ -180,8 +181,8 @@ class SweepStatus:
         self.series: "pandas.DataFrame" = pd.DataFrame(
             report["series"],
             columns=[
-                "task", "folder", "outlet", "gravity", "state", "held", "avalanches",
-                "replicas", "recorded", "wall_seconds", "detail",
+                "task", "folder", "outlet", "gravity", "state", "held", "waiting",
+                "avalanches", "replicas", "recorded", "wall_seconds", "detail",
             ],
         )
         self.table: str = report["table"]

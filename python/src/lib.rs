@@ -154,10 +154,12 @@ fn status(path: std::path::PathBuf, runs: Option<std::path::PathBuf>) -> PyResul
         .iter()
         .map(|s| {
             let (state, detail) = s.state_and_detail_now();
-            let (partial, held) = match &s.state {
-                TaskState::Running { partial, .. } => (partial.as_ref(), false),
-                TaskState::ToDo { partial, held, .. } => (partial.as_ref(), *held),
-                _ => (None, false),
+            let (partial, held, waiting) = match &s.state {
+                TaskState::Running {
+                    partial, waiting, ..
+                } => (partial.as_ref(), false, *waiting),
+                TaskState::ToDo { partial, held, .. } => (partial.as_ref(), *held, 0),
+                _ => (None, false, 0),
             };
             serde_json::json!({
                 "task": s.index,
@@ -166,6 +168,7 @@ fn status(path: std::path::PathBuf, runs: Option<std::path::PathBuf>) -> PyResul
                 "gravity": s.gravity,
                 "state": state,
                 "held": held,
+                "waiting": waiting,
                 "avalanches": s.avalanches,
                 "replicas": s.replicas,
                 "recorded": match s.state {

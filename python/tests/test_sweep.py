@@ -41,6 +41,7 @@ def test_status_tells_each_series_and_what_is_left(tmp_path):
     assert list(st.series["state"]) == ["done"] * 3
     assert list(st.series["recorded"]) == [4] * 3
     assert st.finished and not st.series["held"].any()
+    assert list(st.series["waiting"]) == [0] * 3
     assert "3 done, 0 running, 0 failed, 0 to do" in st.table
     # A series removed is to do again, costed by the model of the three.
     copy = tmp_path / "copy"

@@ -151,6 +151,7 @@ pub fn options(args: &RunArgs, progress: bool, interrupt: Arc<AtomicBool>) -> Ru
         threads: args.threads,
         pool: None,
         turn: None,
+        on_queued: None,
         resume: args.resume.is_some(),
         checkpoint_every_s: args.checkpoint_every,
         interrupt: Some(interrupt),

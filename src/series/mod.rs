@@ -66,6 +66,9 @@ pub struct RunOptions {
     /// Queue the replicas on the shared pool in this turn: after those of
     /// the series before it, so that the pool runs them in that order.
     pub turn: Option<Arc<turns::Turn>>,
+    /// Told of each fill as it is queued; what it returns is held until the
+    /// fill takes a core (so that a sweep's status can tell fills that wait).
+    pub on_queued: Option<OnQueued>,
     /// Continue from the checkpoints in the output directory.
     pub resume: bool,
     /// Wall-time interval between checkpoints (one is also taken at each avalanche's end).
@@ -76,6 +79,17 @@ pub struct RunOptions {
     /// (nor opened its outlet) for this many seconds of wall time; `None`:
     /// never. Changes no result: the run resumes bit for bit.
     pub stall_after_s: Option<f64>,
+}
+
+/// A hook told of each fill (replica) as it is queued: what it returns is
+/// dropped when the fill takes a core. It changes no result.
+#[derive(Clone)]
+pub struct OnQueued(pub Arc<dyn Fn(u32) -> Box<dyn Send> + Send + Sync>);
+
+impl std::fmt::Debug for OnQueued {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("OnQueued")
+    }
 }
 
 /// A replica made no progress for [`RunOptions::stall_after_s`]: the run
@@ -107,6 +121,7 @@ impl RunOptions {
             threads,
             pool: None,
             turn: None,
+            on_queued: None,
             resume: false,
             checkpoint_every_s: 60.0,
             interrupt: None,
@@ -230,11 +245,19 @@ pub fn run_series_with(
     // a turn (a sweep's), they are queued after the series before it.
     let mut slots: Vec<Option<Result<(Replica, f64, f64)>>> =
         (0..cfg.replicas).map(|_| None).collect();
+    // Queued from now (the turn included) until each takes a core.
+    let mut queued: Vec<Option<Box<dyn Send>>> = (0..cfg.replicas)
+        .map(|k| opts.on_queued.as_ref().map(|q| (q.0)(k)))
+        .collect();
     pool.in_place_scope(|scope| {
         let _in_turn = opts.turn.as_deref().map(turns::Turn::wait);
-        for (k, slot) in (0..cfg.replicas).zip(slots.iter_mut()) {
+        for ((k, slot), queued) in (0..cfg.replicas).zip(slots.iter_mut()).zip(&mut queued) {
             let one = &one;
-            scope.spawn(move |_| *slot = Some(one(k)));
+            let queued = queued.take();
+            scope.spawn(move |_| {
+                drop(queued);
+                *slot = Some(one(k))
+            });
         }
     });
     let replicas: Vec<Result<(Replica, f64, f64)>> = slots

@@ -152,6 +152,48 @@ pub(crate) fn is_held(dir: &Path, folder: &str) -> bool {
     }
 }
 
+/// The mark of a fill of a series that waits for a core,
+/// `DIR/tasks/waiting/<series>/replica-NNN.wait`: a shared lock, held from
+/// the fill's queueing to its start, so that `silo sweep status` can tell a
+/// series whose fills all wait behind those of earlier series. Released
+/// when dropped.
+#[must_use = "the mark is released when this is dropped"]
+pub(crate) struct WaitMark(#[allow(dead_code)] File);
+
+fn wait_path(dir: &Path, folder: &str, replica: u32) -> PathBuf {
+    dir.join(TASKS_DIR)
+        .join("waiting")
+        .join(folder)
+        .join(format!("replica-{replica:03}.wait"))
+}
+
+/// Marks fill `replica` of the series in `folder` as waiting for a core.
+/// Best effort (`None` where the filesystem cannot lock): the mark only
+/// informs status.
+pub(crate) fn mark_waiting(dir: &Path, folder: &str, replica: u32) -> Option<WaitMark> {
+    let path = wait_path(dir, folder, replica);
+    std::fs::create_dir_all(path.parent()?).ok()?;
+    let file = File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .ok()?;
+    // Blocking: status holds the lock exclusively for an instant only.
+    file.lock_shared().ok()?;
+    Some(WaitMark(file))
+}
+
+/// How many of the first `replicas` fills of the series in `folder` a
+/// running sweep marks as waiting for a core.
+pub(crate) fn waiting_fills(dir: &Path, folder: &str, replicas: u32) -> u32 {
+    let held = |k| match File::open(wait_path(dir, folder, k)) {
+        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
+        Err(_) => false,
+    };
+    (0..replicas).filter(|&k| held(k)).count() as u32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,5 +242,25 @@ mod tests {
         );
         drop(two);
         assert!(!is_held(dir, "series/D3_G1"), "released");
+    }
+
+    #[test]
+    fn a_fill_waits_while_marked_and_no_longer_after() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        assert_eq!(waiting_fills(dir, "series/D3_G1", 4), 0, "no mark yet");
+        let one = mark_waiting(dir, "series/D3_G1", 1).expect("marked");
+        let three = mark_waiting(dir, "series/D3_G1", 3).expect("marked");
+        assert_eq!(waiting_fills(dir, "series/D3_G1", 4), 2);
+        assert_eq!(waiting_fills(dir, "series/D3_G1", 2), 1, "fill 3 is beyond");
+        assert_eq!(waiting_fills(dir, "series/D4_G1", 4), 0, "another series");
+        drop(one);
+        assert_eq!(
+            waiting_fills(dir, "series/D3_G1", 4),
+            1,
+            "fill 1 took a core"
+        );
+        drop(three);
+        assert_eq!(waiting_fills(dir, "series/D3_G1", 4), 0, "released");
     }
 }

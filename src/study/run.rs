@@ -12,7 +12,7 @@ use super::RunOptions;
 use super::SUMMARY_FILE;
 use crate::config::Config;
 use crate::series::turns::{Turn, Turns};
-use crate::series::Interrupted;
+use crate::series::{Interrupted, OnQueued};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -512,6 +512,7 @@ fn attempt(
                 stall_after_s: opts.stall_after_s,
                 pool: Some(pool.clone()),
                 turn: Some(turn.clone()),
+                on_queued: Some(waiting_marks(dir, &spec.folder)),
                 ..RunOptions::quiet(pool.current_num_threads())
             };
             run_one(&spec.config, &folder, &partial, &run, on_avalanche).map(Some)
@@ -526,6 +527,15 @@ fn attempt(
         }
     }
     result
+}
+
+/// The hook that marks each queued fill of the series in `folder` as
+/// waiting for a core, for `silo sweep status`.
+fn waiting_marks(dir: &Path, folder: &str) -> OnQueued {
+    let (dir, folder) = (dir.to_path_buf(), folder.to_string());
+    OnQueued(Arc::new(move |k| {
+        Box::new(lock::mark_waiting(&dir, &folder, k)) as Box<dyn Send>
+    }))
 }
 
 /// Validate `plan` and create or check its sweep folder `dir` (writing

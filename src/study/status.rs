@@ -32,6 +32,9 @@ pub enum TaskState {
         host: String,
         since: u64,
         partial: Option<Partial>,
+        /// Its fills that a local sweep has queued on its cores but that
+        /// wait for one, behind the fills of earlier series.
+        waiting: u32,
     },
     /// The last attempt failed or was interrupted (cancelled, out of time or
     /// memory, node lost); `log` is the file to read.
@@ -139,12 +142,20 @@ impl SeriesStatus {
                 host,
                 since,
                 partial,
+                waiting,
             } => (
                 "running",
                 format!(
-                    "{} for {}{}",
+                    "{} for {}{}{}",
                     job_on(job, &Some(host.clone())),
                     hours(now.saturating_sub(*since) as f64),
+                    match *waiting {
+                        0 => String::new(),
+                        w if w >= self.replicas => format!(
+                            ", its {w} fills waiting for a core (queued behind earlier series')"
+                        ),
+                        w => format!(", {w} of {} fills waiting for a core", self.replicas),
+                    },
                     partial.as_ref().map_or(String::new(), |p| format!(
                         ": {}",
                         p.describe(self.avalanches, self.replicas)
@@ -436,6 +447,7 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
                 host: r.host,
                 since: r.started,
                 partial: progress(),
+                waiting: 0,
             }
         }
         _ if queued.is_some() => to_do(),
@@ -465,6 +477,7 @@ fn task_state(dir: &Path, index: usize, spec: &SeriesSpec, queued: Option<&Strin
                 host: format!("{} (pid {})", h.host, h.pid),
                 since: h.since,
                 partial: progress(),
+                waiting: lock::waiting_fills(dir, folder, spec.config.replicas),
             },
             // No record here (another machine, a fresh clone): the note the
             // failure left in the series' folder.
@@ -569,6 +582,7 @@ mod tests {
                 host: "here".into(),
                 since: 0,
                 partial: partial(90),
+                waiting: 0,
             },
             TaskState::ToDo {
                 queued: None,
@@ -675,6 +689,35 @@ mod tests {
         };
         assert!((costly.wall_hours(2) - 5.0).abs() < 1e-12);
         assert!((costly.wall_hours(16) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_running_series_says_how_many_of_its_fills_wait_for_a_core() {
+        let running = |waiting| SeriesStatus {
+            index: 0,
+            folder: "series/D5_G1".into(),
+            outlet: 5.0,
+            gravity: 1.0,
+            avalanches: 40,
+            replicas: 4,
+            state: TaskState::Running {
+                job: None,
+                host: "vm (pid 7)".into(),
+                since: 1000,
+                partial: None,
+                waiting,
+            },
+        };
+        let detail = |waiting| running(waiting).state_and_detail(1000 + 300).1;
+        assert_eq!(detail(0), "on vm (pid 7) for 5 min");
+        assert_eq!(
+            detail(2),
+            "on vm (pid 7) for 5 min, 2 of 4 fills waiting for a core"
+        );
+        assert_eq!(
+            detail(4),
+            "on vm (pid 7) for 5 min, its 4 fills waiting for a core (queued behind earlier series')"
+        );
     }
 
     #[test]
