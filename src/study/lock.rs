@@ -115,51 +115,57 @@ pub(crate) fn holder(dir: &Path, folder: &str) -> Option<Holder> {
     })
 }
 
-/// The mark of a series that a running sweep holds back with `--hold`,
-/// `DIR/tasks/holds/<series>.hold`: a shared lock, so that several sweeps
-/// may hold one series, and `silo sweep status` can tell a held series
-/// from one no sweep wants. Released when dropped.
+/// A running sweep's mark, for `silo sweep status`: a shared lock on a
+/// file, so that several holders may share one and status can test it.
+/// Released when dropped.
 #[must_use = "the mark is released when this is dropped"]
-pub(crate) struct HoldMark(#[allow(dead_code)] File);
+pub(crate) struct Mark(#[allow(dead_code)] File);
 
+/// Marks `path`. Best effort (`None` where the filesystem cannot lock):
+/// a mark only informs status.
+fn mark(path: &Path) -> Option<Mark> {
+    std::fs::create_dir_all(path.parent()?).ok()?;
+    let file = File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(path)
+        .ok()?;
+    // Blocking: status holds the lock exclusively for an instant only.
+    file.lock_shared().ok()?;
+    Some(Mark(file))
+}
+
+/// Whether some running process marks `path`.
+fn is_marked(path: &Path) -> bool {
+    match File::open(path) {
+        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
+        Err(_) => false,
+    }
+}
+
+/// The mark of a series that a running sweep holds back with `--hold`,
+/// `DIR/tasks/holds/<series>.hold`; several sweeps may hold one series.
 fn hold_path(dir: &Path, folder: &str) -> PathBuf {
     dir.join(TASKS_DIR)
         .join("holds")
         .join(format!("{folder}.hold"))
 }
 
-/// Marks the series in `folder` as held back by this process. Best effort
-/// (`None` where the filesystem cannot lock): the mark only informs status.
-pub(crate) fn mark_held(dir: &Path, folder: &str) -> Option<HoldMark> {
-    let path = hold_path(dir, folder);
-    std::fs::create_dir_all(path.parent()?).ok()?;
-    let file = File::options()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .ok()?;
-    // Blocking: status holds the lock exclusively for an instant only.
-    file.lock_shared().ok()?;
-    Some(HoldMark(file))
+/// Marks the series in `folder` as held back by this process.
+pub(crate) fn mark_held(dir: &Path, folder: &str) -> Option<Mark> {
+    mark(&hold_path(dir, folder))
 }
 
 /// Whether a running sweep holds the series in `folder` back.
 pub(crate) fn is_held(dir: &Path, folder: &str) -> bool {
-    match File::open(hold_path(dir, folder)) {
-        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
-        Err(_) => false,
-    }
+    is_marked(&hold_path(dir, folder))
 }
 
 /// The mark of a fill of a series that waits for a core,
-/// `DIR/tasks/waiting/<series>/replica-NNN.wait`: a shared lock, held from
-/// the fill's queueing to its start, so that `silo sweep status` can tell a
-/// series whose fills all wait behind those of earlier series. Released
-/// when dropped.
-#[must_use = "the mark is released when this is dropped"]
-pub(crate) struct WaitMark(#[allow(dead_code)] File);
-
+/// `DIR/tasks/waiting/<series>/replica-NNN.wait`: held from the fill's
+/// queueing to its start, so that status can tell a series whose fills
+/// wait behind those of earlier series.
 fn wait_path(dir: &Path, folder: &str, replica: u32) -> PathBuf {
     dir.join(TASKS_DIR)
         .join("waiting")
@@ -168,30 +174,16 @@ fn wait_path(dir: &Path, folder: &str, replica: u32) -> PathBuf {
 }
 
 /// Marks fill `replica` of the series in `folder` as waiting for a core.
-/// Best effort (`None` where the filesystem cannot lock): the mark only
-/// informs status.
-pub(crate) fn mark_waiting(dir: &Path, folder: &str, replica: u32) -> Option<WaitMark> {
-    let path = wait_path(dir, folder, replica);
-    std::fs::create_dir_all(path.parent()?).ok()?;
-    let file = File::options()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .ok()?;
-    // Blocking: status holds the lock exclusively for an instant only.
-    file.lock_shared().ok()?;
-    Some(WaitMark(file))
+pub(crate) fn mark_waiting(dir: &Path, folder: &str, replica: u32) -> Option<Mark> {
+    mark(&wait_path(dir, folder, replica))
 }
 
 /// How many of the first `replicas` fills of the series in `folder` a
 /// running sweep marks as waiting for a core.
 pub(crate) fn waiting_fills(dir: &Path, folder: &str, replicas: u32) -> u32 {
-    let held = |k| match File::open(wait_path(dir, folder, k)) {
-        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
-        Err(_) => false,
-    };
-    (0..replicas).filter(|&k| held(k)).count() as u32
+    (0..replicas)
+        .filter(|&k| is_marked(&wait_path(dir, folder, k)))
+        .count() as u32
 }
 
 #[cfg(test)]
