@@ -246,14 +246,13 @@ pub fn run_series_with(
     let mut slots: Vec<Option<Result<(Replica, f64, f64)>>> =
         (0..cfg.replicas).map(|_| None).collect();
     // Queued from now (the turn included) until each takes a core.
-    let mut queued: Vec<Option<Box<dyn Send>>> = (0..cfg.replicas)
+    let queued: Vec<Option<Box<dyn Send>>> = (0..cfg.replicas)
         .map(|k| opts.on_queued.as_ref().map(|q| (q.0)(k)))
         .collect();
     pool.in_place_scope(|scope| {
         let _in_turn = opts.turn.as_deref().map(turns::Turn::wait);
-        for ((k, slot), queued) in (0..cfg.replicas).zip(slots.iter_mut()).zip(&mut queued) {
+        for ((k, slot), queued) in (0..cfg.replicas).zip(slots.iter_mut()).zip(queued) {
             let one = &one;
-            let queued = queued.take();
             scope.spawn(move |_| {
                 drop(queued);
                 *slot = Some(one(k))
