@@ -119,6 +119,12 @@ pub struct Scan {
     pub scores: Vec<Score>,
     /// Grid value and score of the lowest score (first one on ties).
     pub best: Option<(f64, f64)>,
+    /// Every run of neighbouring grid values `(from, to)` whose score ties
+    /// the lowest (within 1e-9 relative), in grid order. The binned score is
+    /// a step function of the exponent, so one run is the usual minimum;
+    /// two or more say the minimum is not unique and `best` is the first.
+    #[serde(default)]
+    pub minima: Vec<(f64, f64)>,
     /// The score does not depend on the parameter (within 1e-9 relative).
     pub flat: bool,
     /// The minimum lies strictly inside the scanned range: lower than the
@@ -137,6 +143,37 @@ impl Scan {
             "gamma" => "γ",
             other => other,
         }
+    }
+}
+
+/// The runs of neighbouring grid values whose score ties `best`.
+fn ties(grid: &[f64], scores: &[Score], best: f64) -> Vec<(f64, f64)> {
+    let tied = |s: &Score| s.score.is_some_and(|v| v - best <= 1e-9 * best.abs());
+    let mut runs: Vec<(f64, f64)> = Vec::new();
+    let mut previous_tied = false;
+    for (&g, s) in grid.iter().zip(scores) {
+        let now = tied(s);
+        match runs.last_mut() {
+            Some(run) if now && previous_tied => run.1 = g,
+            _ if now => runs.push((g, g)),
+            _ => {}
+        }
+        previous_tied = now;
+    }
+    runs
+}
+
+impl Scan {
+    /// The runs of `minima` in words: `0.95 to 1.1; 1.6 to 1.7`, or `1.5`.
+    pub fn minima_text(&self) -> String {
+        let run = |&(a, b): &(f64, f64)| {
+            if a == b {
+                format!("{a}")
+            } else {
+                format!("{a} to {b}")
+            }
+        };
+        self.minima.iter().map(run).collect::<Vec<_>>().join("; ")
     }
 }
 
@@ -183,6 +220,7 @@ pub fn scan(
         }
         _ => (false, false),
     };
+    let minima = best_i.map_or_else(Vec::new, |(_, best)| ties(grid, &scores, best));
     Scan {
         name: name.to_string(),
         parameter: parameter.to_string(),
@@ -190,8 +228,63 @@ pub fn scan(
         grid: grid.to_vec(),
         scores,
         best: best_i.map(|(i, v)| (grid[i], v)),
+        minima,
         flat,
         interior_minimum: interior,
         points: y.len(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scores(v: &[Option<f64>]) -> Vec<Score> {
+        v.iter()
+            .map(|&score| Score {
+                score,
+                filled_bins: 8,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_tied_minimum_is_every_run_of_grid_values_at_the_lowest_score() {
+        let grid = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+        let s = scores(&[
+            Some(0.9),
+            Some(0.5),
+            Some(0.5),
+            Some(0.7),
+            None,
+            Some(0.5),
+            Some(0.6),
+        ]);
+        assert_eq!(ties(&grid, &s, 0.5), vec![(0.5, 1.0), (2.5, 2.5)]);
+        // An insufficient score between two tied values splits the run.
+        let s = scores(&[Some(0.5), None, Some(0.5)]);
+        assert_eq!(ties(&grid[..3], &s, 0.5), vec![(0.0, 0.0), (1.0, 1.0)]);
+    }
+
+    #[test]
+    fn a_scan_reports_its_ties_in_words() {
+        // Two bins of points that collapse exactly whatever the exponent
+        // (the trial variable only rescales them) tie everywhere: flat.
+        let y = [1.0, 1.0, 2.0, 2.0, 3.0, 3.0];
+        let lx = [0.0, 0.01, 1.0, 1.01, 2.0, 2.01];
+        let binning = Binning {
+            n_bins: 3,
+            min_filled: 3,
+        };
+        let s = scan(
+            ("t", "beta", "x^β"),
+            &[0.5, 1.0, 1.5],
+            &y,
+            |v, i| v * lx[i],
+            binning,
+        );
+        assert!(s.flat);
+        assert_eq!(s.minima, vec![(0.5, 1.5)]);
+        assert_eq!(s.minima_text(), "0.5 to 1.5");
     }
 }

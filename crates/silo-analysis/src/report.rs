@@ -252,6 +252,12 @@ pub fn laws(r: &AnalysisReport) -> Vec<String> {
     }
     for s in r.scans() {
         let best = match s.best {
+            Some((v, sc)) if s.minima.len() > 1 => format!(
+                "minimum at {} = {v} (score {}; tied at {})",
+                s.symbol(),
+                fmt_val(sc),
+                s.minima_text()
+            ),
             Some((v, sc)) => format!("minimum at {} = {v} (score {})", s.symbol(), fmt_val(sc)),
             None => "no grid value has enough filled bins".into(),
         };

@@ -500,6 +500,14 @@ pub fn collapse_scans(series: &[SeriesResult], opts: &AnalysisOptions) -> Collap
                     " (minimum at the edge of the grid)"
                 }
             ));
+        } else if s.minima.len() > 1 {
+            warnings.push(format!(
+                "collapse scan of {} vs {}: the lowest score ties at {} = {}; the best value is the first",
+                s.symbol(),
+                s.variable,
+                s.symbol(),
+                s.minima_text()
+            ));
         }
     }
     CollapseResults {

@@ -278,6 +278,7 @@ pub fn collapse_summary_table(r: &AnalysisReport) -> Table {
             "best_score",
             "interior_minimum",
             "flat",
+            "minimum_at",
         ],
     );
     for s in r.scans() {
@@ -290,6 +291,7 @@ pub fn collapse_summary_table(r: &AnalysisReport) -> Table {
             num(s.best.map(|b| b.1)),
             Cell::Bool(Some(s.interior_minimum)),
             Cell::Bool(Some(s.flat)),
+            text(s.minima_text()),
         ]);
     }
     t
@@ -466,6 +468,7 @@ pub fn tables_markdown(r: &AnalysisReport) -> String {
         Column("variable", "variable", None),
         Column("points", "points", None),
         Column("best value", "best_value", None),
+        Column("lowest score at", "minimum_at", None),
         Column("score", "best_score", None),
         Column("interior minimum", "interior_minimum", None),
     ]);

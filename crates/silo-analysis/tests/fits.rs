@@ -400,6 +400,7 @@ fn collapse_scan_finds_the_exponents_of_an_exact_collapse() {
     let (beta, _) = c.beta_scan.best.unwrap();
     assert!(close(beta, 1.5, 1e-9), "beta = {beta}");
     assert!(c.beta_scan.interior_minimum);
+    assert_eq!(c.beta_scan.minima, vec![(1.5, 1.5)], "one minimum, no tie");
     let (alpha, _) = c.alpha_scan_best_beta.as_ref().unwrap().best.unwrap();
     assert!(close(alpha, 0.5, 1e-9), "alpha = {alpha}");
     let (alpha15, _) = c.alpha_scan_beverloo.best.unwrap();
