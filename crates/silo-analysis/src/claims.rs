@@ -138,22 +138,10 @@ pub fn claims(r: &AnalysisReport) -> Vec<Claim> {
         ("E_k ∝ Gamma", "E_k vs Gamma", 1.0),
         ("E_k ∝ (D - 1)^3", "E_k vs D-1", 3.0),
     ] {
-        let exps: Vec<(f64, f64)> = r
-            .scalings
-            .iter()
-            .filter(|s| s.relation == relation)
-            .filter_map(|s| s.law.as_ref())
-            .filter_map(|l| Some((l.exponent, l.exponent_err.filter(|e| *e > 0.0)?)))
-            .collect();
+        let exps = group_exponents(r, |s| s.relation == relation);
         out.push(exponent(claim, expected, &exps));
     }
-    let all_q: Vec<(f64, f64)> = r
-        .scalings
-        .iter()
-        .filter(|s| s.relation == "E_k vs Q" && s.group == "all")
-        .filter_map(|s| s.law.as_ref())
-        .filter_map(|l| Some((l.exponent, l.exponent_err.filter(|e| *e > 0.0)?)))
-        .collect();
+    let all_q = group_exponents(r, |s| s.relation == "E_k vs Q" && s.group == "all");
     out.push(exponent("E_k ∝ Q^2 (all series)", 2.0, &all_q));
     out.push(p_b_trend(r, "p_b grows with Gamma (at each D)", true));
     out.push(p_b_trend(r, "p_b grows with D (at each Gamma)", false));
@@ -208,12 +196,51 @@ fn weighted_mean(v: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     Some((mean, birge.max(1.0) / w.sqrt(), birge))
 }
 
-fn exponent(claim: &str, expected: f64, exps: &[(f64, f64)]) -> Claim {
+/// The exponent of each group's power law that has an error, with the
+/// group's name.
+fn group_exponents(
+    r: &AnalysisReport,
+    keep: impl Fn(&crate::study::ScalingFit) -> bool,
+) -> Vec<(String, f64, f64)> {
+    r.scalings
+        .iter()
+        .filter(|s| keep(s))
+        .filter_map(|s| {
+            let l = s.law.as_ref()?;
+            Some((
+                s.group.clone(),
+                l.exponent,
+                l.exponent_err.filter(|e| *e > 0.0)?,
+            ))
+        })
+        .collect()
+}
+
+/// The group whose exponent weighs most in the weighted mean, and its share
+/// of the weight: a mean that one precise group carries says so.
+fn heaviest(groups: &[(String, f64, f64)]) -> Option<(&str, f64)> {
+    let w = |e: f64| 1.0 / (e * e);
+    let total: f64 = groups.iter().map(|g| w(g.2)).sum();
+    let top = groups.iter().max_by(|a, b| w(a.2).total_cmp(&w(b.2)))?;
+    Some((&top.0, w(top.2) / total))
+}
+
+fn exponent(claim: &str, expected: f64, groups: &[(String, f64, f64)]) -> Claim {
     let want = format!("= {expected}");
-    let Some((mean, err, birge)) = weighted_mean(exps) else {
+    let exps: Vec<(f64, f64)> = groups.iter().map(|g| (g.1, g.2)).collect();
+    let Some((mean, err, birge)) = weighted_mean(&exps) else {
         return untested(claim, &want, "no power-law fit with an error");
     };
     let z = (mean - expected) / err;
+    let weight = match heaviest(groups) {
+        Some((group, share)) if groups.len() > 1 => {
+            format!(
+                "; the heaviest, {group}: {:.0} % of the weight",
+                100.0 * share
+            )
+        }
+        _ => String::new(),
+    };
     Claim {
         claim: claim.into(),
         value: Some(mean),
@@ -225,7 +252,7 @@ fn exponent(claim: &str, expected: f64, exps: &[(f64, f64)]) -> Claim {
             Verdict::Fails
         },
         detail: format!(
-            "weighted mean of {} fits ({:+.1} sigma from {expected}; Birge ratio {birge:.2})",
+            "weighted mean of {} fits ({:+.1} sigma from {expected}; Birge ratio {birge:.2}{weight})",
             exps.len(),
             z
         ),
@@ -379,5 +406,33 @@ fn exponential(r: &AnalysisReport) -> Claim {
             "{rejected} of {} series reject the geometric law at p < 0.01",
             p.len()
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn group(name: &str, exponent: f64, error: f64) -> (String, f64, f64) {
+        (name.to_string(), exponent, error)
+    }
+
+    #[test]
+    fn an_exponent_claim_names_the_group_that_carries_its_mean() {
+        // Weights 1/e^2: 100, 100 and 1600, so D=5 carries 1600/1800.
+        let groups = [
+            group("D=3", 0.52, 0.1),
+            group("D=4", 0.53, 0.1),
+            group("D=5", 0.5, 0.025),
+        ];
+        let c = exponent("Q ∝ Gamma^0.5", 0.5, &groups);
+        assert!(
+            c.detail.contains("the heaviest, D=5: 89 % of the weight"),
+            "{}",
+            c.detail
+        );
+        // One group: no share to tell.
+        let c = exponent("E_k ∝ Q^2 (all series)", 2.0, &groups[..1]);
+        assert!(!c.detail.contains("heaviest"), "{}", c.detail);
     }
 }
