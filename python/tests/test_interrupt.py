@@ -102,14 +102,18 @@ def test_ctrl_c_stops_an_analysis_promptly(tmp_path):
         outlets=[2.5], gravities=[1, 3], avalanches=3, seed=2, out=tmp_path / "v",
         vary={"silo.wall_friction": [0.3]}, progress=False, **TINY_KEYS,
     )
-    # Many variants (copies of one), each analysed with its figures.
+    # Many variants (copies of one), each analysed with its figures: added
+    # until the analysis takes over a second here, however fast the machine.
     variant = w.path / "series" / "silo.wall_friction=0.3"
-    for k in range(40):
-        shutil.copytree(variant, variant.with_name(f"silo.wall_friction=0.{k + 40}"))
-    started = time.monotonic()
-    silo.analyze(w.path, min_avalanches=2)
-    whole = time.monotonic() - started
-    assert whole > 1.0, "an analysis long enough to interrupt"
+    copies, whole = 0, 0.0
+    while whole <= 1.0 and copies < 640:
+        for k in range(copies, max(2 * copies, 40)):
+            shutil.copytree(variant, variant.with_name(f"silo.wall_friction=0.{k + 1000}"))
+        copies = max(2 * copies, 40)
+        started = time.monotonic()
+        silo.analyze(w.path, min_avalanches=2)
+        whole = time.monotonic() - started
+    assert whole > 1.0, f"an analysis long enough to interrupt ({copies} variants: {whole:.2f} s)"
     fire_at = time.monotonic() + 0.3 * whole
     t, sent = sigint_when(lambda: time.monotonic() > fire_at)
     with pytest.raises(KeyboardInterrupt, match="^interrupted: ") as e:
