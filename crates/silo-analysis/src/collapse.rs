@@ -144,6 +144,18 @@ impl Scan {
             other => other,
         }
     }
+
+    /// The runs of `minima` in words: `0.95 to 1.1; 1.6 to 1.7`, or `1.5`.
+    pub fn minima_text(&self) -> String {
+        let run = |&(a, b): &(f64, f64)| {
+            if a == b {
+                format!("{a}")
+            } else {
+                format!("{a} to {b}")
+            }
+        };
+        self.minima.iter().map(run).collect::<Vec<_>>().join("; ")
+    }
 }
 
 /// The runs of neighbouring grid values whose score ties `best`.
@@ -161,20 +173,6 @@ fn ties(grid: &[f64], scores: &[Score], best: f64) -> Vec<(f64, f64)> {
         previous_tied = now;
     }
     runs
-}
-
-impl Scan {
-    /// The runs of `minima` in words: `0.95 to 1.1; 1.6 to 1.7`, or `1.5`.
-    pub fn minima_text(&self) -> String {
-        let run = |&(a, b): &(f64, f64)| {
-            if a == b {
-                format!("{a}")
-            } else {
-                format!("{a} to {b}")
-            }
-        };
-        self.minima.iter().map(run).collect::<Vec<_>>().join("; ")
-    }
 }
 
 /// How the trial variable's range is binned.
